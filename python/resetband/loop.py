@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from ._validate import finite_array, invalid, positive
+from ._validate import finite, finite_array, invalid, positive
 from .quantizer import Quantizer
 from .reset import Law, Schedule, ZeroCrossing, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
@@ -68,6 +68,29 @@ MAX_RECORD_BYTES = 2 * 1024**3
 #: Runs longer than this many samples are refused (about 28 hours at 10 kHz).
 MAX_STEPS = 10**9
 _BYTES_PER_SAMPLE = 7 * 8 + 1 + 8
+#: Largest computation delay in samples.
+MAX_DELAY = 64
+
+
+def _delay(delay: Any) -> int:
+    if isinstance(delay, bool) or not isinstance(delay, int | np.integer) or not 0 <= delay <= MAX_DELAY:
+        raise invalid("delay", delay, f"must be a whole number of samples in [0, {MAX_DELAY}]")
+    return int(delay)
+
+
+def _u_limit(u_limit: Any) -> tuple[float, float] | None:
+    """``None`` or ``(lo, hi)`` with ``lo < hi``; a magnitude ``U > 0`` is ``(-U, U)``."""
+    if u_limit is None:
+        return None
+    if isinstance(u_limit, tuple | list | np.ndarray):
+        if len(u_limit) != 2:
+            raise invalid("u_limit", u_limit, "must be a magnitude U > 0 or a pair (lo, hi) with lo < hi")
+        lo, hi = finite("u_limit lo", u_limit[0]), finite("u_limit hi", u_limit[1])
+        if not lo < hi:
+            raise invalid("u_limit", u_limit, "a pair (lo, hi) needs lo < hi")
+        return (lo, hi)
+    u = positive("u_limit", u_limit)
+    return (-u, u)
 
 
 def steady_state_window(omega: float, periods: float = 2, settle: float | None = None) -> tuple[float, float]:
@@ -183,6 +206,12 @@ class Loop:
         Input disturbance added to ``u`` at the plant input (a signal or samples).
     divergence_bound
         |y| above this means the loop diverged (default ``max(1e6 * peak |r|, 1 m)``).
+    delay
+        Computation/transport delay in whole samples (0 to :data:`MAX_DELAY`): ``u[k]``, computed from ``e[k]``,
+        is applied to the plant over ``[t_(k+delay), t_(k+delay+1))``, zeros before.
+    u_limit
+        Actuator saturation: a magnitude ``U`` (the plant receives ``clip(u, -U, U)``) or a pair ``(lo, hi)``.
+        The controller is not told (no anti-windup): its states integrate as if ``u`` were applied.
     """
 
     def __init__(
@@ -196,6 +225,8 @@ class Loop:
         seed: int = 0,
         disturbance: Signal | ArrayLike | None = None,
         divergence_bound: float | None = None,
+        delay: int = 0,
+        u_limit: float | tuple[float, float] | None = None,
     ) -> None:
         self.plant = as_statespace(plant, "plant")
         if self.plant.D != 0:
@@ -215,11 +246,14 @@ class Loop:
         self.seed = int(seed)
         self.disturbance = as_signal(disturbance, "disturbance")
         self.divergence_bound = None if divergence_bound is None else positive("divergence_bound", divergence_bound)
+        self.delay = _delay(delay)
+        self.u_limit = _u_limit(u_limit)
 
     def __repr__(self) -> str:
         return (
             f"Loop(plant={self.plant!r}, controller={self.controller!r}, fs={self.fs:g}, "
-            f"quantizer={self.quantizer!r}, reset={self.reset!r}, noise_std={self.noise_std:g})"
+            f"quantizer={self.quantizer!r}, reset={self.reset!r}, noise_std={self.noise_std:g}, "
+            f"delay={self.delay}, u_limit={self.u_limit!r})"
         )
 
     def with_(self, **changes: Any) -> Loop:
@@ -234,6 +268,8 @@ class Loop:
             "seed": self.seed,
             "disturbance": self.disturbance,
             "divergence_bound": self.divergence_bound,
+            "delay": self.delay,
+            "u_limit": self.u_limit,
         }
         unknown = set(changes) - set(args)
         if unknown:
@@ -272,6 +308,7 @@ class Loop:
             n_steps,
             window_start,
             bound,
+            (self.delay, self.u_limit),
         )
         return scenario, signals
 

@@ -6,7 +6,9 @@
 //! 3. `e_k = r_k - y_k` (true error), `e_q = r_k - y_q` (what the controller sees);
 //! 4. the law decides from `(e_q,k-1, e_q,k)`; the controller takes its flow or jump map
 //!    ([`crate::controller`]) with `s = e_q,k-1 + e_q,k`;
-//! 5. `u_k = C_c x_c,k + D_c e_q,k`, held over `[t_k, t_k+1)`; `x_p,k+1 = A_d x_p,k + B_d (u_k + d_k)`.
+//! 5. `u_k = C_c x_c,k + D_c e_q,k`; the plant receives `v_k = sat(u_(k-delay)) + d_k` (zeros before the first
+//!    delayed sample, `sat` the actuator's clip to `[lo, hi]`, the controller not told), held over `[t_k, t_k+1)`:
+//!    `x_p,k+1 = A_d x_p,k + B_d v_k`.
 //!
 //! One generic kernel advances `L` independent runs side by side (`L = 1`: a single trajectory). Metrics are
 //! streamed; trajectories are stored only when asked.
@@ -26,6 +28,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 pub const MAX_PLANT_ORDER: usize = 8;
 /// Largest controller order the kernels take.
 pub const MAX_CONTROLLER_ORDER: usize = 16;
+/// Largest computation delay in samples.
+pub const MAX_DELAY: usize = 64;
 /// Samples between subnormal flushes, stop checks and law updates.
 const CHUNK: usize = 64;
 /// States below this magnitude are flushed to zero: far below any physical signal, and high enough that no
@@ -96,6 +100,10 @@ pub struct Scenario {
     pub window_start: usize,
     /// Divergence bound on |y| (and u must stay finite).
     pub bound: f64,
+    /// Computation delay in samples: `u_k` reaches the plant at sample `k + delay`.
+    pub delay: usize,
+    /// Actuator saturation `(lo, hi)`: the plant receives `clip(u, lo, hi)` (None: no limit).
+    pub u_limit: Option<(f64, f64)>,
 }
 
 impl Scenario {
@@ -115,6 +123,14 @@ impl Scenario {
             return Err(Error::invalid("noise_std", self.noise_std, "must be a finite number >= 0"));
         }
         positive("divergence bound", self.bound)?;
+        if self.delay > MAX_DELAY {
+            return Err(Error::invalid("delay", self.delay, format!("must be at most {MAX_DELAY} samples")));
+        }
+        if let Some((lo, hi)) = self.u_limit
+            && !(lo.is_finite() && hi.is_finite() && lo < hi)
+        {
+            return Err(Error::invalid("u_limit", format!("({lo}, {hi})"), "needs finite lo < hi"));
+        }
         let (np, nc) = (self.model.plant.order(), self.model.controller.order());
         if !(1..=MAX_PLANT_ORDER).contains(&np) || nc > MAX_CONTROLLER_ORDER {
             return Err(Error::invalid(
@@ -137,6 +153,8 @@ impl Scenario {
             sampled_reference: matches!(self.reference, Signal::Samples(_)),
             sampled_disturbance: matches!(self.disturbance, Signal::Samples(_)),
             ts_bits: self.model.ts().to_bits(),
+            delay: self.delay,
+            saturate: self.u_limit.is_some(),
         }
     }
 }
@@ -151,6 +169,8 @@ pub struct KernelKey {
     sampled_reference: bool,
     sampled_disturbance: bool,
     ts_bits: u64,
+    delay: usize,
+    saturate: bool,
 }
 
 fn size_class(n: usize, classes: &[usize]) -> usize {
@@ -338,6 +358,12 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
     let n_end: [usize; L] = lanes.map(|s| s.n_steps);
     let n_max = n_end.iter().copied().max().unwrap_or(0);
     let win_start = lanes.map(|s| s.window_start);
+    let delay = lanes[0].delay;
+    let mut u_delayed = [V::<L>::splat(0.0); MAX_DELAY];
+    let mut delay_pos = 0;
+    let saturate = lanes[0].u_limit.is_some();
+    let u_lo = V(lanes.map(|s| s.u_limit.map_or(f64::NEG_INFINITY, |l| l.0)));
+    let u_hi = V(lanes.map(|s| s.u_limit.map_or(f64::INFINITY, |l| l.1)));
 
     let zero = V::<L>::splat(0.0);
     let mut xp = [zero; NP];
@@ -431,8 +457,17 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
             sum_e2 = sum_e2 + V::select(win, e * e, zero);
             sum_eq2 = sum_eq2 + V::select(win, e_q * e_q, zero);
 
-            y = (dot(&p.cy, &xp) + p.gy * d) + p.gy * u;
-            xp = affine(&p.ad, &xp, &p.bd, u + d);
+            let mut v = u;
+            if delay > 0 {
+                v = u_delayed[delay_pos];
+                u_delayed[delay_pos] = u;
+                delay_pos = if delay_pos + 1 == delay { 0 } else { delay_pos + 1 };
+            }
+            if saturate {
+                v = V::select(v.lt(u_lo), u_lo, V::select(u_hi.lt(v), u_hi, v));
+            }
+            y = (dot(&p.cy, &xp) + p.gy * d) + p.gy * v;
+            xp = affine(&p.ad, &xp, &p.bd, v + d);
             eq_prev = e_q;
             k += 1;
         }

@@ -145,6 +145,8 @@ proptest! {
             n_steps,
             window_start: window,
             bound,
+            delay: 0,
+            u_limit: None,
         };
         let single = simulate(&s, true, &AtomicBool::new(false));
         count(if single.is_ok() { 1 } else { 2 });

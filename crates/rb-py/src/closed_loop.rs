@@ -20,7 +20,8 @@ type Abcd<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray1<'py, f64>, PyRead
 type LoopArgs<'py> = (Abcd<'py>, Abcd<'py>, PyReadonlyArray1<'py, f64>, f64);
 
 /// `(loop index, quantizer, noise_std, seed, schedule, reference index, disturbance index, n_steps, window_start,
-/// bound)` with quantizer `None | (q, mode, saturation)` and schedule `[(start_step, kind, delta)]`.
+/// bound, (delay, u_limit))` with quantizer `None | (q, mode, saturation)`, schedule `[(start_step, kind, delta)]`
+/// and u_limit `None | (lo, hi)`.
 type ScenarioArgs = (
     usize,
     Option<(f64, String, Option<(f64, f64)>)>,
@@ -32,6 +33,7 @@ type ScenarioArgs = (
     usize,
     usize,
     f64,
+    (usize, Option<(f64, f64)>),
 );
 
 fn continuous(name: &str, m: &Abcd<'_>) -> rb_core::Result<ContinuousSs> {
@@ -81,7 +83,8 @@ fn law(kind: &str, delta: f64) -> rb_core::Result<Law> {
 }
 
 fn scenario(args: ScenarioArgs, loops: &[Arc<DiscreteLoop>], signals: &[Signal]) -> rb_core::Result<Scenario> {
-    let (loop_index, quantizer, noise_std, seed, schedule, reference, disturbance, n_steps, window_start, bound) = args;
+    let (loop_index, quantizer, noise_std, seed, schedule, reference, disturbance, n_steps, window_start, bound, plant_side) =
+        args;
     let pick = |what: &str, i: usize| {
         signals.get(i).cloned().ok_or_else(|| Error::invalid(what, i, "signal index out of range"))
     };
@@ -97,6 +100,8 @@ fn scenario(args: ScenarioArgs, loops: &[Arc<DiscreteLoop>], signals: &[Signal])
         n_steps,
         window_start,
         bound,
+        delay: plant_side.0,
+        u_limit: plant_side.1,
     })
 }
 
