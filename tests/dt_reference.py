@@ -20,8 +20,11 @@ def simulate_dt(
     delta: float = 0.0,
     q: float | None = None,
     joint: bool = False,
+    delay: int = 0,
+    u_limit: tuple[float, float] | None = None,
 ) -> dict[str, np.ndarray]:
-    """Samples of ``y, e_q, u`` and the reset flags for the reference samples ``r`` (one per 1/fs)."""
+    """Samples of ``y, e_q, u`` and the reset flags for the reference samples ``r`` (one per 1/fs); the plant
+    receives ``clip(u[k - delay], lo, hi)`` (zero before the first delayed sample)."""
     ts = 1.0 / fs
     h = ts / 2
     ad, bd, _, _, _ = sig.cont2discrete((plant.A, plant.B[:, None], plant.C[None, :], [[0.0]]), ts, method="zoh")
@@ -60,6 +63,9 @@ def simulate_dt(
         xc = x_new
         u = c @ xc + d * e
         out["y"][k], out["e_q"][k], out["u"][k], out["reset"][k] = y, e, u, fire
-        xp = ad @ xp + bd * u
+        applied = out["u"][k - delay] if k >= delay else 0.0
+        if u_limit is not None:
+            applied = min(max(applied, u_limit[0]), u_limit[1])
+        xp = ad @ xp + bd * applied
         e_prev = e
     return out

@@ -21,6 +21,10 @@ Schema (SI units; frequencies in rad/s unless the key ends in ``_hz``; [plant], 
 
     [sampling]
     fs = 10e3                        # Hz
+    delay = 0                        # optional: computation delay in whole samples (0..64)
+
+    [actuator]                       # optional: saturation, the plant receives clip(u, lo, hi)
+    u_limit = 300.0                  # a magnitude U (lo, hi = -U, U) ... or u_limit = [lo, hi]
 
     [encoder]
     resolution = 10e-9               # q (m), or: range = 5e-3 with bits = 9 (q = range / 2**bits)
@@ -74,7 +78,7 @@ from numpy.typing import NDArray
 
 from . import elements, tuning
 from .errors import InvalidParameterError
-from .loop import Loop, TustinWarpingWarning
+from .loop import MAX_DELAY, Loop, TustinWarpingWarning
 from .quantizer import Quantizer
 from .signals import MultiSine, Sampled, Signal, Sine, peak
 from .systems import ResetSystem, StateSpace, as_reset_system, series, ss, tf
@@ -110,6 +114,7 @@ SECTIONS: tuple[str, ...] = (
     "plant",
     "controller",
     "sampling",
+    "actuator",
     "encoder",
     "noise",
     "reference",
@@ -465,6 +470,19 @@ def _controller(t: _Table) -> tuple[ResetSystem, dict[str, Any]]:
     with t.constructing():
         chain = series(*(p[0] for p in parts))
     return chain, {"type": "chain", "blocks": [p[1] for p in parts]}
+
+
+def _u_limit_of(t: _Table) -> tuple[float, float] | None:
+    """``[actuator] u_limit``: a magnitude ``U > 0`` or a pair ``[lo, hi]`` with ``lo < hi``."""
+    if not t.has("u_limit"):
+        return None
+    value = t.data["u_limit"]
+    if isinstance(value, list):
+        if len(value) != 2 or not all(_is_number(v) and math.isfinite(v) for v in value) or not value[0] < value[1]:
+            raise t.bad("u_limit", "must be a magnitude U > 0 or a pair [lo, hi] of finite numbers with lo < hi")
+        return (float(value[0]), float(value[1]))
+    u = float(t.positive("u_limit", what="the actuator limit"))
+    return (-u, u)
 
 
 def _encoder(t: _Table) -> tuple[Quantizer, dict[str, Any]]:
@@ -858,11 +876,17 @@ def parse_config(data: Mapping[str, Any], base_dir: str | Path = ".", *, source:
         spec["description"] = description
 
     sampling = _Table(reader, "sampling", doc["sampling"])
-    sampling.check_keys(("fs",))
+    sampling.check_keys(("fs", "delay"))
     fs = float(sampling.positive("fs", unit="Hz", what="the sampling rate in Hz"))
+    delay = sampling.integer("delay", 0, lo=0, hi=MAX_DELAY)
+    actuator = _Table(reader, "actuator", doc.get("actuator", {}))
+    actuator.check_keys(("u_limit",))
+    u_limit = _u_limit_of(actuator)
     plant, spec["plant"] = _plant(_Table(reader, "plant", doc["plant"]))
     controller, spec["controller"] = _controller(_Table(reader, "controller", doc["controller"]))
-    spec["sampling"] = {"fs": fs}
+    spec["sampling"] = {"fs": fs} | ({"delay": delay} if delay else {})
+    if u_limit is not None:
+        spec["actuator"] = {"u_limit": list(u_limit)}
     quantizer, spec["encoder"] = _encoder(_Table(reader, "encoder", doc["encoder"]))
 
     noise = _Table(reader, "noise", doc.get("noise", {}))
@@ -900,7 +924,17 @@ def parse_config(data: Mapping[str, Any], base_dir: str | Path = ".", *, source:
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            loop = Loop(plant, controller, fs, quantizer, noise_std=std, seed=seed, disturbance=disturbance)
+            loop = Loop(
+                plant,
+                controller,
+                fs,
+                quantizer,
+                noise_std=std,
+                seed=seed,
+                disturbance=disturbance,
+                delay=delay,
+                u_limit=u_limit,
+            )
     except InvalidParameterError as exc:
         raise reader.error(_constructor_message(exc)) from exc
     for w in caught:

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._validate import finite, invalid, positive
-from .loop import Loop, SSigmaDecibels, SSigmaResult, steady_state_window
+from .loop import Loop, SSigmaDecibels, SSigmaResult, _delay, _u_limit, steady_state_window
 from .quantizer import Quantizer
 from .reset import Law, NoReset, ResetBand, Schedule, ZeroCrossing, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
@@ -35,7 +35,19 @@ if TYPE_CHECKING:
 __all__ = ["AXES", "FIELDS", "SweepResult", "run_scenarios", "sweep", "sweep_scenarios"]
 
 #: Grid axes of :func:`sweep`, in the order they appear as dimensions (``delta`` and ``reset`` share a place).
-AXES = ("omega", "amplitude", "delta", "reset", "q", "noise_std", "seed", "plant", "controller")
+AXES = (
+    "omega",
+    "amplitude",
+    "delta",
+    "reset",
+    "q",
+    "noise_std",
+    "seed",
+    "delay",
+    "u_limit",
+    "plant",
+    "controller",
+)
 #: Metric fields of a :class:`SweepResult`.
 FIELDS = (
     "s",
@@ -56,7 +68,7 @@ SCENARIO_KEYS = (*AXES, "loop", "reference", "duration", "periods", "settle")
 CHUNK_RUN_STEPS = 3e8
 #: Automatic chunks are multiples of this many scenarios (SIMD lanes times a few threads).
 CHUNK_MULTIPLE = 16
-_OBJECT_AXES = ("reset", "plant", "controller")
+_OBJECT_AXES = ("reset", "u_limit", "plant", "controller")
 
 
 def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[str, NDArray[np.float64]]:
@@ -305,6 +317,13 @@ def _object_array(values: Sequence[Any]) -> NDArray[Any]:
 def _axis(name: str, value: Any) -> tuple[bool, list[Any], NDArray[Any]]:
     """``(is_dimension, values, coordinate)`` of one axis argument (a scalar or a 1-D sequence; for ``plant``,
     ``controller`` and ``reset`` also a mapping of labels to values)."""
+    if name == "u_limit":  # a list is an axis of magnitudes, (lo, hi) pairs or None; a lone pair is one value
+        if isinstance(value, list):
+            for v in value:
+                _u_limit(v)
+            return True, value, _object_array(value)
+        _u_limit(value)
+        return False, [value], _object_array([value]).reshape(())
     if name in _OBJECT_AXES:
         if isinstance(value, Mapping):
             labels, values = list(value.keys()), list(value.values())
@@ -325,6 +344,8 @@ def _axis(name: str, value: Any) -> tuple[bool, list[Any], NDArray[Any]]:
             if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**64:
                 raise invalid("seed", v, "seeds must be integers in [0, 2**64)")
         coord: NDArray[Any] = np.array(values, dtype=np.uint64)
+    elif name == "delay":
+        coord = np.array([_delay(v) for v in values], dtype=np.int64)
     elif name == "q":
         coord = np.array([math.nan if v is None else finite("q", v) for v in values], dtype=np.float64)
     else:
@@ -469,6 +490,8 @@ def sweep(
     q: ArrayLike | None = None,
     noise_std: ArrayLike | None = None,
     seed: int | Sequence[int] | None = None,
+    delay: int | Sequence[int] | None = None,
+    u_limit: Any = None,
     plant: Any = None,
     controller: Any = None,
     reference: Signal | ArrayLike | None = None,
@@ -506,6 +529,9 @@ def sweep(
         Measurement noise standard deviation (m) and seed. The noise stream of a scenario is fixed by its seed
         alone: scenarios with the same seed see the same noise (paired comparisons across ``delta``); pass
         ``seed=range(n)`` for ``n`` independent realizations.
+    delay, u_limit
+        Computation delays (whole samples) and actuator limits (a magnitude ``U``, a pair ``(lo, hi)`` or None for
+        no limit; a list is an axis, a lone pair one value): see :class:`~resetband.Loop`.
     plant, controller
         Systems, a sequence of them (plant spread) or a mapping ``{label: system}``.
     reference
@@ -552,6 +578,8 @@ def sweep(
             ("q", q),
             ("noise_std", noise_std),
             ("seed", seed),
+            ("delay", delay),
+            ("u_limit", u_limit),
             ("plant", plant),
             ("controller", controller),
         )
@@ -616,16 +644,22 @@ def sweep(
     quants = [_quantizer_wire(lp, v) for v in axes["q"][1]] if "q" in axes else [_loop_quantizer(lp)]
     noises = [float(v) for v in values("noise_std", lp.noise_std)]
     seeds = [int(v) for v in values("seed", lp.seed)]
+    sides = [(_delay(dl), _u_limit(ul)) for dl in values("delay", lp.delay) for ul in values("u_limit", lp.u_limit)]
     middle = [
-        (qw, nz, sd, sc, _structure(qw, nz)) for sc in schedules for qw in quants for nz in noises for sd in seeds
+        (qw, nz, sd, sc, _structure(qw, nz), side)
+        for sc in schedules
+        for qw in quants
+        for nz in noises
+        for sd in seeds
+        for side in sides
     ]
     # Plants and controllers.
     inner = [plan.loop(lp, p, c)[0] for p in values("plant", None) for c in values("controller", None)]
     dist = plan.disturbance(lp)
     plan.scenarios = [
-        (li, qw, nz, sd, sc, ri, dist, n, k0, bd)
+        (li, qw, nz, sd, sc, ri, dist, n, k0, bd, side)
         for (ri, n, k0, bd, _, _) in windows
-        for (qw, nz, sd, sc, _) in middle
+        for (qw, nz, sd, sc, _, side) in middle
         for li in inner
     ]
     reps = len(middle) * len(inner)
@@ -643,7 +677,8 @@ def sweep(
             coords[name] = coord
             if is_dim:
                 dims.append(name)
-    # A grid's shape, in the order the scenarios were built (omega, amplitude, law, q, noise, seed, plant, ctrl).
+    # A grid's shape, in the order the scenarios were built (omega, amplitude, law, q, noise, seed, delay,
+    # u_limit, plant, ctrl).
     shape = tuple(axes[d][2].shape[0] for d in dims)
     build_time = time.perf_counter() - t_start
     group = np.zeros(len(plan.scenarios), dtype=np.int64)
@@ -771,7 +806,8 @@ def sweep_scenarios(
                 win = windows[wk] = plan.window(lp, sig, duration_i, periods_i, settle_i)  # type: ignore[arg-type]
                 plan._keep.append(ref)
         nz, sd = float(nz), int(sd)
-        plan.scenarios.append((li, qw, nz, sd, sched, win[0], dist, win[1], win[2], win[3]))
+        side = (_delay(get("delay", lp.delay)), _u_limit(sc["u_limit"]) if "u_limit" in sc else lp.u_limit)
+        plan.scenarios.append((li, qw, nz, sd, sched, win[0], dist, win[1], win[2], win[3], side))
         used.append((win, qw, nz, sd, li, fs_group))
     wins = np.array([u[0][1:] for u in used])
     n_steps = wins[:, 0].astype(np.int64)
