@@ -37,5 +37,8 @@ pub fn mass_scenario(model: &Arc<DiscreteLoop>, band: bool, quantized: bool, ome
         bound: 1e3,
         delay: 0,
         u_limit: None,
+        shaping: None,
+        observer: None,
+        band_signal: Signal::Zero,
     }
 }

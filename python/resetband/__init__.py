@@ -28,8 +28,19 @@ from .describing import (
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
 from .errors import DivergenceError, InvalidParameterError, ResetbandError
 from .loop import Loop, SimulationResult, SSigmaResult
+from .observer import Observer, kalman_observer, observer
 from .quantizer import Quantizer
-from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
+from .reset import (
+    AdaptiveBand,
+    HysteresisBand,
+    NoReset,
+    ObserverTrigger,
+    ResetBand,
+    Schedule,
+    Shaped,
+    TimeRegularized,
+    ZeroCrossing,
+)
 from .signals import MultiSine, Sampled, Sine
 from .stability import HBetaResult, hbeta
 from .sweep import SweepResult, sweep, sweep_scenarios
@@ -47,15 +58,19 @@ from .tuning import (
 )
 
 __all__ = [
+    "AdaptiveBand",
     "DeltaRule",
     "DiscreteStateSpace",
     "DivergenceError",
     "HBetaResult",
+    "HysteresisBand",
     "InvalidParameterError",
     "LimitCycleWarning",
     "Loop",
     "MultiSine",
     "NoReset",
+    "Observer",
+    "ObserverTrigger",
     "PseudoSensitivity",
     "Quantizer",
     "ResetBand",
@@ -64,10 +79,12 @@ __all__ = [
     "SSigmaResult",
     "Sampled",
     "Schedule",
+    "Shaped",
     "SimulationResult",
     "Sine",
     "StateSpace",
     "SweepResult",
+    "TimeRegularized",
     "TuneResult",
     "ZeroCrossing",
     "__version__",
@@ -88,12 +105,14 @@ __all__ = [
     "fourier_components",
     "hbeta",
     "hosidf",
+    "kalman_observer",
     "lead",
     "lead2",
     "linear_range",
     "loop_bls",
     "loop_df",
     "numeric_hosidf",
+    "observer",
     "phase_margin",
     "pi",
     "pi_ci",

@@ -302,7 +302,7 @@ class Loop:
             None if q is None else (q.q, q.mode, q.saturation),
             self.noise_std,
             self.seed,
-            self.reset.wire(self.fs),
+            self.reset.wire(self),
             signal_base,
             signal_base + 1,
             n_steps,

@@ -24,7 +24,7 @@ from . import _core
 from ._validate import finite, invalid, positive
 from .loop import Loop, SSigmaDecibels, SSigmaResult, _delay, _u_limit, steady_state_window
 from .quantizer import Quantizer
-from .reset import Law, NoReset, ResetBand, Schedule, ZeroCrossing, as_schedule
+from .reset import Law, ResetBand, Schedule, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
 
 if TYPE_CHECKING:
@@ -354,11 +354,7 @@ def _axis(name: str, value: Any) -> tuple[bool, list[Any], NDArray[Any]]:
 
 
 def _law_of(name: str, value: Any) -> Schedule:
-    if name == "delta":
-        return as_schedule(ResetBand(value))
-    if not isinstance(value, NoReset | ZeroCrossing | ResetBand | Schedule):
-        raise invalid("reset", value, "each entry must be NoReset(), ZeroCrossing(), ResetBand(delta) or a Schedule")
-    return as_schedule(value)
+    return as_schedule(ResetBand(value) if name == "delta" else value)
 
 
 class _Plan:
@@ -638,9 +634,9 @@ def sweep(
     # Laws, sensors and noise.
     law_name = "delta" if "delta" in axes else "reset"
     if law_name in axes:
-        schedules = [_law_of(law_name, v).wire(lp.fs) for v in axes[law_name][1]]
+        schedules = [_law_of(law_name, v).wire(lp) for v in axes[law_name][1]]
     else:
-        schedules = [lp.reset.wire(lp.fs)]
+        schedules = [lp.reset.wire(lp)]
     quants = [_quantizer_wire(lp, v) for v in axes["q"][1]] if "q" in axes else [_loop_quantizer(lp)]
     noises = [float(v) for v in values("noise_std", lp.noise_std)]
     seeds = [int(v) for v in values("seed", lp.seed)]
@@ -769,7 +765,7 @@ def sweep_scenarios(
         lk = (li, name, law_value if isinstance(law_value, int | float) else id(law_value))
         sched = laws.get(lk)
         if sched is None:
-            sched = laws[lk] = (lp.reset if law_value is None else _law_of(name, law_value)).wire(lp.fs)
+            sched = laws[lk] = (lp.reset if law_value is None else _law_of(name, law_value)).wire(lp)
             plan._keep.append(law_value)
         # Noise.
         nz = get("noise_std")

@@ -18,9 +18,10 @@ use crate::error::{Error, Result, positive};
 use crate::lti::{ContinuousSs, DiscreteSs};
 use crate::noise::Gaussian;
 use crate::quantizer::{Quantizer, QuantizerLanes};
-use crate::reset::{LawLanes, Schedule};
+use crate::reset::{Cursor, Law, LawLanes, Schedule, Source, TriggerLanes, TriggerState};
 use crate::signal::{RESYNC, Signal, SignalLanes};
 use crate::simd::{M, V, affine, dot};
+use crate::trigger::{Observer, ObserverLanes, Shaping, ShapingLanes};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -104,6 +105,12 @@ pub struct Scenario {
     pub delay: usize,
     /// Actuator saturation `(lo, hi)`: the plant receives `clip(u, lo, hi)` (None: no limit).
     pub u_limit: Option<(f64, f64)>,
+    /// The shaping filter of the schedule's shaped triggers.
+    pub shaping: Option<Arc<Shaping>>,
+    /// The observer of the schedule's observer triggers.
+    pub observer: Option<Arc<Observer>>,
+    /// The half-width of the schedule's varying bands, one sample per step (m).
+    pub band_signal: Signal,
 }
 
 impl Scenario {
@@ -139,8 +146,29 @@ impl Scenario {
                 format!("plant order 1..={MAX_PLANT_ORDER}, controller order <= {MAX_CONTROLLER_ORDER}"),
             ));
         }
+        if self.schedule.any(|t| t.source == Source::Shaped) && self.shaping.is_none() {
+            return Err(Error::invalid("reset", "a shaped trigger", "needs the scenario's shaping filter"));
+        }
+        if self.schedule.any(|t| t.source == Source::Observer) {
+            match &self.observer {
+                None => return Err(Error::invalid("reset", "an observer trigger", "needs the scenario's observer")),
+                Some(o) if o.ts().to_bits() != self.model.ts().to_bits() => {
+                    return Err(Error::invalid("observer", o.ts(), "must be discretized at the loop's rate"));
+                }
+                Some(_) => {}
+            }
+        }
+        if self.schedule.any(|t| t.law == Law::VaryingBand) {
+            let Signal::Samples(x) = &self.band_signal else {
+                return Err(Error::invalid("delta", "not sampled", "a varying band needs one half-width per step"));
+            };
+            if let Some(v) = x.iter().take(self.n_steps).find(|v| !(v.is_finite() && **v >= 0.0)) {
+                return Err(Error::invalid("delta", v, "a varying band's half-widths must be finite and >= 0"));
+            }
+        }
         self.reference.validate("reference", self.n_steps)?;
-        self.disturbance.validate("disturbance", self.n_steps)
+        self.disturbance.validate("disturbance", self.n_steps)?;
+        self.band_signal.validate("delta", if matches!(self.band_signal, Signal::Zero) { 0 } else { self.n_steps })
     }
 
     /// Which kernel variant runs this scenario; scenarios with equal keys may share a batch.
@@ -155,11 +183,14 @@ impl Scenario {
             ts_bits: self.model.ts().to_bits(),
             delay: self.delay,
             saturate: self.u_limit.is_some(),
+            extended: !self.schedule.is_basic(),
+            sampled_band: matches!(self.band_signal, Signal::Samples(_)),
         }
     }
 }
 
 /// The structure that selects a kernel instantiation.
+#[allow(clippy::struct_excessive_bools)] // independent switches of the kernel, compared as a whole
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct KernelKey {
     plant_order: usize,
@@ -171,6 +202,8 @@ pub struct KernelKey {
     ts_bits: u64,
     delay: usize,
     saturate: bool,
+    extended: bool,
+    sampled_band: bool,
 }
 
 fn size_class(n: usize, classes: &[usize]) -> usize {
@@ -339,7 +372,7 @@ impl<const NP: usize, const NC: usize, const L: usize> Packed<NP, NC, L> {
 /// Runs `L` scenarios of one kernel key side by side. Lanes may differ in every number (matrices, q, delta,
 /// signals, lengths, windows); a lane that diverges is flagged and no longer counted.
 #[inline(always)]
-fn kernel<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
+fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: Recorder>(
     lanes: &[&Scenario; L],
     rec: &mut R,
     stop: &AtomicBool,
@@ -364,6 +397,18 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
     let saturate = lanes[0].u_limit.is_some();
     let u_lo = V(lanes.map(|s| s.u_limit.map_or(f64::NEG_INFINITY, |l| l.0)));
     let u_hi = V(lanes.map(|s| s.u_limit.map_or(f64::INFINITY, |l| l.1)));
+    let schedules = lanes.map(|s| &s.schedule);
+    let mut cursor = Cursor::<L>::new();
+    // The extended triggers (EXT): decision signals, law state, varying band.
+    let uses = |f: &dyn Fn(&crate::reset::Trigger) -> bool| EXT && lanes.iter().any(|s| s.schedule.any(f));
+    let shaping_on = uses(&|t| t.source == Source::Shaped);
+    let observer_on = uses(&|t| t.source == Source::Observer);
+    let varying_on = uses(&|t| t.law == Law::VaryingBand);
+    let mut shaping = ShapingLanes::new(lanes.map(|s| s.shaping.as_deref()));
+    let mut observer = ObserverLanes::new(lanes.map(|s| s.observer.as_deref()));
+    let mut band_signal = SignalLanes::new(lanes.map(|s| &s.band_signal), ts);
+    let mut trigger_state = TriggerState::new(uses(&|t| matches!(t.law, Law::Adaptive { .. })));
+    let (mut es_prev, mut obs_prev, mut y_hat) = (V::<L>::splat(0.0), V::<L>::splat(0.0), V::<L>::splat(0.0));
 
     let zero = V::<L>::splat(0.0);
     let mut xp = [zero; NP];
@@ -381,7 +426,7 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
             reference.resync(k);
             disturbance.resync(k);
         }
-        if k % (1 << 16) == 0 && stop.load(Ordering::Relaxed) {
+        if stop.load(Ordering::Relaxed) {
             return Err(Error::Interrupted);
         }
         // At fixed samples only (not at the lane events that also end chunks), so that a run's result never
@@ -395,15 +440,19 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
             }
             y = y.flush(TINY);
             eq_prev = eq_prev.flush(TINY);
+            if EXT {
+                shaping.flush(TINY);
+                observer.flush(TINY);
+                es_prev = es_prev.flush(TINY);
+                obs_prev = obs_prev.flush(TINY);
+            }
         }
-        let laws = LawLanes::new(std::array::from_fn(|l| lanes[l].schedule.law_at(k)));
+        let (triggers, next_switch) = cursor.at(schedules, k);
+        let laws = LawLanes::new(triggers.map(|t| t.law));
+        let extended = TriggerLanes::new(triggers);
         // The chunk ends where any lane's law, window or run changes, so the masks below hold throughout it.
-        let next_event = lanes
-            .iter()
-            .flat_map(|s| s.schedule.segments().iter().map(|seg| seg.0).chain([s.window_start, s.n_steps]))
-            .filter(|&s| s > k)
-            .min()
-            .unwrap_or(usize::MAX);
+        let next_event =
+            lanes.iter().flat_map(|s| [s.window_start, s.n_steps]).filter(|&s| s > k).fold(next_switch, usize::min);
         let end = (k - k % CHUNK + CHUNK).min(n_max).min(next_event);
         let in_window = M(std::array::from_fn(|l| if k >= win_start[l] { u64::MAX } else { 0 }));
         let running = M(std::array::from_fn(|l| if k < n_end[l] { u64::MAX } else { 0 }));
@@ -418,7 +467,20 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
             };
             let e = r - y;
             let e_q = r - y_q;
-            let fire = laws.fires(eq_prev, e_q);
+            let fire = if EXT {
+                let e_s = if shaping_on { shaping.step(eq_prev, e_q) } else { e_q };
+                if observer_on {
+                    y_hat = observer.estimate();
+                }
+                let e_o = r - y_hat;
+                let s_prev = extended.pick(eq_prev, es_prev, obs_prev);
+                let s_now = extended.pick(e_q, e_s, e_o);
+                let delta = if varying_on { band_signal.next(k) } else { zero };
+                (es_prev, obs_prev) = (e_s, e_o);
+                extended.fires(k, s_prev, s_now, delta, &mut trigger_state)
+            } else {
+                laws.fires(eq_prev, e_q)
+            };
             let s = eq_prev + e_q;
             let u_flow = (dot(&p.cu, &xc) + p.gu_prev * eq_prev) + p.gu * e_q;
             let flow = affine(&p.phi, &xc, &p.gamma, s);
@@ -466,6 +528,9 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
             if saturate {
                 v = V::select(v.lt(u_lo), u_lo, V::select(u_hi.lt(v), u_hi, v));
             }
+            if observer_on {
+                observer.update(v, y_q, y_hat);
+            }
             y = (dot(&p.cy, &xp) + p.gy * d) + p.gy * v;
             xp = affine(&p.ad, &xp, &p.bd, v + d);
             eq_prev = e_q;
@@ -512,7 +577,12 @@ fn single<const NP: usize, const NC: usize, R: Recorder>(
     rec: &mut R,
     stop: &AtomicBool,
 ) -> Result<Metrics> {
-    Ok(kernel::<NP, NC, 1, R>(&[s], rec, stop)?[0])
+    let m = if s.kernel_key().extended {
+        kernel::<NP, NC, 1, true, R>(&[s], rec, stop)?
+    } else {
+        kernel::<NP, NC, 1, false, R>(&[s], rec, stop)?
+    };
+    Ok(m[0])
 }
 
 /// Simulates one scenario; stores the trajectory when `record` is set. A diverging loop is an
@@ -547,14 +617,14 @@ fn batch_lanes<const NP: usize, const NC: usize>(
             l: &[&Scenario; LANES],
             stop: &AtomicBool,
         ) -> Result<[Metrics; LANES]> {
-            kernel::<NP, NC, LANES, ()>(l, &mut (), stop)
+            lanes_kernel::<NP, NC>(l, stop)
         }
         #[target_feature(enable = "avx2,fma")]
         fn avx2<const NP: usize, const NC: usize>(
             l: &[&Scenario; LANES],
             stop: &AtomicBool,
         ) -> Result<[Metrics; LANES]> {
-            kernel::<NP, NC, LANES, ()>(l, &mut (), stop)
+            lanes_kernel::<NP, NC>(l, stop)
         }
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU has AVX-512F (checked at run time).
@@ -565,7 +635,19 @@ fn batch_lanes<const NP: usize, const NC: usize>(
             return unsafe { avx2::<NP, NC>(lanes, stop) };
         }
     }
-    kernel::<NP, NC, LANES, ()>(lanes, &mut (), stop)
+    lanes_kernel::<NP, NC>(lanes, stop)
+}
+
+#[inline(always)]
+fn lanes_kernel<const NP: usize, const NC: usize>(
+    lanes: &[&Scenario; LANES],
+    stop: &AtomicBool,
+) -> Result<[Metrics; LANES]> {
+    if lanes[0].kernel_key().extended {
+        kernel::<NP, NC, LANES, true, ()>(lanes, &mut (), stop)
+    } else {
+        kernel::<NP, NC, LANES, false, ()>(lanes, &mut (), stop)
+    }
 }
 
 /// Runs up to [`LANES`] scenarios of the same [`KernelKey`] side by side with the batched (SIMD) kernel and

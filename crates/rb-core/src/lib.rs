@@ -14,5 +14,6 @@ pub mod reset;
 pub mod signal;
 pub mod simd;
 pub mod sweep;
+pub mod trigger;
 
 pub use error::{Error, Result};

@@ -1,53 +1,154 @@
-//! Reset laws decided at each sample from the previous and the current measured error `(e_{k-1}, e_k)`.
+//! Reset laws decided at each sample from the previous and the current value `(s_{k-1}, s_k)` of the decision
+//! signal `s` — the measured error `e_q` by default, or its shaped or observer-based version ([`Source`]).
 //!
-//! - zero crossing: `e_{k-1} e_k < 0` or `e_k == 0`;
-//! - reset band `B_delta` (reset on *entering* the band): `e_{k-1} < -delta <= e_k` or `e_{k-1} > delta >= e_k`;
+//! - zero crossing: `s_{k-1} s_k < 0` or `s_k == 0`;
+//! - reset band `B_delta` (reset on *entering* the band): `s_{k-1} < -delta <= s_k` or `s_{k-1} > delta >= s_k`;
 //! - none: the base linear system.
 //!
 //! All three are one lane-wise formula with parameters `(delta, zc)`: none is `delta = inf`, zero crossing is
-//! `delta = 0` plus the `e_k == 0` term.
+//! `delta = 0` plus the `s_k == 0` term. The mitigation laws of the second round extend it ([`TriggerLanes`]):
+//!
+//! - hysteresis band: fires on entering `|s| <= delta_on` while armed, then disarms; re-arms when
+//!   `|s| > delta_off` (so `delta_off = delta_on` is the band);
+//! - adaptive band: `delta_k = max(delta_min, kappa max_{k-W <= j < k} h_j)` with `h_j = |s_j|` where `s_j` was
+//!   outside the band in force at `j` and 0 inside it (`W` samples of history);
+//! - varying band: `delta_k` read from a sampled signal;
+//! - time regularization (minimum dwell): a fired reset is carried out only if the last carried-out reset is
+//!   `m` or more samples back; a blocked one is dropped.
 
 use crate::error::{Error, Result};
 use crate::simd::{M, V};
+use std::collections::VecDeque;
 
 /// A reset law.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Law {
     /// Never reset: the base linear system (A_rho ignored).
     NoReset,
-    /// Reset when the error crosses or touches zero.
+    /// Reset when the decision signal crosses or touches zero.
     ZeroCrossing,
-    /// Reset when the error enters the band `|e| <= delta` (delta >= 0).
+    /// Reset when the decision signal enters the band `|s| <= delta` (delta >= 0).
     Band(f64),
+    /// A band that must be re-armed: fires on entering `|s| <= on` while armed, re-arms when `|s| > off`.
+    Hysteresis {
+        /// Inner (firing) half-width.
+        on: f64,
+        /// Outer (re-arming) half-width, `off >= on`.
+        off: f64,
+    },
+    /// A band adapted in real time to the recent peak of the decision signal outside the band.
+    Adaptive {
+        /// Gain on the recent peak (> 0).
+        kappa: f64,
+        /// History length in samples (>= 1).
+        window: usize,
+        /// Smallest half-width (>= 0).
+        delta_min: f64,
+    },
+    /// A band whose half-width at sample k is the scenario's band signal at k.
+    VaryingBand,
+}
+
+fn non_negative(name: &str, v: f64) -> Result<f64> {
+    if v.is_finite() && v >= 0.0 { Ok(v) } else { Err(Error::invalid(name, v, "must be a finite number >= 0")) }
 }
 
 impl Law {
-    /// Checks the band half-width.
+    /// Checks the law's parameters.
     pub fn validate(self) -> Result<Self> {
         match self {
             Law::Band(d) if !(d.is_finite() && d >= 0.0) => {
                 Err(Error::invalid("delta", d, "the reset band half-width must be a finite number >= 0"))
             }
+            Law::Hysteresis { on, off } => {
+                non_negative("delta_on", on)?;
+                non_negative("delta_off", off)?;
+                if off < on {
+                    return Err(Error::invalid("delta_off", off, format!("must be >= delta_on = {on}")));
+                }
+                Ok(self)
+            }
+            Law::Adaptive { kappa, window, delta_min } => {
+                crate::error::positive("kappa", kappa)?;
+                non_negative("delta_min", delta_min)?;
+                if window == 0 {
+                    return Err(Error::invalid("window", 0, "must cover at least one sample"));
+                }
+                Ok(self)
+            }
             law => Ok(law),
         }
     }
 
-    /// `(delta, zero-crossing term)` of the unified formula.
+    /// `(delta, zero-crossing term)` of the unified formula (the static part for the extended laws).
     pub fn params(self) -> (f64, bool) {
         match self {
             Law::NoReset => (f64::INFINITY, false),
             Law::ZeroCrossing => (0.0, true),
-            Law::Band(d) => (d, false),
+            Law::Band(d) | Law::Hysteresis { on: d, .. } => (d, false),
+            Law::Adaptive { delta_min, .. } => (delta_min, false),
+            Law::VaryingBand => (0.0, false),
         }
     }
 
-    /// Whether the law fires at a sample with previous error `e_prev` and current error `e` (reference form).
+    /// Whether the law fires at a sample with previous value `e_prev` and current value `e` (reference form of
+    /// the memoryless laws; the hysteresis and adaptive laws also need their state, see [`TriggerLanes`]).
     pub fn fires(self, e_prev: f64, e: f64) -> bool {
         match self {
             Law::NoReset => false,
             Law::ZeroCrossing => e_prev * e < 0.0 || e == 0.0,
-            Law::Band(d) => (e_prev < -d && -d <= e) || (e_prev > d && d >= e),
+            _ => {
+                let d = self.params().0;
+                (e_prev < -d && -d <= e) || (e_prev > d && d >= e)
+            }
         }
+    }
+
+    /// One of the first round's laws (no state, no band signal).
+    pub fn is_basic(self) -> bool {
+        matches!(self, Law::NoReset | Law::ZeroCrossing | Law::Band(_))
+    }
+}
+
+/// What the law decides on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Source {
+    /// The measured error `e_q = r - y_q`.
+    #[default]
+    Error,
+    /// The shaped error `e_s = C_s e_q` of the scenario's shaping filter.
+    Shaped,
+    /// `r - y_hat`, the error of the scenario's observer estimate.
+    Observer,
+}
+
+/// A law with its decision signal and minimum dwell: what a schedule segment holds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trigger {
+    /// The law.
+    pub law: Law,
+    /// Minimum dwell in samples between carried-out resets (0: none).
+    pub dwell: usize,
+    /// The decision signal.
+    pub source: Source,
+}
+
+impl From<Law> for Trigger {
+    fn from(law: Law) -> Self {
+        Trigger { law, dwell: 0, source: Source::Error }
+    }
+}
+
+impl Trigger {
+    /// Checks the law.
+    pub fn validate(self) -> Result<Self> {
+        self.law.validate()?;
+        Ok(self)
+    }
+
+    /// Decided by the first round's formula alone ([`LawLanes`]).
+    pub fn is_basic(self) -> bool {
+        self.law.is_basic() && self.dwell == 0 && self.source == Source::Error
     }
 }
 
@@ -70,26 +171,141 @@ impl<const L: usize> LawLanes<L> {
     /// Lane-wise: does the law fire for `(e_prev, e)`?
     #[inline(always)]
     pub fn fires(&self, e_prev: V<L>, e: V<L>) -> M<L> {
-        let from_below = e_prev.lt(self.neg_delta).and(self.neg_delta.le(e));
-        let from_above = self.delta.lt(e_prev).and(e.le(self.delta));
-        from_below.or(from_above).or(self.zc.and(e.eq(V::splat(0.0))))
+        band(e_prev, e, self.delta, self.neg_delta).or(self.zc.and(e.eq(V::splat(0.0))))
+    }
+}
+
+/// `e_prev < -delta <= e` or `e_prev > delta >= e`, lane-wise.
+#[inline(always)]
+fn band<const L: usize>(e_prev: V<L>, e: V<L>, delta: V<L>, neg_delta: V<L>) -> M<L> {
+    let from_below = e_prev.lt(neg_delta).and(neg_delta.le(e));
+    let from_above = delta.lt(e_prev).and(e.le(delta));
+    from_below.or(from_above)
+}
+
+fn mask<const L: usize>(f: impl Fn(usize) -> bool) -> M<L> {
+    M(std::array::from_fn(|l| if f(l) { u64::MAX } else { 0 }))
+}
+
+/// The extended laws of `L` lanes for one chunk (the triggers in force), with the per-run state carried across
+/// chunks in [`TriggerState`].
+#[derive(Debug, Clone)]
+pub struct TriggerLanes<const L: usize> {
+    base: LawLanes<L>,
+    hysteresis: M<L>,
+    off: V<L>,
+    adaptive: M<L>,
+    kappa: V<L>,
+    varying: M<L>,
+    dwell: V<L>,
+    shaped: M<L>,
+    observed: M<L>,
+    window: [usize; L],
+}
+
+/// The state of the extended laws of `L` runs.
+#[derive(Debug, Clone)]
+pub struct TriggerState<const L: usize> {
+    armed: M<L>,
+    last_reset: V<L>,
+    /// Per lane: the `(sample, h)` candidates for the running maximum of the adaptive band, decreasing in h.
+    history: Option<[VecDeque<(usize, f64)>; L]>,
+}
+
+impl<const L: usize> TriggerState<L> {
+    /// Armed, no reset yet; `adaptive`: keep the history the adaptive band needs.
+    pub fn new(adaptive: bool) -> Self {
+        TriggerState {
+            armed: !M::none(),
+            last_reset: V::splat(f64::NEG_INFINITY),
+            history: adaptive.then(|| std::array::from_fn(|_| VecDeque::new())),
+        }
+    }
+}
+
+impl<const L: usize> TriggerLanes<L> {
+    /// Lanes of `triggers`.
+    pub fn new(triggers: [Trigger; L]) -> Self {
+        let law = |l: usize| triggers[l].law;
+        TriggerLanes {
+            base: LawLanes::new(triggers.map(|t| t.law)),
+            hysteresis: mask(|l| matches!(law(l), Law::Hysteresis { .. })),
+            off: V(std::array::from_fn(|l| match law(l) {
+                Law::Hysteresis { off, .. } => off,
+                _ => f64::INFINITY,
+            })),
+            adaptive: mask(|l| matches!(law(l), Law::Adaptive { .. })),
+            kappa: V(std::array::from_fn(|l| match law(l) {
+                Law::Adaptive { kappa, .. } => kappa,
+                _ => 0.0,
+            })),
+            varying: mask(|l| law(l) == Law::VaryingBand),
+            dwell: V(triggers.map(|t| t.dwell as f64)),
+            shaped: mask(|l| triggers[l].source == Source::Shaped),
+            observed: mask(|l| triggers[l].source == Source::Observer),
+            window: std::array::from_fn(|l| match law(l) {
+                Law::Adaptive { window, .. } => window,
+                _ => 0,
+            }),
+        }
+    }
+
+    /// `(s_prev, s)` of each lane from the candidate decision signals.
+    #[inline(always)]
+    pub fn pick(&self, error: V<L>, shaped: V<L>, observed: V<L>) -> V<L> {
+        V::select(self.observed, observed, V::select(self.shaped, shaped, error))
+    }
+
+    /// Lane-wise: does the trigger carry out a reset at sample `k` for `(s_prev, s)`? `band_signal` is the varying
+    /// band's half-width at `k`. Updates the state.
+    #[inline(always)]
+    pub fn fires(&self, k: usize, s_prev: V<L>, s: V<L>, band_signal: V<L>, state: &mut TriggerState<L>) -> M<L> {
+        let mut delta = V::select(self.varying, band_signal, self.base.delta);
+        if let Some(history) = &mut state.history {
+            let mut peak = [0.0; L];
+            for l in 0..L {
+                let h = &mut history[l];
+                while h.front().is_some_and(|&(j, _)| j + self.window[l] < k) {
+                    h.pop_front();
+                }
+                peak[l] = h.front().map_or(0.0, |&(_, v)| v);
+            }
+            delta = V::select(self.adaptive, (self.kappa * V(peak)).max(self.base.delta), delta);
+            let outside = s.abs();
+            let h_k = V::select(delta.lt(outside), outside, V::splat(0.0));
+            for l in 0..L {
+                let h = &mut history[l];
+                while h.back().is_some_and(|&(_, v)| v <= h_k.0[l]) {
+                    h.pop_back();
+                }
+                h.push_back((k, h_k.0[l]));
+            }
+        }
+        let neg = V::splat(0.0) - delta;
+        let fired = band(s_prev, s, delta, neg).or(self.base.zc.and(s.eq(V::splat(0.0)))).and(state.armed);
+        state.armed = M::select(self.hysteresis, state.armed.and(!fired).or(self.off.lt(s.abs())), !M::none());
+        let now = V::splat(k as f64);
+        let carried = fired.and(self.dwell.le(now - state.last_reset));
+        state.last_reset = V::select(carried, now, state.last_reset);
+        carried
     }
 }
 
 /// A piecewise-constant schedule of laws: `(start_step, law)` pairs, the first starting at step 0.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Schedule {
-    segments: Vec<(usize, Law)>,
+    segments: Vec<(usize, Trigger)>,
 }
 
 impl Schedule {
     /// One law for the whole run.
-    pub fn constant(law: Law) -> Result<Self> {
-        Ok(Schedule { segments: vec![(0, law.validate()?)] })
+    pub fn constant(law: impl Into<Trigger>) -> Result<Self> {
+        Ok(Schedule { segments: vec![(0, law.into().validate()?)] })
     }
 
     /// Laws switching at the given steps (strictly increasing, the first at step 0).
-    pub fn new(segments: Vec<(usize, Law)>) -> Result<Self> {
+    pub fn new<T: Into<Trigger>>(segments: Vec<(usize, T)>) -> Result<Self> {
+        let segments: Vec<(usize, Trigger)> = segments.into_iter().map(|(k, t)| (k, t.into())).collect();
         if segments.first().is_none_or(|s| s.0 != 0) {
             return Err(Error::invalid(
                 "reset",
@@ -106,14 +322,60 @@ impl Schedule {
         Ok(Schedule { segments })
     }
 
-    /// The `(start_step, law)` pairs.
-    pub fn segments(&self) -> &[(usize, Law)] {
+    /// The `(start_step, trigger)` pairs.
+    pub fn segments(&self) -> &[(usize, Trigger)] {
         &self.segments
     }
 
-    /// The law in force at step `k`.
-    pub fn law_at(&self, k: usize) -> Law {
-        self.segments.iter().rev().find(|s| s.0 <= k).map_or(Law::NoReset, |s| s.1)
+    /// The trigger in force at step `k` (a binary search).
+    pub fn law_at(&self, k: usize) -> Trigger {
+        let i = self.segments.partition_point(|s| s.0 <= k);
+        self.segments[i.saturating_sub(1)].1
+    }
+
+    /// Every segment decided by the first round's formula alone.
+    pub fn is_basic(&self) -> bool {
+        self.segments.iter().all(|s| s.1.is_basic())
+    }
+
+    /// Whether any segment satisfies `f`.
+    pub fn any(&self, f: impl Fn(&Trigger) -> bool) -> bool {
+        self.segments.iter().any(|s| f(&s.1))
+    }
+}
+
+/// The segment in force of each lane of a batch, advanced as the run goes (no scan of the schedule per chunk).
+#[derive(Debug, Clone)]
+pub struct Cursor<const L: usize> {
+    index: [usize; L],
+}
+
+impl<const L: usize> Cursor<L> {
+    /// At step 0.
+    pub fn new() -> Self {
+        Cursor { index: [0; L] }
+    }
+
+    /// Advances every lane to step `k` (non-decreasing calls) and returns the triggers in force and the first
+    /// switching step after `k` of any lane.
+    pub fn at(&mut self, schedules: [&Schedule; L], k: usize) -> ([Trigger; L], usize) {
+        let mut next = usize::MAX;
+        for l in 0..L {
+            let segs = &schedules[l].segments;
+            while self.index[l] + 1 < segs.len() && segs[self.index[l] + 1].0 <= k {
+                self.index[l] += 1;
+            }
+            if let Some(s) = segs.get(self.index[l] + 1) {
+                next = next.min(s.0);
+            }
+        }
+        (std::array::from_fn(|l| schedules[l].segments[self.index[l]].1), next)
+    }
+}
+
+impl<const L: usize> Default for Cursor<L> {
+    fn default() -> Self {
+        Self::new()
     }
 }
 
@@ -144,8 +406,9 @@ mod tests {
     #[test]
     fn schedule_finds_the_law_in_force() {
         let s = Schedule::new(vec![(0, Law::ZeroCrossing), (100, Law::Band(2.0))]).unwrap();
-        assert_eq!(s.law_at(99), Law::ZeroCrossing);
-        assert_eq!(s.law_at(100), Law::Band(2.0));
+        assert_eq!(s.law_at(99).law, Law::ZeroCrossing);
+        assert_eq!(s.law_at(100).law, Law::Band(2.0));
+        assert_eq!(s.law_at(1000).law, Law::Band(2.0));
         assert!(Schedule::new(vec![(5, Law::NoReset)]).is_err());
         assert!(Schedule::new(vec![(0, Law::NoReset), (0, Law::NoReset)]).is_err());
         assert!(Schedule::constant(Law::Band(-1.0)).is_err());

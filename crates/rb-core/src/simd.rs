@@ -152,6 +152,16 @@ impl<const L: usize> M<L> {
         M(out)
     }
 
+    /// Lane-wise `mask ? a : b`.
+    #[inline(always)]
+    pub fn select(mask: Self, a: Self, b: Self) -> Self {
+        let mut out = b.0;
+        for i in 0..L {
+            out[i] = (a.0[i] & mask.0[i]) | (b.0[i] & !mask.0[i]);
+        }
+        M(out)
+    }
+
     /// True if any lane is true.
     #[inline(always)]
     pub fn any(self) -> bool {

@@ -42,6 +42,9 @@ fn scenario(model: Arc<DiscreteLoop>, law: Law, omega: f64, q: Option<f64>, n_st
         bound: 1e3,
         delay: 0,
         u_limit: None,
+        shaping: None,
+        observer: None,
+        band_signal: Signal::Zero,
     }
 }
 

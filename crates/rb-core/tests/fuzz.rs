@@ -147,6 +147,9 @@ proptest! {
             bound,
             delay: 0,
             u_limit: None,
+            shaping: None,
+            observer: None,
+            band_signal: Signal::Zero,
         };
         let single = simulate(&s, true, &AtomicBool::new(false));
         count(if single.is_ok() { 1 } else { 2 });

@@ -9,8 +9,9 @@ use pyo3::types::PyDict;
 use rb_core::Error;
 use rb_core::closed_loop::{DiscreteLoop, Metrics, Scenario, simulate as core_simulate};
 use rb_core::lti::ContinuousSs;
-use rb_core::reset::{Law, Schedule};
+use rb_core::reset::{Law, Schedule, Source, Trigger};
 use rb_core::signal::{Signal, Sine};
+use rb_core::trigger::{Observer, Shaping};
 use std::sync::Arc;
 use std::sync::atomic::AtomicUsize;
 
@@ -19,15 +20,30 @@ type Abcd<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray1<'py, f64>, PyRead
 /// `(plant (A, B, C, D), controller (A, B, C, D), A_rho, fs)`.
 type LoopArgs<'py> = (Abcd<'py>, Abcd<'py>, PyReadonlyArray1<'py, f64>, f64);
 
+/// One schedule segment: `(start_step, kind, params, dwell, source, filter, observer, band)` with kind `none`,
+/// `zero_crossing`, `band` `[delta]`, `hysteresis` `[on, off]`, `adaptive` `[kappa, window, delta_min]` or
+/// `varying_band`; source `error`, `shaped` (with `filter` (A, B, C, D)) or `observer` (with `observer` the
+/// continuous model (A, B, C, D) and the gain L); `band` the varying band's samples.
+type SegmentArgs<'py> = (
+    usize,
+    String,
+    Vec<f64>,
+    usize,
+    String,
+    Option<Abcd<'py>>,
+    Option<(Abcd<'py>, PyReadonlyArray1<'py, f64>)>,
+    Option<PyReadonlyArray1<'py, f64>>,
+);
+
 /// `(loop index, quantizer, noise_std, seed, schedule, reference index, disturbance index, n_steps, window_start,
-/// bound, (delay, u_limit))` with quantizer `None | (q, mode, saturation)`, schedule `[(start_step, kind, delta)]`
-/// and u_limit `None | (lo, hi)`.
-type ScenarioArgs = (
+/// bound, (delay, u_limit))` with quantizer `None | (q, mode, saturation)`, schedule `[segment]` (see
+/// [`SegmentArgs`]) and u_limit `None | (lo, hi)`.
+type ScenarioArgs<'py> = (
     usize,
     Option<(f64, String, Option<(f64, f64)>)>,
     f64,
     u64,
-    Vec<(usize, String, f64)>,
+    Vec<SegmentArgs<'py>>,
     usize,
     usize,
     usize,
@@ -73,28 +89,124 @@ fn signal(obj: &Bound<'_, PyAny>) -> PyResult<Signal> {
     }
 }
 
-fn law(kind: &str, delta: f64) -> rb_core::Result<Law> {
-    match kind {
-        "none" => Ok(Law::NoReset),
-        "zero_crossing" => Ok(Law::ZeroCrossing),
-        "band" => Law::Band(delta).validate(),
-        other => Err(Error::invalid("reset", format!("{other:?}"), "must be 'none', 'zero_crossing' or 'band'")),
+fn law(kind: &str, p: &[f64]) -> rb_core::Result<Law> {
+    let need = |n: usize| {
+        if p.len() == n {
+            Ok(())
+        } else {
+            Err(Error::invalid("reset", format!("{kind} with {p:?}"), format!("{n} parameters")))
+        }
+    };
+    let law = match kind {
+        "none" => Law::NoReset,
+        "zero_crossing" => Law::ZeroCrossing,
+        "band" => {
+            need(1)?;
+            Law::Band(p[0])
+        }
+        "hysteresis" => {
+            need(2)?;
+            Law::Hysteresis { on: p[0], off: p[1] }
+        }
+        "adaptive" => {
+            need(3)?;
+            Law::Adaptive { kappa: p[0], window: p[1] as usize, delta_min: p[2] }
+        }
+        "varying_band" => Law::VaryingBand,
+        other => {
+            return Err(Error::invalid(
+                "reset",
+                format!("{other:?}"),
+                "must be none, zero_crossing, band, hysteresis, adaptive or varying_band",
+            ));
+        }
+    };
+    law.validate()
+}
+
+/// The triggers of a schedule, with the shaping filter, observer and band signal its segments carry (one of each
+/// per run: segments that use them must agree).
+struct Triggers {
+    segments: Vec<(usize, Trigger)>,
+    shaping: Option<Arc<Shaping>>,
+    observer: Option<Arc<Observer>>,
+    band: Signal,
+}
+
+fn one<T: PartialEq>(slot: &mut Option<T>, value: T, what: &str) -> rb_core::Result<()> {
+    match slot {
+        Some(old) if *old != value => {
+            Err(Error::invalid("reset", format!("two different {what}s"), format!("a run takes one {what}")))
+        }
+        Some(_) => Ok(()),
+        None => {
+            *slot = Some(value);
+            Ok(())
+        }
     }
 }
 
-fn scenario(args: ScenarioArgs, loops: &[Arc<DiscreteLoop>], signals: &[Signal]) -> rb_core::Result<Scenario> {
-    let (loop_index, quantizer, noise_std, seed, schedule, reference, disturbance, n_steps, window_start, bound, plant_side) =
-        args;
+fn triggers(schedule: &[SegmentArgs<'_>], ts: f64) -> rb_core::Result<Triggers> {
+    let (mut shaping, mut observer, mut band) = (None, None, None);
+    let mut segments = Vec::with_capacity(schedule.len());
+    for (k, kind, params, dwell, source, filter, obs, samples) in schedule {
+        let source = match source.as_str() {
+            "error" => Source::Error,
+            "shaped" => {
+                let f = filter.as_ref().ok_or_else(|| Error::invalid("reset", "shaped", "needs its filter"))?;
+                one(&mut shaping, Shaping::new(&continuous("filter", f)?, ts)?, "shaping filter")?;
+                Source::Shaped
+            }
+            "observer" => {
+                let (m, gain) =
+                    obs.as_ref().ok_or_else(|| Error::invalid("reset", "observer", "needs its observer"))?;
+                let model = continuous("observer model", m)?.zoh(ts)?;
+                one(&mut observer, Observer::new(model, gain.as_array().to_vec())?, "observer")?;
+                Source::Observer
+            }
+            other => return Err(Error::invalid("reset source", format!("{other:?}"), "error, shaped or observer")),
+        };
+        let law = law(kind, params)?;
+        if law == Law::VaryingBand {
+            let x =
+                samples.as_ref().ok_or_else(|| Error::invalid("delta", "missing", "a varying band needs samples"))?;
+            one(&mut band, x.as_array().to_vec(), "varying band")?;
+        }
+        segments.push((*k, Trigger { law, dwell: *dwell, source }));
+    }
+    Ok(Triggers {
+        segments,
+        shaping: shaping.map(Arc::new),
+        observer: observer.map(Arc::new),
+        band: band.map_or(Signal::Zero, |x| Signal::Samples(Arc::from(x))),
+    })
+}
+
+fn scenario(args: ScenarioArgs<'_>, loops: &[Arc<DiscreteLoop>], signals: &[Signal]) -> rb_core::Result<Scenario> {
+    let (
+        loop_index,
+        quantizer,
+        noise_std,
+        seed,
+        schedule,
+        reference,
+        disturbance,
+        n_steps,
+        window_start,
+        bound,
+        plant_side,
+    ) = args;
     let pick = |what: &str, i: usize| {
         signals.get(i).cloned().ok_or_else(|| Error::invalid(what, i, "signal index out of range"))
     };
-    let segments = schedule.iter().map(|(k, kind, d)| Ok((*k, law(kind, *d)?))).collect::<rb_core::Result<_>>()?;
+    let model = Arc::clone(loops.get(loop_index).ok_or_else(|| Error::invalid("loop", loop_index, "out of range"))?);
+    let t = triggers(&schedule, model.ts())?;
     Ok(Scenario {
-        model: Arc::clone(loops.get(loop_index).ok_or_else(|| Error::invalid("loop", loop_index, "out of range"))?),
+        model,
         quantizer: quantizer.map(|(q, mode, sat)| crate::quantizer::quantizer(q, &mode, sat)).transpose()?,
         noise_std,
         seed,
-        schedule: Schedule::new(segments)?,
+        schedule: Schedule::new(t.segments)?,
         reference: pick("reference", reference)?,
         disturbance: pick("disturbance", disturbance)?,
         n_steps,
@@ -102,6 +214,9 @@ fn scenario(args: ScenarioArgs, loops: &[Arc<DiscreteLoop>], signals: &[Signal])
         bound,
         delay: plant_side.0,
         u_limit: plant_side.1,
+        shaping: t.shaping,
+        observer: t.observer,
+        band_signal: t.band,
     })
 }
 
@@ -109,7 +224,7 @@ fn inputs(
     py: Python<'_>,
     loops: &[LoopArgs<'_>],
     signals: &[Bound<'_, PyAny>],
-    scenarios: Vec<ScenarioArgs>,
+    scenarios: Vec<ScenarioArgs<'_>>,
 ) -> PyResult<Vec<Scenario>> {
     let loops = loops.iter().map(discrete_loop).collect::<rb_core::Result<Vec<_>>>().map_err(|e| to_pyerr(py, &e))?;
     let signals = signals.iter().map(signal).collect::<PyResult<Vec<_>>>()?;
@@ -147,7 +262,7 @@ pub fn simulate<'py>(
     py: Python<'py>,
     r#loop: LoopArgs<'py>,
     signals: Vec<Bound<'py, PyAny>>,
-    scenario: ScenarioArgs,
+    scenario: ScenarioArgs<'py>,
     record: bool,
 ) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
     let s = inputs(py, std::slice::from_ref(&r#loop), &signals, vec![scenario])?.remove(0);
@@ -185,7 +300,7 @@ pub fn sweep<'py>(
     py: Python<'py>,
     loops: Vec<LoopArgs<'py>>,
     signals: Vec<Bound<'py, PyAny>>,
-    scenarios: Vec<ScenarioArgs>,
+    scenarios: Vec<ScenarioArgs<'py>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let scenarios = inputs(py, &loops, &signals, scenarios)?;
     let done = AtomicUsize::new(0);
