@@ -25,6 +25,7 @@ from .describing import (
     sensitivity_df,
     sidf,
 )
+from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
 from .errors import DivergenceError, InvalidParameterError, ResetbandError
 from .loop import Loop, SimulationResult, SSigmaResult
@@ -47,6 +48,8 @@ from .tuning import (
 )
 
 __all__ = [
+    "CgLpDesign",
+    "CgLpPIDDesign",
     "DeltaRule",
     "DiscreteStateSpace",
     "DivergenceError",
@@ -75,6 +78,7 @@ __all__ = [
     "calibrate_gain",
     "cglp",
     "cglp2",
+    "cglp_max_phase",
     "cglp_pid",
     "clegg",
     "complementary_sensitivity_bls",
@@ -83,6 +87,8 @@ __all__ = [
     "delta_lemma2",
     "delta_multisine",
     "delta_sensitivity",
+    "design_cglp",
+    "design_cglp_pid",
     "examples",
     "fore",
     "fourier_components",
