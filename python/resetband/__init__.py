@@ -27,6 +27,7 @@ from .describing import (
 )
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
 from .errors import DivergenceError, InvalidParameterError, ResetbandError
+from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
 from .quantizer import Quantizer
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
@@ -50,6 +51,7 @@ __all__ = [
     "DeltaRule",
     "DiscreteStateSpace",
     "DivergenceError",
+    "FrequencyResponse",
     "HBetaResult",
     "InvalidParameterError",
     "LimitCycleWarning",
@@ -86,6 +88,7 @@ __all__ = [
     "examples",
     "fore",
     "fourier_components",
+    "frd",
     "hbeta",
     "hosidf",
     "lead",

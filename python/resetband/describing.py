@@ -25,8 +25,9 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, finite_array, invalid, positive
+from .frd import measured_range, plant_response
 from .reset import NoReset, ResetBand, ZeroCrossing
-from .systems import ResetSystem, as_reset_system, as_statespace, ss
+from .systems import ResetSystem, as_reset_system, ss
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -64,7 +65,7 @@ def _omega(omega: ArrayLike) -> NDArray[np.float64]:
 def loop_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
     """Open loop of the base linear system, ``L_BLS(j omega) = P(j omega) C_BLS(j omega)``."""
     w = _omega(omega)
-    p = as_statespace(plant, "plant").frequency_response(w)
+    p = plant_response(plant, w)
     c = as_reset_system(controller).base.frequency_response(w)
     return p * c
 
@@ -77,7 +78,7 @@ def sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np
 def process_sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
     """``PS_BLS = P / (1 + P C_BLS)``: error (m) per unit input disturbance (N), the tuning rules' ``e/d``."""
     w = _omega(omega)
-    return as_statespace(plant, "plant").frequency_response(w) * sensitivity_bls(plant, controller, w)
+    return plant_response(plant, w) * sensitivity_bls(plant, controller, w)
 
 
 def complementary_sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
@@ -389,7 +390,7 @@ def loop_df(
     With a reset band, ``amplitude`` is the amplitude of the controller's input (the error), not of the reference.
     """
     w = _omega(omega)
-    return as_statespace(plant, "plant").frequency_response(w) * sidf(controller, w, delta, amplitude)
+    return plant_response(plant, w) * sidf(controller, w, delta, amplitude)
 
 
 def sensitivity_df(
@@ -422,11 +423,17 @@ def crossover(
 
     The highest frequency in ``omega_range`` where ``|L|`` falls through 1 (the bandwidth), located on a grid of
     200 points per decade and refined by Brent's method on ``log |L|``; NaN if ``|L|`` never falls through 1.
+    With a measured plant (FRD) the search is limited to the measured range.
     """
     fn = _loop_fn(plant, controller, method)
     lo, hi = (positive("omega_range", v) for v in omega_range)
     if not lo < hi:
         raise invalid("omega_range", omega_range, "must be (low, high) with 0 < low < high")
+    measured = measured_range(plant)
+    if measured is not None:
+        lo, hi = max(lo, measured[0]), min(hi, measured[1])
+        if not lo < hi:
+            raise invalid("omega_range", omega_range, f"does not overlap the measured plant data {measured} rad/s")
     grid = np.geomspace(lo, hi, max(int(200 * math.log10(hi / lo)), 2) + 1)
     mag = np.log(np.abs(fn(grid)))
     falls = np.nonzero((mag[:-1] >= 0) & (mag[1:] < 0))[0]
@@ -538,15 +545,22 @@ def pseudo_sensitivity(
         raise invalid("n_harmonics", n_harmonics, "must be an integer >= 1")
     if isinstance(points, bool) or not isinstance(points, int | np.integer) or points < 16:
         raise invalid("points", points, "must be an integer >= 16")
-    p = as_statespace(plant, "plant")
     rs = as_reset_system(controller)
     orders = np.arange(1, 2 * int(n_harmonics), 2)
+    measured = measured_range(plant)
+    if measured is not None and orders[-1] * w.max() > measured[1] * (1 + 1e-9):
+        raise invalid(
+            "n_harmonics",
+            n_harmonics,
+            f"harmonic {orders[-1]} of omega = {w.max():g} rad/s lies above the measured plant data (up to "
+            f"{measured[1]:.6g} rad/s); lower n_harmonics or omega",
+        )
     s = np.empty((w.size, orders.size), complex)
-    s1 = 1.0 / (1.0 + p.frequency_response(w) * _describing(rs, w, 1, 0.0))
+    s1 = 1.0 / (1.0 + plant_response(plant, w) * _describing(rs, w, 1, 0.0))
     s[:, 0] = s1
     for k, n in enumerate(orders[1:], start=1):
-        ln = p.frequency_response(n * w) * _describing(rs, w, int(n), 0.0)
-        s[:, k] = -ln * sensitivity_bls(p, rs, n * w) * np.abs(s1) * np.exp(1j * n * np.angle(s1))
+        ln = plant_response(plant, n * w) * _describing(rs, w, int(n), 0.0)
+        s[:, k] = -ln * sensitivity_bls(plant, rs, n * w) * np.abs(s1) * np.exp(1j * n * np.angle(s1))
     return PseudoSensitivity(omega=w, harmonics=orders, S=s, peak=_peak(s, orders, int(points)), label=label)
 
 

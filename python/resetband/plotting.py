@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike
 
 from ._validate import finite_array, invalid
 from .describing import PseudoSensitivity, hosidf, loop_bls, loop_df, sidf
+from .frd import is_frd, plant_response
 from .systems import as_reset_system
 
 if TYPE_CHECKING:
@@ -85,7 +86,8 @@ def bode_plot(
     Parameters
     ----------
     system
-        A reset system (or linear model).
+        A reset system (or linear model), or measured data (:func:`resetband.frd`: its response, interpolated
+        at ``omega``, is drawn alone; ``harmonics``, ``delta`` and ``bls`` do not apply to a linear response).
     omega
         Frequencies (rad/s, > 0), 1-D.
     harmonics
@@ -100,10 +102,13 @@ def bode_plot(
         Prefix of the legend labels.
     """
     w = finite_array("omega", omega, 1)
-    rs = as_reset_system(system)
     fig, axes = _axes(ax, 2)
     prefix = f"{label} " if label else ""
     curves: list[tuple[str, np.ndarray, dict[str, Any]]] = []
+    if is_frd(system):
+        curves.append((f"{prefix}data", plant_response(system, w, "system"), {"linewidth": 1.5}))
+        return _bode(fig, axes, w, curves, ("magnitude (dB)", "phase (deg)"))
+    rs = as_reset_system(system)
     if bls:
         curves.append((f"{prefix}BLS", rs.base.frequency_response(w), {"linestyle": "--", "color": "0.45"}))
     curves.append((f"{prefix}SIDF", sidf(rs, w, delta, amplitude), {"linewidth": 2.0}))

@@ -199,9 +199,20 @@ def tf(num: ArrayLike, den: ArrayLike) -> StateSpace:
 
 def as_statespace(system: Any, name: str = "system") -> StateSpace:
     """``system`` as a :class:`StateSpace`: accepts resetband models and python-control ``StateSpace`` /
-    ``TransferFunction`` objects (continuous time, single input and output)."""
+    ``TransferFunction`` objects (continuous time, single input and output). Measured data
+    (:class:`~resetband.frd.FrequencyResponse`, python-control ``FrequencyResponseData``) is refused with a pointer
+    to :func:`resetband.fit`."""
     if isinstance(system, StateSpace):
         return system
+    from .frd import is_frd
+
+    if is_frd(system):
+        raise invalid(
+            name,
+            system,
+            "is measured frequency-response data; this needs a model: fit one with resetband.fit(frd, order) and "
+            "pass its .system",
+        )
     module = type(system).__module__ or ""
     if module.startswith("control"):
         import control

@@ -29,10 +29,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, finite_array, invalid, positive
 from .describing import loop_bls, process_sensitivity_bls, sensitivity_bls
+from .frd import measured_range
 from .loop import Loop, SSigmaDecibels, s_sigma_fields
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal, peak
 from .sweep import run_scenarios
+from .systems import as_reset_system
 from .units import db as _db
 from .units import format_length as _length
 from .units import length_unit as _unit
@@ -174,8 +176,10 @@ class DeltaRule:
 
 
 def _crossover(plant: Any, controller: Any) -> float:
-    """The first frequency (rad/s) where ``|L_BLS|`` falls through 1, or NaN."""
-    w = np.logspace(-3, 7, 2001)
+    """The first frequency (rad/s) where ``|L_BLS|`` falls through 1, or NaN (searched within the measured range
+    of an FRD plant)."""
+    measured = measured_range(plant)
+    w = np.logspace(-3, 7, 2001) if measured is None else np.geomspace(*measured, 2001)
     mag = np.abs(loop_bls(plant, controller, w))
     idx = np.flatnonzero((mag[:-1] >= 1) & (mag[1:] < 1))
     if idx.size == 0:
@@ -188,6 +192,25 @@ def _crossover(plant: Any, controller: Any) -> float:
         else:
             hi = mid
     return math.exp(0.5 * (lo + hi))
+
+
+def _dc_gain(fn: Any, plant: Any, controller: Any, name: str) -> float:
+    """``|fn(plant, controller)|`` at 0 rad/s (``S_BLS`` or ``PS_BLS``, at ``_DC_OMEGA``) for the mean of ``name``.
+
+    Measured plant data stops at its lowest frequency; with integral action in the controller (a pole at s = 0 of
+    ``C_BLS``) both ``S_BLS(0) = 1 / (1 + P(0) C(0))`` and ``PS_BLS(0) = P(0) / (1 + P(0) C(0))`` are 0 for any
+    plant without a zero at s = 0, which is what is returned then.
+    """
+    if measured_range(plant) is None:
+        return float(np.abs(fn(plant, controller, [_DC_OMEGA]))[0])
+    if np.any(np.abs(as_reset_system(controller).base.poles()) < 1e-12):
+        return 0.0
+    raise invalid(
+        name,
+        "a signal with a non-zero mean",
+        "its mean needs the loop at 0 rad/s, which measured plant data does not reach and a controller without "
+        "integral action does not fix: remove the mean or use a fitted model (resetband.fit)",
+    )
 
 
 def _components(signal: Signal | ArrayLike | None, fs: float | None, name: str) -> tuple[NDArray, NDArray, float]:
@@ -293,12 +316,13 @@ def _rule(
         noise = positive("noise_sigmas", noise_sigmas) * rms
     s = np.abs(sensitivity_bls(plant, controller, omegas))
     tracking = float(np.sum(s * amplitudes))
-    s_dc = float(np.abs(sensitivity_bls(plant, controller, [_DC_OMEGA]))[0]) if offset else 0.0
+    s_dc = _dc_gain(sensitivity_bls, plant, controller, "reference") if offset else 0.0
     tracking += abs(offset) * s_dc
     d_amp, d_omega, d_mean = _components(disturbance, fs, "disturbance")
+    ps = np.abs(process_sensitivity_bls(plant, controller, d_omega)) if d_omega.size else np.zeros(0)
     if d_mean:
         d_amp, d_omega = np.append(d_amp, abs(d_mean)), np.append(d_omega, _DC_OMEGA)
-    ps = np.abs(process_sensitivity_bls(plant, controller, d_omega)) if d_omega.size else np.zeros(0)
+        ps = np.append(ps, _dc_gain(process_sensitivity_bls, plant, controller, "disturbance"))
     dist = float(np.sum(ps * d_amp))
     total = tracking + q / 2 + noise + dist
     contrib = s * amplitudes
