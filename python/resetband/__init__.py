@@ -27,6 +27,7 @@ from .describing import (
 )
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
 from .errors import DivergenceError, InvalidParameterError, ResetbandError
+from .fit import FitResult, fit
 from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
 from .quantizer import Quantizer
@@ -51,6 +52,7 @@ __all__ = [
     "DeltaRule",
     "DiscreteStateSpace",
     "DivergenceError",
+    "FitResult",
     "FrequencyResponse",
     "HBetaResult",
     "InvalidParameterError",
@@ -86,6 +88,7 @@ __all__ = [
     "delta_multisine",
     "delta_sensitivity",
     "examples",
+    "fit",
     "fore",
     "fourier_components",
     "frd",

@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
+    from .fit import FitResult
     from .loop import SimulationResult, SSigmaResult
     from .tuning import DeltaSensitivityResult
 
@@ -30,6 +31,7 @@ __all__ = [
     "bode_plot",
     "delta_sensitivity_plot",
     "error_estimate_plot",
+    "fit_plot",
     "open_loop_plot",
     "s_sigma_plot",
     "time_response_plot",
@@ -299,6 +301,35 @@ def open_loop_plot(plant: Any, controller: Any, omega: ArrayLike, ax: Any = None
     axes[0].axhline(0.0, color="k", linewidth=0.6)
     axes[1].axhline(-180.0, color="k", linewidth=0.6)
     return cp
+
+
+def fit_plot(result: FitResult, ax: Any = None) -> ControlPlot:
+    """A :func:`resetband.fit` result: measured data (dots) and the fitted model (line), magnitude (dB) and
+    unwrapped phase (deg), and below them the fit error ``20 log10 |P_fit/P|`` (dB) and ``arg(P_fit/P)`` (deg).
+    ``ax``: four axes, or None for a new figure."""
+    fig, axes = _axes(ax, 4)
+    w = result.omega
+    data_phase = result.data.phase_deg
+    fit_phase = np.degrees(np.unwrap(np.angle(result.response)))
+    fit_phase += 360.0 * np.round((data_phase[0] - fit_phase[0]) / 360.0)
+    lines: dict[str, list[Any]] = {}
+    (dm,) = axes[0].semilogx(w, result.data.magnitude_db, ".", markersize=3, label="data")
+    (dp,) = axes[1].semilogx(w, data_phase, ".", markersize=3, color=dm.get_color(), label="data")
+    (fm,) = axes[0].semilogx(w, 20 * np.log10(np.abs(result.response)), linewidth=1.5, label="fit")
+    (fp,) = axes[1].semilogx(w, fit_phase, linewidth=1.5, color=fm.get_color(), label="fit")
+    (em,) = axes[2].semilogx(w, result.error_db, linewidth=1.0, color="0.3", label="error")
+    (ep,) = axes[3].semilogx(w, result.error_deg, linewidth=1.0, color="0.3", label="error")
+    lines["data"], lines["fit"], lines["error"] = [dm, dp], [fm, fp], [em, ep]
+    for a, label in zip(axes, ("magnitude (dB)", "phase (deg)", "error (dB)", "error (deg)"), strict=True):
+        a.set_ylabel(label)
+        a.grid(True, which="both", alpha=0.3)
+    axes[3].set_xlabel("frequency ω (rad/s)")
+    axes[0].legend(loc="best", fontsize="small")
+    axes[0].set_title(
+        f"order {result.system.order} fit: max error {result.max_error_db:.2g} dB, {result.max_error_deg:.2g} deg",
+        fontsize="medium",
+    )
+    return ControlPlot(fig, axes, lines)
 
 
 def time_responses_plot(runs: dict[str, SimulationResult], ncols: int = 1, unit: str = "um") -> ControlPlot:

@@ -1,0 +1,396 @@
+"""A model from measured frequency-response data: relaxed vector fitting with rigid-body poles at s = 0.
+
+:func:`fit` returns a strictly proper, real, continuous :class:`~resetband.StateSpace` (the plant a
+:class:`~resetband.Loop` simulates) fitted to a :class:`~resetband.frd.FrequencyResponse`.
+
+Algorithm (vector fitting, Gustavsen and Semlyen 1999, with the relaxed non-triviality constraint of Gustavsen
+2006, "Improving the pole relocating properties of vector fitting"):
+
+1. Rigid-body modes: ``k`` poles at s = 0 (``integrators``; by default the rounded low-frequency slope of
+   ``|P|`` in decades per decade) are divided out, ``G(s) = s^k P(s)``, and ``G`` is fitted with ``n - k`` poles
+   (a free mass ``1/(m s^2)`` gives ``G = 1/m`` and comes back as an exact double integrator).
+2. Pole relocation: from starting poles ``a_i`` (complex pairs ``-0.01 b +- j b``, ``b`` log-spaced over the
+   data), solve the linear least-squares problem ``w (sum_i c_i/(s-a_i) [+ d]) - w H (sum_i ct_i/(s-a_i) + dt) = 0``
+   with the relaxation ``Re sum_k (sum_i ct_i/(s_k-a_i) + dt) = K``; the zeros of
+   ``sigma = sum_i ct_i/(s-a_i) + dt`` (eigenvalues of ``A - b ct / dt``) are the new poles. Unstable ones are
+   reflected into the left half plane (``stable=True``). Repeat until the poles move less than 1e-10 (relative).
+3. Residues: with the final poles, ``G(s) = sum_i r_i/(s - p_i) [+ d]`` by weighted least squares, the relative
+   degree imposed exactly by the linear constraints ``sum_i r_i p_i^m = 0, m = 0 .. r_G - 2`` (the Laurent
+   coefficients of ``s^-1 .. s^-(r_G-1)``), ``d`` present only when ``r_G = 0``.
+4. State space: complex pairs as real 2 x 2 blocks ``[[Re p, Im p], [-Im p, Re p]]`` (``B = [2, 0]``,
+   ``C = [Re r, Im r]``), then the ``k`` integrators in series: ``P = G / s^k``, strictly proper.
+
+The weight of frequency ``k`` is ``weight_k / |H_k|^2`` on the squared error, i.e. the relative error
+``|P_fit/P - 1|``, which for small errors is the log error ``|ln P_fit - ln P|`` (dB and radians) that the result
+reports; a Levenberg-Marquardt refinement on the log error was not needed to meet the tests' accuracy.
+
+Why our own code and not a package: the maintained vector-fitting implementation on PyPI is scikit-rf's
+``VectorFitting``, built around N-port ``Network`` (S-parameter) objects and a large dependency tree, with no
+notion of known poles at s = 0 nor of an imposed relative degree; both are essential for motion plants. The
+algorithm above is a hundred lines of numpy on top of ``numpy.linalg.lstsq`` and ``eigvals``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike, NDArray
+
+from ._validate import finite_array, invalid
+from .frd import FrequencyResponse, as_frd
+from .systems import StateSpace, series, tf
+
+if TYPE_CHECKING:
+    from .plotting import ControlPlot
+
+__all__ = ["FitResult", "fit"]
+
+#: Starting poles: ``-START_DAMPING b +- j b`` (Gustavsen's recommendation of 1/100).
+START_DAMPING = 0.01
+#: Convergence of the pole relocation: largest relative pole move.
+POLE_RTOL = 1e-10
+#: ``|dt|`` below this (relative) makes sigma's zeros ill defined: fix ``dt`` instead (Gustavsen 2006, eq. (9)).
+_DT_TOL = 1e-8
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """A model fitted to frequency-response data by :func:`fit`.
+
+    Attributes
+    ----------
+    system
+        The fitted plant: strictly proper, real, continuous (modal form plus the integrators).
+    poles, zeros
+        Poles and finite zeros of ``system`` (rad/s), sorted by modulus.
+    data
+        The fitted data.
+    response
+        ``system`` at the data's frequencies.
+    error_db, error_deg
+        Fit error at each data frequency: ``20 log10 |P_fit / P|`` (dB) and ``arg(P_fit / P)`` (deg).
+    integrators, relative_degree
+        Poles at s = 0 and the relative degree of ``system``.
+    iterations, converged
+        Pole-relocation iterations made, and whether the poles settled to ``POLE_RTOL``.
+    """
+
+    system: StateSpace
+    poles: NDArray[np.complex128]
+    zeros: NDArray[np.complex128]
+    data: FrequencyResponse
+    response: NDArray[np.complex128]
+    error_db: NDArray[np.float64]
+    error_deg: NDArray[np.float64]
+    integrators: int
+    relative_degree: int
+    iterations: int
+    converged: bool
+
+    @property
+    def omega(self) -> NDArray[np.float64]:
+        """The data's frequencies (rad/s)."""
+        return self.data.omega
+
+    @property
+    def max_error_db(self) -> float:
+        """``max |error_db|`` (dB)."""
+        return float(np.max(np.abs(self.error_db)))
+
+    @property
+    def rms_error_db(self) -> float:
+        """RMS of ``error_db`` (dB)."""
+        return float(np.sqrt(np.mean(self.error_db**2)))
+
+    @property
+    def max_error_deg(self) -> float:
+        """``max |error_deg|`` (deg)."""
+        return float(np.max(np.abs(self.error_deg)))
+
+    @property
+    def rms_error_deg(self) -> float:
+        """RMS of ``error_deg`` (deg)."""
+        return float(np.sqrt(np.mean(self.error_deg**2)))
+
+    def __str__(self) -> str:
+        return (
+            f"fit of order {self.system.order} ({self.integrators} integrator(s), relative degree "
+            f"{self.relative_degree}) to {self.data!r}: error max {self.max_error_db:.3g} dB / "
+            f"{self.max_error_deg:.3g} deg, rms {self.rms_error_db:.3g} dB / {self.rms_error_deg:.3g} deg"
+        )
+
+    def plot(self, ax: Any = None) -> ControlPlot:
+        """Data and fit (magnitude in dB and phase in deg) with the fit error below (dB and deg)."""
+        from .plotting import fit_plot
+
+        return fit_plot(self, ax=ax)
+
+
+def _slope(frd: FrequencyResponse, low: bool) -> float:
+    """Least-squares slope of ``log10 |P|`` against ``log10 omega`` over the lowest (or highest) 10 % of the
+    points (at least 5) of the data."""
+    m = max(5, frd.omega.size // 10)
+    sl = slice(0, m) if low else slice(-m, None)
+    x = np.log10(frd.omega[sl])
+    y = np.log10(np.abs(frd.response[sl]))
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def _count(name: str, value: Any, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or not lo <= value <= hi:
+        raise invalid(name, value, f"must be an integer in [{lo}, {hi}]")
+    return int(value)
+
+
+class _Basis:
+    """Real partial-fraction basis of a set of poles closed under conjugation: one column ``1/(s-a)`` per real
+    pole, two columns ``1/(s-a) + 1/(s-a*)`` and ``j/(s-a) - j/(s-a*)`` per pair (``a`` with ``Im a > 0``), so
+    real coefficients ``(c', c'')`` stand for the residues ``c' +- j c''``."""
+
+    def __init__(self, poles: NDArray[np.complex128]) -> None:
+        p = np.asarray(poles, complex)
+        real = np.sort(p[np.abs(p.imag) <= 1e-12 * np.abs(p)].real)
+        upper = p[p.imag > 1e-12 * np.abs(p)]
+        upper = upper[np.argsort(np.abs(upper))]
+        self.real, self.upper = real.astype(complex), upper
+        self.n = real.size + 2 * upper.size
+
+    @property
+    def poles(self) -> NDArray[np.complex128]:
+        return np.concatenate([self.real, self.upper, self.upper.conj()])
+
+    def columns(self, s: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        """Complex basis values, shape (len(s), n)."""
+        cols = [1.0 / (s[:, None] - self.real[None, :])]
+        if self.upper.size:
+            a = 1.0 / (s[:, None] - self.upper[None, :])
+            b = 1.0 / (s[:, None] - self.upper.conj()[None, :])
+            pair = np.empty((s.size, 2 * self.upper.size), complex)
+            pair[:, 0::2] = a + b
+            pair[:, 1::2] = 1j * a - 1j * b
+            cols.append(pair)
+        return np.concatenate(cols, axis=1)
+
+    def state_space(self, c: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
+        """``(A, B, C)`` of ``sum_i c_i phi_i(s)``: real poles diagonal, pairs as ``[[x, y], [-y, x]]`` with
+        ``B = [2, 0]`` and ``C = [c', c'']``."""
+        n, nr = self.n, self.real.size
+        a, b = np.zeros((n, n)), np.zeros(n)
+        a[np.arange(nr), np.arange(nr)] = self.real.real
+        b[:nr] = 1.0
+        for i, p in enumerate(self.upper):
+            k = nr + 2 * i
+            a[k : k + 2, k : k + 2] = [[p.real, p.imag], [-p.imag, p.real]]
+            b[k] = 2.0
+        return a, b, np.asarray(c, float)
+
+    def moments(self, m: int) -> NDArray[np.float64]:
+        """Row vector of ``sum_i r_i p_i^m`` in terms of the real coefficients (a Laurent coefficient)."""
+        row = [self.real.real**m]
+        if self.upper.size:
+            pm = self.upper**m
+            pair = np.empty(2 * self.upper.size)
+            pair[0::2] = 2 * pm.real
+            pair[1::2] = -2 * pm.imag
+            row.append(pair)
+        return np.concatenate(row)
+
+
+def _realify(rows: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """Complex equations ``M x = 0`` (x real) as real ones: ``[Re M; Im M]``."""
+    return np.concatenate([rows.real, rows.imag], axis=0)
+
+
+def _lstsq(m: NDArray[np.float64], rhs: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Least squares with unit-norm column scaling (the basis columns span many decades)."""
+    scale = np.linalg.norm(m, axis=0)
+    scale[scale == 0] = 1.0
+    x = np.linalg.lstsq(m / scale, rhs, rcond=None)[0]
+    return x / scale
+
+
+def _starting_poles(n: int, lo: float, hi: float) -> NDArray[np.complex128]:
+    """``n`` starting poles over ``[lo, hi]`` rad/s: complex pairs ``-0.01 b +- j b`` at log-spaced ``b``, and
+    one real pole at the geometric centre when ``n`` is odd."""
+    pairs = n // 2
+    b = np.geomspace(lo, hi, pairs) if pairs > 1 else np.array([math.sqrt(lo * hi)])[:pairs]
+    poles = np.concatenate([-START_DAMPING * b + 1j * b, -START_DAMPING * b - 1j * b])
+    if n % 2:
+        poles = np.append(poles, -math.sqrt(lo * hi))
+    return poles.astype(complex)
+
+
+def _relocate(
+    basis: _Basis, s: NDArray[np.complex128], h: NDArray[np.complex128], w: NDArray[np.float64], direct: bool
+) -> NDArray[np.complex128]:
+    """One relaxed pole relocation: the zeros of sigma (Gustavsen 2006)."""
+    phi = basis.columns(s)
+    n, k = basis.n, s.size
+    lhs = [phi * w[:, None]] + ([w[:, None].astype(complex)] if direct else [])
+    lhs += [-(h * w)[:, None] * phi, -(h * w)[:, None]]
+    m = _realify(np.concatenate(lhs, axis=1))
+    nx = m.shape[1]
+    relax_weight = float(np.linalg.norm(h * w)) / k
+    relax = np.zeros(nx)
+    relax[nx - n - 1 : nx - 1] = np.sum(phi.real, axis=0)
+    relax[-1] = k
+    rhs = np.zeros(m.shape[0] + 1)
+    rhs[-1] = relax_weight * k
+    x = _lstsq(np.vstack([m, relax_weight * relax]), rhs)
+    ct, dt = x[nx - n - 1 : nx - 1], x[-1]
+    if abs(dt) < _DT_TOL:
+        # the relaxed sigma has (almost) no constant: fix dt (non-relaxed equations) and solve again
+        dt = _DT_TOL * (1.0 if dt == 0 else math.copysign(1.0, dt))
+        x = _lstsq(m[:, :-1], -m[:, -1] * dt)
+        ct = x[nx - n - 1 :]
+    a, b, c = basis.state_space(ct)
+    return np.linalg.eigvals(a - np.outer(b, c) / dt)
+
+
+def _residues(
+    basis: _Basis, s: NDArray[np.complex128], h: NDArray[np.complex128], w: NDArray[np.float64], rel: int
+) -> tuple[NDArray[np.float64], float]:
+    """Weighted least squares of ``G = sum_i r_i phi_i [+ d]`` with relative degree ``rel`` imposed exactly."""
+    direct = rel == 0
+    cols = [basis.columns(s)] + ([np.ones((s.size, 1), complex)] if direct else [])
+    m = _realify(np.concatenate(cols, axis=1) * w[:, None])
+    rhs = _realify((h * w)[:, None])[:, 0]
+    constraints = [basis.moments(j) for j in range(rel - 1)]
+    if constraints:
+        cmat = np.array(constraints)
+        scale = np.linalg.norm(m, axis=0)
+        scale[scale == 0] = 1.0
+        cs = cmat / scale
+        cs /= np.linalg.norm(cs, axis=1, keepdims=True)
+        null = scipy.linalg.null_space(cs)
+        z = np.linalg.lstsq((m / scale) @ null, rhs, rcond=None)[0]
+        x = null @ z / scale
+    else:
+        x = _lstsq(m, rhs)
+    return (x[:-1], float(x[-1])) if direct else (x, 0.0)
+
+
+def _zeros(system: StateSpace, count: int) -> NDArray[np.complex128]:
+    """The ``count`` finite zeros of ``system``: generalized eigenvalues of the Rosenbrock pencil
+    ``([[A, B], [C, D]], [[I, 0], [0, 0]])`` of smallest modulus (the others are infinite)."""
+    n = system.order
+    if count == 0 or n == 0:
+        return np.zeros(0, complex)
+    top = np.hstack([system.A, system.B[:, None]])
+    bottom = np.append(system.C, system.D)[None, :]
+    e = np.zeros((n + 1, n + 1))
+    e[:n, :n] = np.eye(n)
+    z = scipy.linalg.eigvals(np.vstack([top, bottom]), e)
+    z = z[np.isfinite(z)]
+    return _sort(z[np.argsort(np.abs(z))][:count])
+
+
+def _sort(values: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    v = np.asarray(values, complex)
+    return v[np.lexsort((v.imag, np.abs(v)))]
+
+
+def fit(
+    frd: Any,
+    order: int,
+    relative_degree: int | None = None,
+    weight: ArrayLike | None = None,
+    stable: bool = True,
+    *,
+    integrators: int | None = None,
+    max_iter: int = 50,
+) -> FitResult:
+    """A strictly proper continuous model of ``order`` states fitted to frequency-response data by relaxed
+    vector fitting (Gustavsen and Semlyen 1999; Gustavsen 2006), with rigid-body poles at s = 0.
+
+    Parameters
+    ----------
+    frd
+        The data: :func:`resetband.frd` / :class:`~resetband.FrequencyResponse` or python-control
+        ``FrequencyResponseData``.
+    order
+        Number of states (poles), integrators included, ``1 <= order <= 40`` and below the number of points.
+    relative_degree
+        Denominator minus numerator degree, ``max(1, integrators) .. order``; None: the rounded high-frequency
+        slope of ``|P|`` (in decades per decade, over the top 10 % of the points). Give it when the data ends
+        near a resonance.
+    weight
+        Non-negative weight per data point on the squared relative error ``|P_fit/P - 1|^2`` (default 1).
+    stable
+        Reflect unstable poles into the left half plane at every relocation (the fitted poles have ``Re < 0``
+        apart from the integrators).
+    integrators
+        Poles at s = 0 (rigid-body modes; 2 for a free mass), ``0 .. order``; None: the rounded low-frequency
+        slope of ``|P|`` (over the lowest 10 % of the points).
+    max_iter
+        Pole-relocation iterations at most.
+
+    Returns
+    -------
+    FitResult
+        ``.system``, ``.poles``, ``.zeros``, the error per frequency and its max / RMS in dB and deg, ``.plot()``.
+    """
+    data = as_frd(frd, "frd")
+    npts = data.omega.size
+    n = _count("order", order, 1, min(40, 2 * npts - 1))
+    if integrators is None:
+        k = int(np.clip(round(-_slope(data, low=True)), 0, n))
+    else:
+        k = _count("integrators", integrators, 0, n)
+    if relative_degree is None:
+        rel = int(np.clip(round(-_slope(data, low=False)), max(1, k), n))
+    else:
+        rel = _count("relative_degree", relative_degree, 1, n)
+        if rel < k:
+            raise invalid(
+                "relative_degree",
+                relative_degree,
+                f"must be >= integrators = {k} (the model is G(s) / s^k with a proper G)",
+            )
+    if weight is None:
+        wt = np.ones(npts)
+    else:
+        wt = finite_array("weight", weight, 1)
+        if wt.size != npts or np.any(wt < 0) or not np.any(wt > 0):
+            raise invalid("weight", wt.tolist(), f"must be {npts} non-negative numbers, not all zero")
+    iters = _count("max_iter", max_iter, 1, 10_000)
+
+    s = 1j * data.omega
+    g = data.response * s**k
+    w = np.sqrt(wt) / np.abs(g)
+    n_g, rel_g = n - k, rel - k
+    basis = _Basis(_starting_poles(n_g, *data.omega_range))
+    converged, done = n_g == 0, 0
+    while not converged and done < iters:
+        new = _relocate(basis, s, g, w, direct=rel_g == 0)
+        if stable:
+            new = np.where(new.real > 0, -new.real + 1j * new.imag, new)
+        nb = _Basis(new)
+        move = np.max(np.abs(_sort(nb.poles) - _sort(basis.poles)) / np.abs(_sort(basis.poles)))
+        basis, done = nb, done + 1
+        converged = bool(move < POLE_RTOL)
+    c, d = _residues(basis, s, g, w, rel_g)
+    a, b, cc = basis.state_space(c)
+    model = StateSpace(a, b, cc, d) if n_g else StateSpace(np.zeros((0, 0)), [], [], d)
+    if k:
+        model = series(model, tf([1.0], [1.0] + [0.0] * k)).base
+    poles = _sort(np.concatenate([basis.poles, np.zeros(k, complex)]))
+    response = model.frequency_response(data.omega)
+    ratio = response / data.response
+    return FitResult(
+        system=model,
+        poles=poles,
+        zeros=_zeros(model, n - rel),
+        data=data,
+        response=response,
+        error_db=20 * np.log10(np.abs(ratio)),
+        error_deg=np.degrees(np.angle(ratio)),
+        integrators=k,
+        relative_degree=rel,
+        iterations=done,
+        converged=converged,
+    )
