@@ -28,6 +28,8 @@ from .describing import (
 from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
 from .errors import DivergenceError, InvalidParameterError, ResetbandError
+from .fit import FitResult, fit
+from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
 from .quantizer import Quantizer
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
@@ -53,6 +55,8 @@ __all__ = [
     "DeltaRule",
     "DiscreteStateSpace",
     "DivergenceError",
+    "FitResult",
+    "FrequencyResponse",
     "HBetaResult",
     "InvalidParameterError",
     "LimitCycleWarning",
@@ -90,8 +94,10 @@ __all__ = [
     "design_cglp",
     "design_cglp_pid",
     "examples",
+    "fit",
     "fore",
     "fourier_components",
+    "frd",
     "hbeta",
     "hosidf",
     "lead",
