@@ -291,3 +291,41 @@ def test_python_control_plant_gives_the_same_design(tmp_path: Path) -> None:
     b = rb.design_cglp_pid(TWO_MASS, 2 * math.pi * 100, 40.0)
     for k, v in a.params.items():
         assert b.params[k] == pytest.approx(v, rel=1e-9)
+
+
+# --- measured plants ----------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("gamma", [0.0, 0.5])
+def test_design_on_frd_sampled_from_the_stage_equals_design_on_the_model(gamma: float) -> None:
+    w = np.geomspace(2 * math.pi * 1.0, 2 * math.pi * 5e3, 801)
+    data = rb.frd(w, STAGE.frequency_response(w), name="stage")
+    on_model = rb.design_cglp_pid(STAGE, 942.5, 40.0, gamma=gamma)
+    on_data = rb.design_cglp_pid(data, 942.5, 40.0, gamma=gamma)
+    for k, v in on_model.params.items():
+        assert on_data.params[k] == pytest.approx(v, rel=1e-3), k
+    assert on_data.omega_range == (w[0], w[-1])
+    assert on_data.crossovers[0] == pytest.approx(942.5, rel=1e-6)
+    assert on_data.phase_margins[0] == pytest.approx(40.0, abs=0.01)
+    # the designed controller meets the targets on the true plant too
+    (w0, pm0), *_ = df_crossings(STAGE, on_data.controller, 10.0, 1e5)
+    assert abs(w0 / 942.5 - 1) < 0.002
+    assert abs(pm0 - 40.0) < 0.2
+
+
+def test_design_on_python_control_frd_of_the_two_mass_stage_names_its_crossovers() -> None:
+    w = np.geomspace(10.0, 1e5, 2001)
+    data = control.frd(control.tf(TWO_MASS_NUM, TWO_MASS_DEN)(1j * w), w)
+    on_model = rb.design_cglp_pid(TWO_MASS, 2 * math.pi * 100, 40.0)
+    on_data = rb.design_cglp_pid(data, 2 * math.pi * 100, 40.0)
+    for k, v in on_model.params.items():
+        assert on_data.params[k] == pytest.approx(v, rel=1e-3), k
+    np.testing.assert_allclose(on_data.crossovers, on_model.crossovers, rtol=1e-3)
+    np.testing.assert_allclose(on_data.phase_margins, on_model.phase_margins, atol=0.05)
+
+
+def test_design_outside_the_measured_range_names_it() -> None:
+    w = np.geomspace(10.0, 500.0, 50)
+    data = rb.frd(w, STAGE.frequency_response(w))
+    with pytest.raises(rb.InvalidParameterError, match=r"omega_c = 942.5: must lie in the measured range 10 \.\. 500"):
+        rb.design_cglp_pid(data, 942.5, 40.0)

@@ -32,8 +32,9 @@ from numpy.typing import ArrayLike, NDArray
 from ._validate import finite, in_range, invalid, positive
 from .describing import Method, calibrate_gain, loop_bls, loop_df, sidf
 from .elements import cglp as cglp_element
-from .elements import cglp_pid, fore, pi
+from .elements import cglp_pid, fore
 from .errors import InvalidParameterError
+from .frd import measured_range, plant_response
 from .systems import ResetSystem
 
 if TYPE_CHECKING:
@@ -376,13 +377,19 @@ def _check_given(name: str, value: float, default: float, actual: float) -> None
         raise invalid(name, value, f"contradicts the cglp given ({name} = {actual:.6g}); leave it out or match it")
 
 
-def _phase_at(fn: Any, omega_c: float) -> float:
-    return math.degrees(float(np.angle(fn(np.array([omega_c]))[0])))
-
-
 def _omega_range(plant: Any, omega_c: float) -> tuple[float, float]:
-    """Where crossovers are searched: ``omega_c`` / 1000 ... x 1000."""
-    return omega_c / 1e3, omega_c * 1e3
+    """Where crossovers are searched: ``omega_c`` / 1000 ... x 1000, within the data of a measured plant."""
+    lo, hi = omega_c / 1e3, omega_c * 1e3
+    measured = measured_range(plant)
+    if measured is None:
+        return lo, hi
+    if not measured[0] <= omega_c <= measured[1]:
+        raise invalid(
+            "omega_c",
+            omega_c,
+            f"must lie in the measured range {measured[0]:.6g} .. {measured[1]:.6g} rad/s of the plant data",
+        )
+    return max(lo, measured[0]), min(hi, measured[1])
 
 
 def design_cglp_pid(
@@ -446,9 +453,9 @@ def design_cglp_pid(
     g = in_range("gamma", gamma, -1.0, 1.0)
     wi = positive("wi_ratio", wi_ratio) * wc
     fr = positive("wf_ratio", wf_ratio)
+    rng = _omega_range(plant, wc)
     pi_phase = -math.degrees(math.atan(wi / wc))
-    # lead the loop needs above P and the PI, from the plant's phase on the DF loop of the PI alone (linear)
-    p_phase = _phase_at(lambda w: loop_df(plant, pi(1.0, wi), w), wc) - pi_phase
+    p_phase = math.degrees(float(np.angle(plant_response(plant, [wc])[0])))
     needed = _wrap180(-180.0 + margin - p_phase - pi_phase)
     if cglp is None:
         if cglp_phase is None:
@@ -496,6 +503,5 @@ def design_cglp_pid(
     budget = {"plant": p_phase - 360.0 * math.ceil(p_phase / 360.0), "PI": pi_phase, "CgLp": element.phase,
               "tamed lead": phi}  # fmt: skip
     budget["total"] = sum(budget.values())
-    rng = _omega_range(plant, wc)
     w, margins = _crossovers(lambda om: loop_df(plant, controller, om), *rng)
     return CgLpPIDDesign(controller, params, plant, wc, margin, element, budget, w, margins, rng)
