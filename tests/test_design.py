@@ -4,6 +4,7 @@ found here by bracketing), reproduces the paper's stage table, and its linear pa
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -14,6 +15,8 @@ import pytest
 import scipy.optimize
 
 import resetband as rb
+from resetband.cli import main
+from resetband.config import ConfigError, load_config, parse_config
 from resetband.design import CgLpDesign
 
 STAGE = rb.tf([3.038e4], [1.0, 0.7413, 243.3])
@@ -329,3 +332,85 @@ def test_design_outside_the_measured_range_names_it() -> None:
     data = rb.frd(w, STAGE.frequency_response(w))
     with pytest.raises(rb.InvalidParameterError, match=r"omega_c = 942.5: must lie in the measured range 10 \.\. 500"):
         rb.design_cglp_pid(data, 942.5, 40.0)
+
+
+# --- config and resetband tune ------------------------------------------------------------------------------------
+
+STAGE_TOML = Path(__file__).resolve().parent.parent / "examples" / "stage.toml"
+
+
+def stage_toml(controller: str) -> str:
+    """examples/stage.toml with its [controller] section replaced."""
+    text = STAGE_TOML.read_text()
+    start, end = text.index("[controller]"), text.index("[sampling]")
+    return text[:start] + "[controller]\n" + controller + "\n\n" + text[end:]
+
+
+def test_toml_design_equals_design_cglp_pid_and_round_trips(tmp_path: Path) -> None:
+    path = tmp_path / "designed.toml"
+    path.write_text(stage_toml("design = { omega_c_hz = 150, pm = 40, gamma = 0 }"))
+    cfg = load_config(path)
+    by_hand = rb.design_cglp_pid(STAGE, 2 * math.pi * 150, 40.0, gamma=0.0)
+    assert cfg.design is not None
+    assert cfg.design.params == by_hand.params
+    for m in ("A", "B", "C", "D", "A_rho"):
+        np.testing.assert_array_equal(getattr(cfg.loop.controller, m), getattr(by_hand.controller, m))
+    again = parse_config(cfg.to_dict(), ".")
+    assert again.design is not None
+    assert again.design.params == by_hand.params
+    assert cfg.to_dict()["controller"] == {"type": "cglp_pid", "design": {"omega_c": 2 * math.pi * 150, "pm": 40.0,
+                                           "gamma": 0, "wi_ratio": 0.1, "wf_ratio": 10.0}}  # fmt: skip
+    assert "designed: CgLp-PID for 150 Hz, 40 deg phase margin (DF loop): K = 16.64" in cfg.summary()
+
+
+def test_toml_design_with_all_options_and_type(tmp_path: Path) -> None:
+    path = tmp_path / "designed.toml"
+    path.write_text(stage_toml('type = "cglp_pid"\ndesign = { omega_c = 900.0, pm = 45, gamma = 0.3, cglp_phase = 10, '
+                               "wi_ratio = 0.2, wf_ratio = 8 }"))  # fmt: skip
+    cfg = load_config(path)
+    by_hand = rb.design_cglp_pid(STAGE, 900.0, 45.0, gamma=0.3, cglp_phase=10.0, wi_ratio=0.2, wf_ratio=8.0)
+    assert cfg.design is not None
+    assert cfg.design.params == by_hand.params
+
+
+@pytest.mark.parametrize(
+    ("controller", "expected"),
+    [
+        ("design = { omega_c_hz = 150, pm = 40 }\nK = 3.0", r"\[controller\] K: give the controller's parameters or "
+                                                               r"design = \{\.\.\.\}, not both"),
+        ('type = "pi"\ndesign = { omega_c_hz = 150, pm = 40 }', r'\[controller\] type = "pi": design = \{\.\.\.\} '
+                                                                 "designs a CgLp-PID"),
+        ("design = { omega_c_hz = 150, pm = 40, gama = 0.5 }", r"\[controller.design\] unknown key 'gama'.*did you "
+                                                                 "mean 'gamma'"),
+        ("design = { omega_c_hz = 150 }", r"\[controller.design\] missing key 'pm' \(the target phase margin"),
+        ("design = { pm = 40 }", r"\[controller.design\] missing key 'omega_c_hz' \(or omega_c in rad/s"),
+        ("design = { omega_c = 900.0, omega_c_hz = 150, pm = 40 }",
+         r"\[controller.design\] give omega_c or omega_c_hz, not omega_c and omega_c_hz"),
+        ("design = { omega_c_hz = -150, pm = 40 }", r"omega_c_hz = -150: must be a number > 0 \(Hz\)"),
+        ("design = { omega_c_hz = 150, pm = 150 }", r"\[controller.design\] pm = 150.0: .*less than 90 deg"),
+        ("design = { omega_c_hz = 150, pm = 40, gamma = 2 }", r"\[controller.design\] gamma = 2: must be in \[-1, 1\]"),
+        ("design = { omega_c_hz = 150, pm = 40, cglp_phase = 60 }", r"cglp_phase = 60.*at most 46\.14"),
+        ("design = 3", r"\[controller.design\] must be a table, got a number 3"),
+    ],
+)
+def test_bad_toml_design_gives_one_config_error_naming_the_key(tmp_path: Path, controller: str, expected: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(stage_toml(controller))
+    with pytest.raises(ConfigError, match=expected) as info:
+        load_config(path)
+    assert str(info.value).startswith(f"{path}: [controller")
+    assert "\n" not in str(info.value)
+
+
+def test_resetband_tune_prints_the_designed_parameters(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "designed.toml"
+    path.write_text(stage_toml("design = { omega_c_hz = 150, pm = 40, gamma = 0 }"))
+    assert main(["tune", str(path), "--quick", "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    d = rb.design_cglp_pid(STAGE, 2 * math.pi * 150, 40.0)
+    params = ", ".join(f"{k} = {v:.6g}" for k, v in d.params.items())
+    assert f"designed: CgLp-PID for 150 Hz, 40 deg phase margin (DF loop): {params}" in out
+    r = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert r["design"]["params"] == pytest.approx(d.params)
+    assert r["design"]["crossovers_rad_s"] == pytest.approx([2 * math.pi * 150])
+    assert "tamed lead" in (tmp_path / "out" / "report.md").read_text()

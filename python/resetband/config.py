@@ -17,6 +17,8 @@ Schema (SI units; frequencies in rad/s unless the key ends in ``_hz``; [plant], 
     K = 6.0954e5
     wi = 94.0                        # or wi_hz = 14.96 (every w* parameter has a *_hz variant, Hz)
     # ... or a chain in signal order: type = "chain", blocks = [{type = "fore", wr = 160.0, gamma = 0.5}, ...]
+    # ... or a CgLp-PID designed for the plant (resetband.design_cglp_pid): design = {omega_c_hz = 150, pm = 40,
+    #     gamma = 0} (omega_c in rad/s or omega_c_hz; optional cglp_phase (deg), wi_ratio = 0.1, wf_ratio = 10)
     # tf blocks: num, den; ss blocks: A, B, C, D (default 0), A_rho (default: no state resets)
 
     [sampling]
@@ -73,6 +75,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import elements, tuning
+from .design import CgLpPIDDesign, design_cglp_pid
 from .errors import InvalidParameterError
 from .loop import Loop, TustinWarpingWarning
 from .quantizer import Quantizer
@@ -455,6 +458,39 @@ def _block(t: _Table, types: tuple[str, ...], what: str) -> tuple[ResetSystem, d
     return _linear_block(t, kind)
 
 
+_DESIGN_KEYS = ("omega_c", "omega_c_hz", "pm", "gamma", "cglp_phase", "wi_ratio", "wf_ratio")
+
+
+def _designed(t: _Table, plant: StateSpace) -> tuple[ResetSystem, dict[str, Any], CgLpPIDDesign]:
+    """``design = {omega_c_hz = ..., pm = ..., gamma = ...}``: the CgLp-PID of :func:`design_cglp_pid` for the
+    plant, instead of its parameters."""
+    for key in t.data:
+        if key not in ("type", "design"):
+            raise t.error(f"{key}: give the controller's parameters or design = {{...}}, not both", key)
+    if t.has("type") and t.data["type"] != "cglp_pid":
+        raise t.bad("type", 'design = {...} designs a CgLp-PID: leave type out or give type = "cglp_pid"')
+    d = _Table(t.reader, "controller.design", t.data["design"])
+    d.check_keys(_DESIGN_KEYS)
+    d.exclusive("omega_c", "omega_c_hz")
+    if d.has("omega_c_hz"):
+        omega_c = 2 * math.pi * d.positive("omega_c_hz", unit="Hz")
+    elif d.has("omega_c"):
+        omega_c = d.positive("omega_c", unit="rad/s")
+    else:
+        raise d.missing(["omega_c_hz"], "or omega_c in rad/s: the target crossover of the describing-function loop")
+    pm = d.positive("pm", unit="deg", what="the target phase margin in deg")
+    kwargs = {
+        "gamma": d.number("gamma", 0.0),
+        "cglp_phase": d.number("cglp_phase", None, unit="deg"),
+        "wi_ratio": d.positive("wi_ratio", 0.1),
+        "wf_ratio": d.positive("wf_ratio", 10.0),
+    }
+    with d.constructing():
+        design = design_cglp_pid(plant, float(omega_c), float(pm), **kwargs)
+    spec = {"omega_c": float(omega_c), "pm": float(pm), **{k: v for k, v in kwargs.items() if v is not None}}
+    return design.controller, {"type": "cglp_pid", "design": spec}, design
+
+
 def _controller(t: _Table) -> tuple[ResetSystem, dict[str, Any]]:
     if t.data.get("type") != "chain":
         return _block(t, CONTROLLER_TYPES, "controller")
@@ -687,6 +723,8 @@ class TuneConfig:
     spec
         The config in canonical form (SI units, rad/s, defaults filled): ``parse_config(cfg.to_dict(), ".")``
         builds the same config.
+    design
+        The :class:`~resetband.design.CgLpPIDDesign` of a ``[controller] design = {...}``, else None.
     """
 
     loop: Loop
@@ -701,6 +739,7 @@ class TuneConfig:
     description: str = ""
     source: str | None = None
     spec: dict[str, Any] = field(default_factory=dict, repr=False)
+    design: CgLpPIDDesign | None = field(default=None, repr=False)
 
     @property
     def q(self) -> float:
@@ -807,10 +846,17 @@ class TuneConfig:
             f"  reference: {r}",
             f"  noise std {lp.noise_std:g} m (seed {lp.seed})"
             + (f", margin {self.noise_max:g} m" if self.noise_max is not None else ""),
+            *([f"  designed: {_design_line(self.design)}"] if self.design is not None else []),
             f"  tuning: k = {self.safety_factor:g}, resets per period <= {self.resets_per_period:g}"
             + (f", omega_s = {self.omega_s:.6g} rad/s" if self.omega_s is not None else ""),
         ]
         return "\n".join(lines)
+
+
+def _design_line(d: CgLpPIDDesign) -> str:
+    """The designed CgLp-PID's targets and parameters on one line."""
+    params = ", ".join(f"{k} = {v:.6g}" for k, v in d.params.items())
+    return f"CgLp-PID for {d.omega_c / (2 * math.pi):.5g} Hz, {d.pm:g} deg phase margin (DF loop): {params}"
 
 
 def parse_config(data: Mapping[str, Any], base_dir: str | Path = ".", *, source: str | None = None) -> TuneConfig:
@@ -861,7 +907,12 @@ def parse_config(data: Mapping[str, Any], base_dir: str | Path = ".", *, source:
     sampling.check_keys(("fs",))
     fs = float(sampling.positive("fs", unit="Hz", what="the sampling rate in Hz"))
     plant, spec["plant"] = _plant(_Table(reader, "plant", doc["plant"]))
-    controller, spec["controller"] = _controller(_Table(reader, "controller", doc["controller"]))
+    controller_table = _Table(reader, "controller", doc["controller"])
+    design = None
+    if controller_table.has("design"):
+        controller, spec["controller"], design = _designed(controller_table, plant)
+    else:
+        controller, spec["controller"] = _controller(controller_table)
     spec["sampling"] = {"fs": fs}
     quantizer, spec["encoder"] = _encoder(_Table(reader, "encoder", doc["encoder"]))
 
@@ -919,6 +970,7 @@ def parse_config(data: Mapping[str, Any], base_dir: str | Path = ".", *, source:
         description=description,
         source=source,
         spec=spec,
+        design=design,
     )
 
 

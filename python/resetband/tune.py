@@ -1,9 +1,10 @@
 """``resetband tune CONFIG.toml [--out DIR]``: the reset band for a user's own loop.
 
-Reads the loop from a TOML file (:mod:`resetband.config`), prints the closed-form band of Lemma 2 with its
-terms, the simulation-verified band per start condition and the margin between them, and writes the study's
-figures for that loop (open loop, S_sigma against frequency, S_sigma against delta, the steady state with the
-recommended band) with their CSV data, ``results.json`` and ``report.md`` to ``DIR``.
+Reads the loop from a TOML file (:mod:`resetband.config`; a designed controller is printed with the loop), prints
+the closed-form band of Lemma 2 with its terms, the simulation-verified band per start condition and the margin
+between them, and writes the study's figures for that loop (open loop, S_sigma against frequency, S_sigma against
+delta, the steady state with the recommended band) with their CSV data, ``results.json`` and ``report.md`` to
+``DIR``.
 """
 
 from __future__ import annotations
@@ -70,6 +71,11 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
         "s_db_linear": tuned.s_db_linear,
     }
     st.text(f"# resetband tune: {ex.name}", "", cfg.summary(), "", "```", str(rule), "```", "")
+    if cfg.design is not None:
+        d = cfg.design
+        st.results["design"] = {"params": d.params, "budget_deg": d.budget, "crossovers_rad_s": d.crossovers,
+                                "phase_margins_deg": d.phase_margins}  # fmt: skip
+        st.text("## The designed controller", "", "```", str(d), "```")
     starts = ", ".join(f"{s}: {format_length(v)}" for s, v in tuned.delta_by_start.items())
     st.text(
         "## The reset band",
