@@ -414,3 +414,21 @@ def test_resetband_tune_prints_the_designed_parameters(tmp_path: Path, capsys: p
     assert r["design"]["params"] == pytest.approx(d.params)
     assert r["design"]["crossovers_rad_s"] == pytest.approx([2 * math.pi * 150])
     assert "tamed lead" in (tmp_path / "out" / "report.md").read_text()
+
+
+@pytest.mark.parametrize("example", ["mass", "stage"])
+def test_study_loop_section_sets_the_design_rule_beside_the_table(tmp_path: Path, example: str) -> None:
+    from resetband.study import PAPER, Study, loop_section
+
+    ex = getattr(rb.examples, example)()
+    st = Study(ex, tmp_path)
+    loop_section(st)
+    text = "\n".join(st.report)
+    d = rb.design_cglp_pid(ex.plant, ex.omega_c, 40.0, cglp=PAPER[example]["cglp"])
+    for k, v in PAPER[example]["pid"].items():
+        assert f"| {k} | {d.params[k]:.5g} | {v:.5g} | {100 * (d.params[k] / v - 1):+.2f} % |" in text
+    assert "gives a DF crossover at 149.9 Hz with 40.0 deg" in text or "at 150.0 Hz with 40.0 deg" in text
+    assert st.results["loop"]["design_rule"]["params"] == d.params
+    if example == "mass":  # the tabled K: 171 Hz; the rule's K is 18 % lower
+        assert "(the tabled controller: 171.2 Hz)" in text
+        assert "| K | 4.9995e+05 | 6.0954e+05 | -17.98 % |" in text

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from . import describing, plotting, stability, tuning
+from .design import design_cglp_pid
 from .examples import Example, mass, stage
 from .loop import Loop, SimulationResult, SSigmaResult, steady_state_window
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
@@ -42,6 +43,8 @@ PAPER = {
         "delta_50_rad_s_um": 20.0,
         "error_50_rad_s_ideal_um": 10.0,
         "bump_rad_s": 63.0,
+        "cglp": {"wra": 160.0, "wr": 172.0, "wf": 9420.0, "gamma": 0.5},
+        "pid": {"K": 6.0954e5, "wi": 94.0, "wd": 530.0, "wt": 1680.0},
     },
     "stage": {
         "crossover_hz": 150.0,
@@ -53,6 +56,8 @@ PAPER = {
         "degradation_80nm_db": 2.0,
         "limit_10nm_db": -69.0,
         "limit_80nm_db": -51.5,
+        "cglp": {"wra": 697.6, "wr": 812.1, "wf": 9420.0, "gamma": 0.0},
+        "pid": {"K": 16.41, "wi": 94.25, "wd": 529.2, "wt": 1679.0},
     },
 }
 
@@ -144,6 +149,27 @@ def loop_section(st: Study) -> None:
         f"{ex.omega_c:g} rad/s is {num['gain_to_design_crossover_df']:.4f} x K on the DF loop and "
         f"{num['gain_to_design_crossover_bls']:.4f} x K on the BLS loop. |S_BLS| at {f_s} Hz = "
         f"{num[f'S_bls_at_{f_s}_hz']:.5f}. H_beta: {'holds' if hb.stable else 'not shown'} ({hb.reason}).",
+    )
+    _design_rule(st)
+
+
+def _design_rule(st: Study) -> None:
+    """The table's K, wi, wd, wt against :func:`~resetband.design_cglp_pid` with the table's CgLp (40 deg)."""
+    ex, paper = st.example, PAPER[st.example.name]
+    d = design_cglp_pid(ex.plant, ex.omega_c, 40.0, cglp=paper["cglp"])
+    rows = [f"| {k} | {d.params[k]:.5g} | {v:.5g} | {100 * (d.params[k] / v - 1):+.2f} % |"
+            for k, v in paper["pid"].items()]  # fmt: skip
+    st.results["loop"]["design_rule"] = {"params": d.params, "crossovers_df_rad_s": d.crossovers,
+                                         "phase_margins_df_deg": d.phase_margins}  # fmt: skip
+    st.text(
+        f"The design rule (`design_cglp_pid`, TU Delft CgLp-PID rule on the describing-function loop) with the "
+        f"table's CgLp for a crossover at {ex.omega_c:g} rad/s and 40 deg gives a DF crossover at "
+        f"{d.crossovers[0] / TWO_PI:.1f} Hz with {d.phase_margins[0]:.1f} deg (the tabled controller: "
+        f"{st.results['loop']['crossover_df_hz']:.1f} Hz):",
+        "",
+        "| parameter | design rule | table | difference |",
+        "|---|---|---|---|",
+        *rows,
     )
 
 
