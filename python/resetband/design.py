@@ -56,11 +56,6 @@ def _wrap180(deg: float) -> float:
     return 180.0 - (180.0 - deg) % 360.0
 
 
-def _lead_phase(omega_c: float, wr: float, wf: float) -> float:
-    """Phase (deg) of ``(s/wr + 1)/(s/wf + 1)`` at ``omega_c``."""
-    return math.degrees(math.atan(omega_c / wr) - math.atan(omega_c / wf))
-
-
 # --- CgLp ---------------------------------------------------------------------------------------------------------
 
 
@@ -223,36 +218,34 @@ def design_cglp(omega_c: float, phase: float, gamma: float = 0.0, wf: float | No
 def _given_cglp(cglp: Any, omega_c: float) -> CgLpDesign:
     """A CgLp passed to :func:`design_cglp_pid`: a :class:`CgLpDesign`, a mapping of :func:`cglp`'s keywords, or a
     :class:`ResetSystem` with :func:`cglp`'s matrices (its parameters read back and the matrices checked)."""
+    keys = ("wra", "wr", "wf", "gamma")
     if isinstance(cglp, CgLpDesign):
-        p = cglp.params
+        element = cglp.element
     elif isinstance(cglp, Mapping):
-        keys = {"wra", "wr", "wf", "gamma"}
-        if set(cglp) != keys:
+        if set(cglp) != set(keys):
             raise invalid("cglp", dict(cglp), "a mapping must have exactly the keys wra, wr, wf, gamma")
-        p = {k: float(cglp[k]) for k in keys}
+        element = cglp_element(**cglp)
     elif isinstance(cglp, ResetSystem):
-        if cglp.order != 2 or cglp.C[0] == 0:
-            raise invalid("cglp", cglp, "must be a first-order CgLp of resetband.cglp (wra, wr, wf, gamma)")
-        wf = -float(cglp.A[1, 1])
-        p = {"wra": -float(cglp.A[0, 0]), "wr": wf / float(cglp.C[0]), "wf": wf, "gamma": float(cglp.A_rho[0])}
-    else:
-        raise invalid("cglp", type(cglp).__name__, "must be a CgLpDesign, a resetband.cglp element or a mapping")
-    if isinstance(cglp, ResetSystem):
         try:
-            element = cglp_element(**p)
-        except InvalidParameterError:
+            wf = -float(cglp.A[1, 1])
+            element = cglp_element(-float(cglp.A[0, 0]), wf / float(cglp.C[0]), wf, float(cglp.A_rho[0]))
+        except (IndexError, ZeroDivisionError, InvalidParameterError):
             element = None
         names = ("A", "B", "C", "D", "A_rho")
         if element is None or not all(
-            np.allclose(getattr(element, m), getattr(cglp, m), rtol=1e-12, atol=0) for m in names
+            np.shape(getattr(element, m)) == np.shape(getattr(cglp, m))
+            and np.allclose(getattr(element, m), getattr(cglp, m), rtol=1e-12, atol=0)
+            for m in names
         ):
-            raise invalid("cglp", cglp, "its matrices are not those of resetband.cglp(wra, wr, wf, gamma)")
+            raise invalid("cglp", cglp, "must be a first-order CgLp: its matrices are not those of resetband.cglp")
     else:
-        element = cglp_element(**p)
-    h1 = complex(sidf(element, [omega_c])[0])
-    a = omega_c / p["wf"]
-    best = _max_phase(p["gamma"], a)[0]
-    return CgLpDesign(element, omega_c, math.degrees(np.angle(h1)), best, p["wra"], p["wr"], p["wf"], p["gamma"])
+        raise invalid("cglp", type(cglp).__name__, "must be a CgLpDesign, a resetband.cglp element or a mapping")
+    # the parameters, read back from the element's matrices (A = [[-wra, 0], [wf, -wf]], C = [wf/wr, 1 - wf/wr])
+    wra, wf = -float(element.A[0, 0]), -float(element.A[1, 1])
+    p = dict(zip(keys, (wra, wf / float(element.C[0]), wf, float(element.A_rho[0])), strict=True))
+    phase = math.degrees(float(np.angle(sidf(element, [omega_c])[0])))
+    best = _max_phase(p["gamma"], omega_c / wf)[0]
+    return CgLpDesign(element, omega_c, phase, best, **p)
 
 
 # --- CgLp-PID -----------------------------------------------------------------------------------------------------
@@ -463,8 +456,8 @@ def design_cglp_pid(
                 raise invalid(
                     "pm",
                     pm,
-                    f"the plant and the PI already give {_wrap180(180 + p_phase + pi_phase):.2f} deg at omega_c = "
-                    f"{wc:g} rad/s: the loop needs {needed:.2f} deg of lead, no CgLp-PID lead to design",
+                    f"the plant and the PI alone give a phase margin of {_wrap180(180 + p_phase + pi_phase):.2f} deg "
+                    f"at omega_c = {wc:g} rad/s: the loop needs {needed:.2f} deg of lead, none for a CgLp-PID to add",
                 )
             phase = min(CGLP_SHARE * needed, CGLP_CAP * cglp_max_phase(g, fr))
         else:
