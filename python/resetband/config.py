@@ -11,6 +11,11 @@ Schema (SI units; frequencies in rad/s unless the key ends in ``_hz``; [plant], 
     num = [1.0]                      # descending powers of s
     den = [1.0, 0.0, 0.0]
     # ... or a state space: A = [[...], ...], B = [...], C = [...], D = 0.0 (optional, must be 0)
+    # ... or a measured frequency response: frd = "stage_frf.csv" (inside this file's folder; columns freq_hz
+    #     or omega, and re, im or mag, phase_deg or mag_db, phase_deg) with fit_order = 2, the order of the
+    #     model fitted for simulation (resetband.fit), and optionally fit_range_hz = [lo, hi] (the points
+    #     fitted), fit_integrators (poles at s = 0) and fit_relative_degree (default: from the data's slopes).
+    #     The closed-form analysis uses the data, the simulations the fitted model.
 
     [controller]                     # one element with the paper's parameter names ...
     type = "cglp_pid"                # cglp_pid, cglp, cglp2, clegg, fore, sore, lead, lead2, pi, pi_ci, tf, ss
@@ -74,6 +79,8 @@ from numpy.typing import NDArray
 
 from . import elements, tuning
 from .errors import InvalidParameterError
+from .fit import FitResult, fit
+from .frd import FrequencyResponse
 from .loop import Loop, TustinWarpingWarning
 from .quantizer import Quantizer
 from .signals import MultiSine, Sampled, Signal, Sine, peak
@@ -119,7 +126,7 @@ SECTIONS: tuple[str, ...] = (
 _REQUIRED = ("plant", "controller", "sampling", "encoder", "reference")
 _TOP_KEYS = ("name", "description")
 _HINTS = {
-    "plant": "a transfer function num, den or a state space A, B, C",
+    "plant": "a transfer function num, den, a state space A, B, C or measured data frd with fit_order",
     "controller": f"type = one of {', '.join(CONTROLLER_TYPES)}, with its parameters",
     "sampling": "fs, the sampling rate in Hz",
     "encoder": "resolution (m), or range (m) and bits",
@@ -345,9 +352,71 @@ def _degree(coefficients: NDArray[np.float64]) -> int:
     return np.trim_zeros(coefficients.reshape(-1), "f").size - 1
 
 
-def _plant(t: _Table) -> tuple[StateSpace, dict[str, Any]]:
+_FRD_KEYS = ("frd", "fit_order", "fit_range_hz", "fit_integrators", "fit_relative_degree")
+
+
+@dataclass(frozen=True, eq=False)
+class _Plant:
+    """The plant of the config: the model the loop simulates and, for measured data, the data and its fit."""
+
+    model: StateSpace
+    spec: dict[str, Any]
+    frd: FrequencyResponse | None = None
+    fit: FitResult | None = None
+
+
+def _inside(t: _Table, key: str) -> Path:
+    """The file named by ``key``, which must resolve (symbolic links followed) inside the config file's folder."""
+    name = t.string(key)
+    base = t.reader.base_dir.resolve()
+    path = (base / name).resolve()
+    if not path.is_relative_to(base):
+        raise t.bad(key, f"must be a file inside the config file's folder {base} (no '..' or paths elsewhere)")
+    if not path.is_file():
+        raise t.bad(key, f"file not found (looked for {path})")
+    return path
+
+
+def _measured_plant(t: _Table) -> _Plant:
+    """``frd = "file.csv"`` with ``fit_order`` (and optionally the range and structure of the fit)."""
+    t.check_keys(_FRD_KEYS)
+    path = _inside(t, "frd")
+    if not t.has("fit_order"):
+        raise t.missing(["fit_order"], "the order of the model fitted to the data for simulation, e.g. fit_order = 2")
+    order = t.integer("fit_order", lo=1, hi=40)
+    with t.constructing("frd: "):
+        data = FrequencyResponse.from_csv(path)
+    spec: dict[str, Any] = {"frd": str(path), "fit_order": order}
+    fitted = data
+    if t.has("fit_range_hz"):
+        value = t.data["fit_range_hz"]
+        if not (isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value)):
+            raise t.bad("fit_range_hz", "must be [lo, hi], two numbers (Hz)")
+        lo, hi = (float(v) for v in value)
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+            raise t.bad("fit_range_hz", "must be [lo, hi] with 0 < lo < hi (Hz)")
+        keep = (data.freq_hz >= lo) & (data.freq_hz <= hi)
+        if np.count_nonzero(keep) < 2:
+            f0, f1 = data.freq_hz[0], data.freq_hz[-1]
+            raise t.bad("fit_range_hz", f"keeps fewer than 2 of the measured points ({f0:.6g} .. {f1:.6g} Hz)")
+        fitted = FrequencyResponse(data.omega[keep], data.response[keep], data.name)
+        spec["fit_range_hz"] = [lo, hi]
+    options: dict[str, Any] = {}
+    for key, arg in (("fit_integrators", "integrators"), ("fit_relative_degree", "relative_degree")):
+        if t.has(key):
+            options[arg] = spec[key] = t.integer(key, lo=0 if arg == "integrators" else 1, hi=order)
+    with t.constructing("fit: "):
+        result = fit(fitted, order, **options)
+    return _Plant(result.system, spec, data, result)
+
+
+def _plant(t: _Table) -> _Plant:
+    if t.has("frd"):
+        return _measured_plant(t)
     tf_keys, ss_keys = ("num", "den"), ("A", "B", "C", "D")
-    t.check_keys(tf_keys + ss_keys, "num, den (a transfer function) or A, B, C, D (a state space)")
+    t.check_keys(
+        tf_keys + ss_keys, "num, den (a transfer function), A, B, C, D (a state space) or frd, fit_order (data)"
+    )
     given_tf = [k for k in tf_keys if t.has(k)]
     given_ss = [k for k in ss_keys if t.has(k)]
     if given_tf and given_ss:
@@ -374,7 +443,7 @@ def _plant(t: _Table) -> tuple[StateSpace, dict[str, Any]]:
         spec = {"A": plant.A.tolist(), "B": plant.B.tolist(), "C": plant.C.tolist(), "D": plant.D}
     if plant.order == 0:
         raise t.error("the plant needs at least one state (a static gain cannot be sampled in the loop)")
-    return plant, spec
+    return _Plant(plant, spec)
 
 
 def _hz(name: str) -> str | None:
@@ -687,6 +756,9 @@ class TuneConfig:
     spec
         The config in canonical form (SI units, rad/s, defaults filled): ``parse_config(cfg.to_dict(), ".")``
         builds the same config.
+    frd, fit
+        For a measured plant (``[plant] frd``): the data and the :func:`~resetband.fit` result whose ``system``
+        is ``loop.plant``; None otherwise.
     """
 
     loop: Loop
@@ -701,6 +773,13 @@ class TuneConfig:
     description: str = ""
     source: str | None = None
     spec: dict[str, Any] = field(default_factory=dict, repr=False)
+    frd: FrequencyResponse | None = None
+    fit: FitResult | None = None
+
+    @property
+    def plant(self) -> StateSpace | FrequencyResponse:
+        """The plant of the closed-form analysis: the measured data if given, else the loop's model."""
+        return self.frd if self.frd is not None else self.loop.plant
 
     @property
     def q(self) -> float:
@@ -725,16 +804,17 @@ class TuneConfig:
             return {"noise_rms": self.loop.noise_std, "noise_sigmas": self.noise_sigmas}
         return {}
 
-    def lemma2(self) -> tuning.DeltaRule:
+    def lemma2(self, plant: Any = None) -> tuning.DeltaRule:
         """The closed-form reset band of this config, eq. (bdelta_S) with the paper's margins:
 
         ``delta = k (sum_i |S_BLS(j omega_i)| |R_i| + q/2 + n_max + sum_j |P S_BLS(j omega_j)| |d_j|)``
 
         A sine reference gives :func:`~resetband.tuning.delta_lemma2` at ``omega_s``; a multi-sine or samples give
         :func:`~resetband.tuning.delta_multisine` over their components. ``n_max`` is ``noise_max``, else
-        ``noise_sigmas`` times the noise std.
+        ``noise_sigmas`` times the noise std. ``plant`` defaults to :attr:`plant` (the measured data, if any);
+        pass ``cfg.loop.plant`` for the fitted model.
         """
-        p, c = self.loop.plant, self.loop.controller
+        p, c = (self.plant if plant is None else plant), self.loop.controller
         common: dict[str, Any] = {"disturbance": self.loop.disturbance, "fs": self.fs, **self._noise()}
         if isinstance(self.reference, Sine):
             assert self.omega_s is not None
@@ -799,9 +879,16 @@ class TuneConfig:
             )
         else:
             r = f"{ref.values.size} samples at fs, period {self.period:.6g} s"
+        plant = f"order {lp.plant.order}"
+        if self.frd is not None and self.fit is not None:
+            plant = (
+                f"measured, {len(self.frd)} points {self.frd.freq_hz[0]:.4g} .. {self.frd.freq_hz[-1]:.4g} Hz; "
+                f"simulated on a fit of order {lp.plant.order} (error max {self.fit.max_error_db:.3g} dB, "
+                f"{self.fit.max_error_deg:.3g} deg)"
+            )
         lines = [
             f"{self.name or self.source or 'config'}{f': {self.description}' if self.description else ''}",
-            f"  plant: order {lp.plant.order}; controller: order {lp.controller.order}, "
+            f"  plant: {plant}; controller: order {lp.controller.order}, "
             f"{int(np.count_nonzero(lp.controller.resetting))} resetting state(s); fs = {lp.fs:g} Hz",
             f"  encoder: q = {q.q:.6g} m ({q.mode})" if q is not None else "  encoder: none",
             f"  reference: {r}",
@@ -860,7 +947,8 @@ def parse_config(data: Mapping[str, Any], base_dir: str | Path = ".", *, source:
     sampling = _Table(reader, "sampling", doc["sampling"])
     sampling.check_keys(("fs",))
     fs = float(sampling.positive("fs", unit="Hz", what="the sampling rate in Hz"))
-    plant, spec["plant"] = _plant(_Table(reader, "plant", doc["plant"]))
+    plant = _plant(_Table(reader, "plant", doc["plant"]))
+    spec["plant"] = plant.spec
     controller, spec["controller"] = _controller(_Table(reader, "controller", doc["controller"]))
     spec["sampling"] = {"fs": fs}
     quantizer, spec["encoder"] = _encoder(_Table(reader, "encoder", doc["encoder"]))
@@ -900,7 +988,7 @@ def parse_config(data: Mapping[str, Any], base_dir: str | Path = ".", *, source:
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            loop = Loop(plant, controller, fs, quantizer, noise_std=std, seed=seed, disturbance=disturbance)
+            loop = Loop(plant.model, controller, fs, quantizer, noise_std=std, seed=seed, disturbance=disturbance)
     except InvalidParameterError as exc:
         raise reader.error(_constructor_message(exc)) from exc
     for w in caught:
@@ -919,6 +1007,8 @@ def parse_config(data: Mapping[str, Any], base_dir: str | Path = ".", *, source:
         description=description,
         source=source,
         spec=spec,
+        frd=plant.frd,
+        fit=plant.fit,
     )
 
 

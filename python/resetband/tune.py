@@ -4,6 +4,9 @@ Reads the loop from a TOML file (:mod:`resetband.config`), prints the closed-for
 terms, the simulation-verified band per start condition and the margin between them, and writes the study's
 figures for that loop (open loop, S_sigma against frequency, S_sigma against delta, the steady state with the
 recommended band) with their CSV data, ``results.json`` and ``report.md`` to ``DIR``.
+
+With a measured plant (``[plant] frd``) the closed-form analysis (crossover, Lemma 2, open loop) runs on the data
+and the simulations on the fitted model; the report puts the two side by side with the fit's error.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from . import describing, plotting, tuning
-from .config import load_config
+from .config import TuneConfig, load_config
 from .examples import Example
 from .loop import SSigmaResult, steady_state_window
 from .reset import NoReset, ResetBand, ZeroCrossing
@@ -47,10 +50,10 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
     lp = cfg.loop
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
-    plant, ctrl = lp.plant, lp.controller
+    plant, ctrl = cfg.plant, lp.controller
     omega_c = describing.crossover(plant, ctrl, "df")
     amp = cfg.amplitude
-    ex = Example(cfg.name or Path(path).stem, plant, ctrl, lp.fs, lp.quantizer, amp, omega_c, cfg.description)
+    ex = Example(cfg.name or Path(path).stem, lp.plant, ctrl, lp.fs, lp.quantizer, amp, omega_c, cfg.description)
     st = Study(ex, folder, quick)
     rule = cfg.lemma2()
     tuned = cfg.tune(**({"periods": 20} if quick else {}))
@@ -82,7 +85,9 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
         f"{tuned.s_db_linear:.1f} dB).",
     )
 
-    w = np.geomspace(1.0, 1e5, 300)
+    if cfg.fit is not None:
+        _measured(st, cfg, rule)
+    w = np.geomspace(1.0, 1e5, 300) if cfg.frd is None else cfg.frd.omega
     st.figure("open_loop", plotting.open_loop_plot(plant, ctrl, w), "Open loop of the BLS and of the SIDF.")
     l_bls, l_df = describing.loop_bls(plant, ctrl, w), describing.loop_df(plant, ctrl, w)
     st.table("open_loop", {"omega_rad_s": w, "L_bls_db": 20 * np.log10(np.abs(l_bls)),
@@ -123,6 +128,55 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
     return st
 
 
+def _measured(st: Study, cfg: TuneConfig, rule: tuning.DeltaRule) -> None:
+    """The measured plant beside its fit: crossover, phase margin and Lemma 2 on each, the fit error, a figure."""
+    assert cfg.fit is not None
+    fit, ctrl = cfg.fit, cfg.loop.controller
+    on_fit = cfg.lemma2(cfg.loop.plant)
+    side = {}
+    for name, p, r in (("data", cfg.plant, rule), ("fit", cfg.loop.plant, on_fit)):
+        side[name] = {
+            "crossover_df_hz": describing.crossover(p, ctrl, "df") / (2 * math.pi),
+            "phase_margin_df_deg": describing.phase_margin(p, ctrl, "df"),
+            "lemma2_delta_m": r.delta,
+        }
+    st.results["measured_plant"] = {
+        "on_data": side["data"],
+        "on_fit": side["fit"],
+        "fit": {
+            "order": fit.system.order,
+            "integrators": fit.integrators,
+            "relative_degree": fit.relative_degree,
+            "poles": fit.poles,
+            "zeros": fit.zeros,
+            "max_error_db": fit.max_error_db,
+            "rms_error_db": fit.rms_error_db,
+            "max_error_deg": fit.max_error_deg,
+            "rms_error_deg": fit.rms_error_deg,
+        },
+    }
+    rows = [
+        ("crossover (DF)", *(f"{side[k]['crossover_df_hz']:.4g} Hz" for k in side)),
+        ("phase margin (DF)", *(f"{side[k]['phase_margin_df_deg']:.4g} deg" for k in side)),
+        ("Lemma 2 delta", *(format_length(side[k]["lemma2_delta_m"]) for k in side)),
+    ]
+    st.text(
+        "## Measured plant and its fit",
+        "",
+        f"The closed-form analysis uses the measured data; the simulations use a fit of order {fit.system.order} "
+        f"({fit.integrators} integrator(s), relative degree {fit.relative_degree}; vector fitting) with an error of "
+        f"{fit.max_error_db:.3g} dB / {fit.max_error_deg:.3g} deg at most (rms {fit.rms_error_db:.3g} dB / "
+        f"{fit.rms_error_deg:.3g} deg) over the fitted points.",
+        "",
+        "| | measured data | fitted model |",
+        "|---|---|---|",
+        *(f"| {a} | {b} | {c} |" for a, b, c in rows),
+    )
+    st.figure("fit", fit.plot(), "Measured frequency response and the fitted model, with the fit error.")
+    st.table("fit", {"omega_rad_s": fit.omega, "data_db": fit.data.magnitude_db, "data_deg": fit.data.phase_deg,
+                     "error_db": fit.error_db, "error_deg": fit.error_deg})  # fmt: skip
+
+
 def run(args: argparse.Namespace) -> int:
     """``resetband tune``: prints the band and writes the report."""
     st = tune_config(args.config, args.out, quick=args.quick)
@@ -138,5 +192,12 @@ def run(args: argparse.Namespace) -> int:
         f"  verified (all starts)          {format_length(v['delta_m']):>11}  = {v['margin_over_lemma2']:.2f} x Lemma 2"
     )
     print(f"recommended delta (k = {v['safety_factor']:g}): {format_length(v['recommended_m'])}")
+    if "measured_plant" in r:
+        m = r["measured_plant"]
+        print(
+            f"measured plant: Lemma 2 delta {format_length(m['on_data']['lemma2_delta_m'])} on the data, "
+            f"{format_length(m['on_fit']['lemma2_delta_m'])} on the fit (order {m['fit']['order']}, error max "
+            f"{m['fit']['max_error_db']:.3g} dB / {m['fit']['max_error_deg']:.3g} deg); simulated on the fit"
+        )
     print(f"wrote {len(st.files) + 2} files to {args.out}/ in {r['wall_time_s']:.1f} s; see {args.out}/report.md")
     return 0
