@@ -337,12 +337,12 @@ def test_design_outside_the_measured_range_names_it() -> None:
 
 # --- config and resetband tune ------------------------------------------------------------------------------------
 
-STAGE_TOML = Path(__file__).resolve().parent.parent / "examples" / "stage.toml"
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
-def stage_toml(controller: str) -> str:
-    """examples/stage.toml with its [controller] section replaced."""
-    text = STAGE_TOML.read_text()
+def stage_toml(controller: str, name: str = "stage.toml") -> str:
+    """examples/stage.toml (or ``name``) with its [controller] section replaced."""
+    text = (EXAMPLES / name).read_text()
     start, end = text.index("[controller]"), text.index("[sampling]")
     return text[:start] + "[controller]\n" + controller + "\n\n" + text[end:]
 
@@ -372,6 +372,19 @@ def test_toml_design_with_all_options_and_type(tmp_path: Path) -> None:
     by_hand = rb.design_cglp_pid(STAGE, 900.0, 45.0, gamma=0.3, cglp_phase=10.0, wi_ratio=0.2, wf_ratio=8.0)
     assert cfg.design is not None
     assert cfg.design.params == by_hand.params
+
+
+def test_toml_design_on_a_measured_plant_designs_on_the_data(tmp_path: Path) -> None:
+    (tmp_path / "stage_frf.csv").write_bytes((EXAMPLES / "stage_frf.csv").read_bytes())
+    path = tmp_path / "designed.toml"
+    path.write_text(stage_toml("design = { omega_c_hz = 150, pm = 40 }", "stage_frd.toml"))
+    cfg = load_config(path)
+    data = rb.FrequencyResponse.from_csv(tmp_path / "stage_frf.csv")
+    by_hand = rb.design_cglp_pid(data, 2 * math.pi * 150, 40.0)
+    assert cfg.design is not None
+    assert cfg.design.plant is cfg.frd
+    assert cfg.design.params == by_hand.params
+    np.testing.assert_array_equal(cfg.loop.controller.C, by_hand.controller.C)
 
 
 @pytest.mark.parametrize(
