@@ -25,8 +25,11 @@ from .describing import (
     sensitivity_df,
     sidf,
 )
+from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
 from .errors import DivergenceError, InvalidParameterError, ResetbandError
+from .fit import FitResult, fit
+from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
 from .observer import Observer, kalman_observer, observer
 from .quantizer import Quantizer
@@ -59,9 +62,13 @@ from .tuning import (
 
 __all__ = [
     "AdaptiveBand",
+    "CgLpDesign",
+    "CgLpPIDDesign",
     "DeltaRule",
     "DiscreteStateSpace",
     "DivergenceError",
+    "FitResult",
+    "FrequencyResponse",
     "HBetaResult",
     "HysteresisBand",
     "InvalidParameterError",
@@ -92,6 +99,7 @@ __all__ = [
     "calibrate_gain",
     "cglp",
     "cglp2",
+    "cglp_max_phase",
     "cglp_pid",
     "clegg",
     "complementary_sensitivity_bls",
@@ -100,9 +108,13 @@ __all__ = [
     "delta_lemma2",
     "delta_multisine",
     "delta_sensitivity",
+    "design_cglp",
+    "design_cglp_pid",
     "examples",
+    "fit",
     "fore",
     "fourier_components",
+    "frd",
     "hbeta",
     "hosidf",
     "kalman_observer",
