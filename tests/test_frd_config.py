@@ -162,3 +162,16 @@ def test_tune_runs_on_the_measured_stage_and_reports_data_and_fit(
     report = (tmp_path / "report.md").read_text()
     assert "| Lemma 2 delta |" in report
     assert not math.isnan(m["on_fit"]["phase_margin_df_deg"])
+
+
+def test_readme_measured_frf_example_runs_as_printed(monkeypatch: pytest.MonkeyPatch) -> None:
+    text = (EXAMPLES.parent / "README.md").read_text()
+    section = text.split("### From a measured FRF", 1)[1]
+    block = re.search(r"```python\n(.*?)```", section, re.S)
+    assert block is not None
+    monkeypatch.chdir(EXAMPLES.parent)
+    namespace: dict[str, object] = {}
+    exec(compile(block.group(1), "README.md", "exec"), namespace)
+    rule, tuned = namespace["rule"], namespace["tuned"]
+    assert rule.delta == pytest.approx(67.4e-9, rel=1e-3)  # type: ignore[attr-defined]
+    assert tuned.delta == pytest.approx(71.4e-9, rel=1e-3)  # type: ignore[attr-defined]
