@@ -9,6 +9,9 @@ Conventions: for the input ``e(t) = E sin(omega t)`` the steady-state output of 
 eq. (G), ``G_n`` the higher-order SIDFs. With a reset band ``delta`` (reset on *entering* ``|e| <= delta``) the
 resets happen ``psi = asin(delta / E)`` before each zero crossing of ``e``. Results keep the shape of ``omega``
 (a scalar gives a length-1 array, as for :func:`loop_bls`).
+
+A ``plant`` is a model or measured frequency-response data (:func:`resetband.frd`, python-control
+``FrequencyResponseData``), evaluated by :func:`resetband.frd.plant_response`; data is never extrapolated.
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -59,6 +59,7 @@ class FrequencyResponse:
     omega: NDArray[np.float64]
     response: NDArray[np.complex128]
     name: str = ""
+    _log: tuple[NDArray[np.float64], ...] = field(init=False, repr=False)
 
     def __init__(self, omega: ArrayLike, response: ArrayLike, name: str = "") -> None:
         w = finite_array("omega", omega, 1)
@@ -89,6 +90,8 @@ class FrequencyResponse:
         object.__setattr__(self, "omega", w)
         object.__setattr__(self, "response", g)
         object.__setattr__(self, "name", name)
+        # the interpolated quantities: ln omega, ln |P| and the unwrapped phase (rad)
+        object.__setattr__(self, "_log", (np.log(w), np.log(np.abs(g)), np.unwrap(np.angle(g))))
 
     @classmethod
     def from_hz(cls, freq_hz: ArrayLike, response: ArrayLike, name: str = "") -> FrequencyResponse:
@@ -138,7 +141,7 @@ class FrequencyResponse:
     @property
     def phase_deg(self) -> NDArray[np.float64]:
         """The unwrapped phase (deg) at the measured points (the interpolated quantity)."""
-        return np.degrees(np.unwrap(np.angle(self.response)))
+        return np.degrees(self._log[2])
 
     def frequency_response(self, omega: ArrayLike, name: str = "omega") -> NDArray[np.complex128]:
         """``P(j omega)`` interpolated between the measured points, the shape of ``omega``.
@@ -160,9 +163,9 @@ class FrequencyResponse:
                 "with resetband.fit for frequencies outside the data)",
             )
         x = np.log(np.clip(w, lo, hi))
-        logw = np.log(self.omega)
-        mag = np.interp(x, logw, np.log(np.abs(self.response)))
-        phase = np.interp(x, logw, np.unwrap(np.angle(self.response)))
+        logw, logmag, phase_data = self._log
+        mag = np.interp(x, logw, logmag)
+        phase = np.interp(x, logw, phase_data)
         return np.asarray(np.exp(mag + 1j * phase), dtype=np.complex128).reshape(np.shape(omega))
 
     def __call__(self, omega: ArrayLike) -> NDArray[np.complex128]:
