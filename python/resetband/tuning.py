@@ -194,23 +194,30 @@ def _crossover(plant: Any, controller: Any) -> float:
     return math.exp(0.5 * (lo + hi))
 
 
-def _dc_gain(fn: Any, plant: Any, controller: Any, name: str) -> float:
-    """``|fn(plant, controller)|`` at 0 rad/s (``S_BLS`` or ``PS_BLS``, at ``_DC_OMEGA``) for the mean of ``name``.
+def _magnitude(fn: Any, plant: Any, controller: Any, omegas: NDArray[np.float64], name: str) -> NDArray[np.float64]:
+    """``|fn(plant, controller, omegas)|`` (``S_BLS`` or ``PS_BLS``); ``_DC_OMEGA`` stands for 0 rad/s (a mean of
+    ``name``).
 
     Measured plant data stops at its lowest frequency; with integral action in the controller (a pole at s = 0 of
     ``C_BLS``) both ``S_BLS(0) = 1 / (1 + P(0) C(0))`` and ``PS_BLS(0) = P(0) / (1 + P(0) C(0))`` are 0 for any
-    plant without a zero at s = 0, which is what is returned then.
+    plant without a zero at s = 0, which is what is returned there.
     """
-    if measured_range(plant) is None:
-        return float(np.abs(fn(plant, controller, [_DC_OMEGA]))[0])
-    if np.any(np.abs(as_reset_system(controller).base.poles()) < 1e-12):
-        return 0.0
-    raise invalid(
-        name,
-        "a signal with a non-zero mean",
-        "its mean needs the loop at 0 rad/s, which measured plant data does not reach and a controller without "
-        "integral action does not fix: remove the mean or use a fitted model (resetband.fit)",
-    )
+    if not omegas.size:
+        return np.zeros(0)
+    dc = omegas == _DC_OMEGA
+    if measured_range(plant) is None or not np.any(dc):
+        return np.abs(fn(plant, controller, omegas))
+    if not np.any(np.abs(as_reset_system(controller).base.poles()) < 1e-12):
+        raise invalid(
+            name,
+            "a signal with a non-zero mean",
+            "its mean needs the loop at 0 rad/s, which measured plant data does not reach and a controller without "
+            "integral action does not fix: remove the mean or use a fitted model (resetband.fit)",
+        )
+    out = np.zeros(omegas.shape)
+    if not np.all(dc):
+        out[~dc] = np.abs(fn(plant, controller, omegas[~dc]))
+    return out
 
 
 def _components(signal: Signal | ArrayLike | None, fs: float | None, name: str) -> tuple[NDArray, NDArray, float]:
@@ -316,13 +323,13 @@ def _rule(
         noise = positive("noise_sigmas", noise_sigmas) * rms
     s = np.abs(sensitivity_bls(plant, controller, omegas))
     tracking = float(np.sum(s * amplitudes))
-    s_dc = _dc_gain(sensitivity_bls, plant, controller, "reference") if offset else 0.0
+    dc = np.array([_DC_OMEGA])
+    s_dc = float(_magnitude(sensitivity_bls, plant, controller, dc, "reference")[0]) if offset else 0.0
     tracking += abs(offset) * s_dc
     d_amp, d_omega, d_mean = _components(disturbance, fs, "disturbance")
-    ps = np.abs(process_sensitivity_bls(plant, controller, d_omega)) if d_omega.size else np.zeros(0)
     if d_mean:
         d_amp, d_omega = np.append(d_amp, abs(d_mean)), np.append(d_omega, _DC_OMEGA)
-        ps = np.append(ps, _dc_gain(process_sensitivity_bls, plant, controller, "disturbance"))
+    ps = _magnitude(process_sensitivity_bls, plant, controller, d_omega, "disturbance")
     dist = float(np.sum(ps * d_amp))
     total = tracking + q / 2 + noise + dist
     contrib = s * amplitudes
