@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import resetband as rb
-from resetband import elements, tuning
+from resetband import bands, elements, search
 from resetband.config import BLOCK_TYPES, CONTROLLER_TYPES, ConfigError, TuneConfig, load_config, parse_config
 from resetband.loop import TustinWarpingWarning
 
@@ -260,7 +260,7 @@ def test_lemma2_equals_delta_lemma2_called_by_hand() -> None:
     cfg = load_config(EXAMPLES / "mass.toml")
     mass = rb.examples.mass()
     q = 5e-3 / 2**9
-    by_hand = tuning.delta_lemma2(mass.plant, mass.controller, 5e-3, 2 * math.pi * 6.4, q)
+    by_hand = bands.delta_lemma2(mass.plant, mass.controller, 5e-3, 2 * math.pi * 6.4, q)
     assert cfg.lemma2().delta == pytest.approx(by_hand.delta, rel=1e-12)
     # independently: python-control's |S_BLS| of eq. (CgLp-PID) written out, times |r|, plus q/2 (Lemma 1)
     s = control.tf("s")
@@ -277,7 +277,7 @@ def test_lemma2_with_omega_s_safety_factor_noise_and_disturbance(tmp_path: Path)
     )
     cfg = load_text(tmp_path, text, "ok.toml")
     mass = rb.examples.mass()
-    by_hand = tuning.delta_lemma2(
+    by_hand = bands.delta_lemma2(
         mass.plant,
         mass.controller,
         5e-3,
@@ -300,9 +300,9 @@ def test_lemma2_of_a_csv_sine_equals_lemma2_of_the_sine(tmp_path: Path) -> None:
     write_csv(tmp_path / "ref.csv", [SINE_5HZ])
     cfg = load_text(tmp_path, toml(reference='csv = "ref.csv"'), "ok.toml")
     mass = rb.examples.mass()
-    by_hand = tuning.delta_multisine(mass.plant, mass.controller, SINE_5HZ, 5e-3 / 2**9, fs=FS, period=0.2)
+    by_hand = bands.delta_multisine(mass.plant, mass.controller, SINE_5HZ, 5e-3 / 2**9, fs=FS, period=0.2)
     assert cfg.lemma2().delta == pytest.approx(by_hand.delta, rel=1e-12)
-    sine = tuning.delta_lemma2(mass.plant, mass.controller, 5e-3, 2 * math.pi * 5.0, 5e-3 / 2**9)
+    sine = bands.delta_lemma2(mass.plant, mass.controller, 5e-3, 2 * math.pi * 5.0, 5e-3 / 2**9)
     assert cfg.lemma2().delta == pytest.approx(sine.delta, rel=1e-9)
 
 
@@ -311,7 +311,7 @@ def test_tune_of_a_csv_reference_equals_tune_delta_on_the_repeated_samples(tmp_p
     cfg = load_text(tmp_path, toml(reference='csv = "ref.csv"'), "ok.toml")
     kwargs = {"periods": 5, "starts": ("cold",)}
     n = math.ceil(cfg.tune_duration(**kwargs) * FS) + 1
-    by_hand = tuning.tune_delta(cfg.loop, np.tile(SINE_5HZ, n // 2000 + 1)[:n], period=0.2, **kwargs)
+    by_hand = search.tune_delta(cfg.loop, np.tile(SINE_5HZ, n // 2000 + 1)[:n], period=0.2, **kwargs)
     assert cfg.tune(**kwargs).delta == by_hand.delta
     assert math.isfinite(by_hand.delta)
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from . import examples, plotting
 from ._core import __version__
+from .bands import DeltaRule, LimitCycleWarning, delta_lemma2, delta_multisine, fourier_components
 from .describing import (
     PseudoSensitivity,
     calibrate_gain,
@@ -30,21 +31,11 @@ from .errors import DivergenceError, InvalidParameterError, ResetbandError
 from .loop import Loop, SimulationResult, SSigmaResult
 from .quantizer import Quantizer
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
+from .search import TuneResult, delta_sensitivity, linear_range, tune_delta
 from .signals import MultiSine, Sampled, Sine
 from .stability import HBetaResult, hbeta
 from .sweep import SweepResult, sweep, sweep_scenarios
 from .systems import DiscreteStateSpace, ResetSystem, StateSpace, as_statespace, series, ss, tf
-from .tuning import (
-    DeltaRule,
-    LimitCycleWarning,
-    TuneResult,
-    delta_lemma2,
-    delta_multisine,
-    delta_sensitivity,
-    fourier_components,
-    linear_range,
-    tune_delta,
-)
 
 __all__ = [
     "DeltaRule",

@@ -72,7 +72,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import elements, tuning
+from . import bands, elements, search
 from .errors import InvalidParameterError
 from .loop import Loop, TustinWarpingWarning
 from .quantizer import Quantizer
@@ -725,24 +725,24 @@ class TuneConfig:
             return {"noise_rms": self.loop.noise_std, "noise_sigmas": self.noise_sigmas}
         return {}
 
-    def lemma2(self) -> tuning.DeltaRule:
+    def lemma2(self) -> bands.DeltaRule:
         """The closed-form reset band of this config, eq. (bdelta_S) with the paper's margins:
 
         ``delta = k (sum_i |S_BLS(j omega_i)| |R_i| + q/2 + n_max + sum_j |P S_BLS(j omega_j)| |d_j|)``
 
-        A sine reference gives :func:`~resetband.tuning.delta_lemma2` at ``omega_s``; a multi-sine or samples give
-        :func:`~resetband.tuning.delta_multisine` over their components. ``n_max`` is ``noise_max``, else
+        A sine reference gives :func:`~resetband.bands.delta_lemma2` at ``omega_s``; a multi-sine or samples give
+        :func:`~resetband.bands.delta_multisine` over their components. ``n_max`` is ``noise_max``, else
         ``noise_sigmas`` times the noise std.
         """
         p, c = self.loop.plant, self.loop.controller
         common: dict[str, Any] = {"disturbance": self.loop.disturbance, "fs": self.fs, **self._noise()}
         if isinstance(self.reference, Sine):
             assert self.omega_s is not None
-            return tuning.delta_lemma2(
+            return bands.delta_lemma2(
                 p, c, abs(self.reference.amplitude), self.omega_s, self.q, self.safety_factor, **common
             )
         period = self.period if isinstance(self.reference, Sampled) else None
-        return tuning.delta_multisine(p, c, self.reference, self.q, self.safety_factor, period=period, **common)
+        return bands.delta_multisine(p, c, self.reference, self.q, self.safety_factor, period=period, **common)
 
     def simulation_reference(self, duration: float) -> Signal:
         """The reference for a run of ``duration`` s: a sine or multi-sine as is; samples repeated with their
@@ -760,9 +760,9 @@ class TuneConfig:
         return Sampled(np.concatenate([values, tail]))
 
     def tune_duration(self, **kwargs: Any) -> float:
-        """The longest run (s) :func:`~resetband.tuning.tune_delta` makes with these keyword arguments: the
+        """The longest run (s) :func:`~resetband.search.tune_delta` makes with these keyword arguments: the
         switched starts' ``switch_time + settle`` plus the longer of the search and verification windows."""
-        defaults = inspect.signature(tuning.tune_delta).parameters
+        defaults = inspect.signature(search.tune_delta).parameters
         per = kwargs.get("period") or self.period
         periods = kwargs.get("periods", defaults["periods"].default)
         verify = kwargs.get("verify_periods") or 2 * periods
@@ -770,8 +770,8 @@ class TuneConfig:
         switch = kwargs.get("switch_time") or settle
         return switch + settle + max(periods, verify) * per
 
-    def tune(self, **kwargs: Any) -> tuning.TuneResult:
-        """The simulation-verified band of :func:`~resetband.tuning.tune_delta` for this loop and reference, with
+    def tune(self, **kwargs: Any) -> search.TuneResult:
+        """The simulation-verified band of :func:`~resetband.search.tune_delta` for this loop and reference, with
         this config's ``resets_per_period`` (and ``period`` of samples, repeated to cover every run); keyword
         arguments go to ``tune_delta``. The safety factor is not applied: ``safety_factor * result.delta`` is the
         robust band."""
@@ -780,7 +780,7 @@ class TuneConfig:
         if isinstance(ref, Sampled):
             kwargs.setdefault("period", self.period)
             ref = self.simulation_reference(self.tune_duration(**kwargs))
-        return tuning.tune_delta(self.loop, ref, **kwargs)
+        return search.tune_delta(self.loop, ref, **kwargs)
 
     def to_dict(self) -> dict[str, Any]:
         """The config in canonical form (a copy of ``spec``; TOML- and JSON-serializable)."""

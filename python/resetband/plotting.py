@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from .loop import SimulationResult, SSigmaResult
-    from .tuning import DeltaSensitivityResult
+    from .search import DeltaSensitivityResult
 
 __all__ = [
     "ControlPlot",

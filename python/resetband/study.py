@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from . import describing, plotting, stability, tuning
+from . import bands, describing, plotting, search, stability
 from .examples import Example, mass, stage
 from .loop import Loop, SimulationResult, SSigmaResult, steady_state_window
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
@@ -279,8 +279,8 @@ def tuning_section(st: Study) -> dict[str, Any]:
     periods = 20 if st.quick else 50
     table_at = len(st.report)
     for name, w in cases.items():
-        rule = tuning.delta_lemma2(ex.plant, ex.controller, amp, w, q)
-        tuned = tuning.tune_delta(ex.loop(), Sine(amp, w), periods=periods)
+        rule = bands.delta_lemma2(ex.plant, ex.controller, amp, w, q)
+        tuned = search.tune_delta(ex.loop(), Sine(amp, w), periods=periods)
         by = tuned.delta_by_start
         out[name] = {
             "omega_rad_s": w,
@@ -304,7 +304,7 @@ def tuning_section(st: Study) -> dict[str, Any]:
     w0 = cases[first]
     d_max = 2.5 * out[first]["verified_delta_m"]
     deltas = np.linspace(0.0, d_max, 11 if st.quick else 41)
-    sens = tuning.delta_sensitivity(ex.loop(), Sine(amp, w0), deltas)
+    sens = search.delta_sensitivity(ex.loop(), Sine(amp, w0), deltas)
     st.table(
         "s_sigma_vs_delta",
         {"delta_m": deltas, "s_db": sens.s_db, "s_q_db": sens.s_q_db, "resets_per_period": sens.resets_per_period},
@@ -329,8 +329,8 @@ def double_sine_section(st: Study) -> None:
     """The paper's double sine: 5 mm at 5 Hz plus 5/3 mm at 25 Hz, with the band of the multi-sine rule."""
     ex = st.example
     ref = MultiSine([Sine(5e-3, TWO_PI * 5), Sine(5e-3 / 3, TWO_PI * 25)])
-    rule = tuning.delta_multisine(ex.plant, ex.controller, ref, ex.quantizer.q)
-    tuned = tuning.tune_delta(ex.loop(), ref, periods=20)
+    rule = bands.delta_multisine(ex.plant, ex.controller, ref, ex.quantizer.q)
+    tuned = search.tune_delta(ex.loop(), ref, periods=20)
     duration = 1.2 if st.quick else 2.2
     marginal = ex.loop(reset=ResetBand(rule.delta)).simulate(ref, duration, window_start=duration - 0.2)
     res = ex.loop(reset=ResetBand(tuned.delta)).simulate(ref, duration, window_start=duration - 0.2)

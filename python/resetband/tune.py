@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from . import describing, plotting, tuning
+from . import describing, plotting, search
 from .config import load_config
 from .examples import Example
 from .loop import SSigmaResult, steady_state_window
@@ -100,7 +100,7 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
     st.table("s_sigma", {"omega_rad_s": grid, **{c.label: c.s_db for c in curves}})
 
     deltas = np.linspace(0.0, 2.5 * tuned.delta, 11 if quick else 31)
-    sens = tuning.delta_sensitivity(lp, cfg.simulation_reference(cfg.tune_duration()), deltas, period=cfg.period)
+    sens = search.delta_sensitivity(lp, cfg.simulation_reference(cfg.tune_duration()), deltas, period=cfg.period)
     st.figure("s_sigma_vs_delta", plotting.delta_sensitivity_plot(sens, {"Lemma 2": rule.delta, "recommended": robust}),
               "S_sigma against the band at the configured reference.")  # fmt: skip
     st.table("s_sigma_vs_delta", {"delta_m": deltas, "s_db": sens.s_db, "resets_per_period": sens.resets_per_period})
