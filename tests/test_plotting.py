@@ -6,6 +6,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+from typing import Any
+
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
@@ -13,8 +15,9 @@ import pytest
 from resetband import examples
 from resetband.describing import hosidf, pseudo_sensitivity, sidf
 from resetband.elements import cglp
+from resetband.errors import InvalidParameterError
 from resetband.loop import SSigmaResult
-from resetband.plotting import ControlPlot, bode_plot, s_sigma_plot, time_response_plot
+from resetband.plotting import ControlPlot, bode_plot, open_loop_plot, s_sigma_plot, time_response_plot
 from resetband.reset import ResetBand
 from resetband.signals import Sine
 
@@ -110,3 +113,83 @@ def test_pseudo_sensitivity_has_its_own_plot() -> None:
     pred = pseudo_sensitivity(MASS.plant, MASS.controller, np.geomspace(10.0, 1e3, 20))
     cp = pred.plot()
     np.testing.assert_allclose(cp.lines["HOSIDF prediction"][0].get_ydata(), pred.peak_db)
+
+
+# --- open loop, margins and Hz axes --------------------------------------------------------------------------------
+
+
+def _two_mass_stage() -> tuple[Any, Any]:
+    from test_margins import two_mass_stage
+
+    return two_mass_stage()
+
+
+def test_open_loop_phase_is_continuous_and_starts_at_minus_270_deg_on_a_two_mass_stage() -> None:
+    import control
+
+    plant, ctrl = _two_mass_stage()
+    w = np.geomspace(1.0, 1e5, 300)  # 60 points per decade: the resonance (7 rad/s wide at 1183 rad/s) falls between
+    cp = open_loop_plot(plant, ctrl, w)
+    phase = np.asarray(cp.lines["BLS loop P C_BLS"][1].get_ydata())
+    # independent: python-control's polynomial loop on a grid dense enough to unwrap, anchored by removing the three
+    # integrators (exactly -270 deg) from the phase at 1 rad/s
+    loop = control.tf(control.ss(plant.A, plant.B[:, None], plant.C[None, :], plant.D)) * control.tf(
+        control.ss(ctrl.A, ctrl.B[:, None], ctrl.C[None, :], ctrl.D)
+    )
+    dense = np.unique(np.concatenate([np.geomspace(1.0, 1e5, 2_000_001), w]))
+    g = control.frequency_response(loop, dense).complex
+    ref = np.degrees(np.unwrap(np.angle(g)))
+    ref += np.degrees(np.angle(g[0] * 1j**3)) - 270.0 - ref[0]
+    np.testing.assert_allclose(phase, ref[np.searchsorted(dense, w)], atol=1e-6)
+    assert phase[0] == pytest.approx(-270.0, abs=3.0)
+    assert np.max(phase) > 0.0  # between the anti-resonance and the resonance the phase rises above 0 deg ...
+    assert phase[-1] == pytest.approx(ref[-1], abs=1e-6)  # ... and the curve is not shifted for it
+    assert -360.0 < phase.min()
+    np.testing.assert_allclose(
+        np.asarray(cp.lines["DF loop P G (SIDF)"][1].get_ydata())[0], phase[0], atol=5.0
+    )  # the reset adds little phase at 1 rad/s
+
+
+def test_open_loop_plot_marks_every_crossing_of_both_loops() -> None:
+    plant, ctrl = _two_mass_stage()
+    cp = open_loop_plot(plant, ctrl, np.geomspace(1.0, 1e5, 300))
+    gain = cp.lines["BLS loop P C_BLS: gain crossovers"][0]
+    np.testing.assert_allclose(gain.get_xdata(), [607.418, 1115.489, 1328.944], rtol=1e-5)
+    np.testing.assert_allclose(gain.get_ydata(), 0.0)
+    np.testing.assert_allclose(cp.lines["BLS loop P C_BLS: phase crossovers"][0].get_xdata(), [210.945, 1985.049],
+                               rtol=1e-5)  # fmt: skip
+    phase_marks = np.asarray(cp.lines["BLS loop P C_BLS: phase crossovers"][1].get_ydata())
+    np.testing.assert_allclose(np.cos(np.radians(phase_marks)), -1.0, atol=1e-12)  # on -180 deg (mod 360)
+    assert len(cp.lines["DF loop P G (SIDF): gain crossovers"][0].get_xdata()) == 3
+
+
+def test_margins_plot_marks_crossings_on_the_curve_in_hz() -> None:
+    from resetband.margins import margins
+
+    plant, ctrl = _two_mass_stage()
+    m = margins(plant, ctrl, "df")
+    cp = m.plot(hz=True)
+    x = np.asarray(cp.lines["gain crossovers"][0].get_xdata())
+    np.testing.assert_allclose(x, m.crossovers / (2 * np.pi))
+    assert "Hz" in cp.axes[1].get_xlabel()
+    curve_x, curve_db = (np.asarray(v) for v in cp.lines["L"][0].get_data())
+    for xc in x:
+        assert np.interp(xc, curve_x, curve_db) == pytest.approx(0.0, abs=1e-6)
+    assert "PM" in cp.lines["gain crossovers"][0].get_label()
+
+
+def test_hz_option_divides_the_frequency_axis_by_2_pi() -> None:
+    w = np.array([30.0, 100.0, 300.0])
+    res = SSigmaResult(omega=w, s=np.ones(3), s_q=np.ones(3), resets_per_period=np.zeros(3), amplitude=1.0)
+    np.testing.assert_allclose(s_sigma_plot([res], hz=True).lines["simulated 1"][0].get_xdata(), w / (2 * np.pi))
+    cp = bode_plot(cglp(160.0, 172.0, 9420.0, 0.5), w, harmonics=(), hz=True)
+    np.testing.assert_allclose(cp.lines["SIDF"][0].get_xdata(), w / (2 * np.pi))
+    assert "Hz" in cp.axes[1].get_xlabel()
+
+
+def test_sine_from_hz_is_the_sine_at_2_pi_f() -> None:
+    s = Sine.from_hz(1e-3, 6.4, phase=0.5)
+    assert s == Sine(1e-3, 2 * np.pi * 6.4, 0.5)
+    assert s.freq_hz == pytest.approx(6.4)
+    with pytest.raises(InvalidParameterError, match="freq_hz"):
+        Sine.from_hz(1e-3, -1.0)

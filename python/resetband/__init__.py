@@ -29,6 +29,7 @@ from .describing import (
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
 from .errors import DivergenceError, InvalidParameterError, ResetbandError
 from .loop import Loop, SimulationResult, SSigmaResult
+from .margins import Margins, MultipleCrossoverWarning, margins
 from .quantizer import Quantizer
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
 from .search import TuneResult, delta_sensitivity, linear_range, tune_delta
@@ -45,7 +46,9 @@ __all__ = [
     "InvalidParameterError",
     "LimitCycleWarning",
     "Loop",
+    "Margins",
     "MultiSine",
+    "MultipleCrossoverWarning",
     "NoReset",
     "PseudoSensitivity",
     "Quantizer",
@@ -84,6 +87,7 @@ __all__ = [
     "linear_range",
     "loop_bls",
     "loop_df",
+    "margins",
     "numeric_hosidf",
     "phase_margin",
     "pi",

@@ -23,7 +23,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, finite_array, invalid, positive
-from .describing import loop_bls, process_sensitivity_bls, sensitivity_bls
+from .describing import process_sensitivity_bls, sensitivity_bls
+from .margins import margins
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal
 from .units import format_length as _length
 
@@ -147,20 +148,9 @@ class DeltaRule:
 
 
 def _crossover(plant: Any, controller: Any) -> float:
-    """The first frequency (rad/s) where ``|L_BLS|`` falls through 1, or NaN."""
-    w = np.logspace(-3, 7, 2001)
-    mag = np.abs(loop_bls(plant, controller, w))
-    idx = np.flatnonzero((mag[:-1] >= 1) & (mag[1:] < 1))
-    if idx.size == 0:
-        return math.nan
-    lo, hi = math.log(w[idx[0]]), math.log(w[idx[0] + 1])
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if abs(loop_bls(plant, controller, [math.exp(mid)])[0]) >= 1:
-            lo = mid
-        else:
-            hi = mid
-    return math.exp(0.5 * (lo + hi))
+    """The crossover of ``L_BLS`` (rad/s): its lowest gain crossover (:attr:`resetband.margins.Margins.crossover`),
+    or NaN."""
+    return margins(plant, controller, "bls").crossover
 
 
 def _components(signal: Signal | ArrayLike | None, fs: float | None, name: str) -> tuple[NDArray, NDArray, float]:

@@ -416,42 +416,35 @@ def _loop_fn(plant: Any, controller: Any, method: Method) -> Any:
 
 
 def crossover(
-    plant: Any, controller: Any, method: Method = "df", omega_range: tuple[float, float] = (1e-2, 1e6)
+    plant: Any, controller: Any, method: Method = "df", omega_range: tuple[float, float] | None = None
 ) -> float:
-    """Gain crossover frequency (rad/s): where ``|L(j omega)| = 1``, ``L = L_DF`` (default) or ``L_BLS``.
+    """Gain crossover frequency (rad/s), the bandwidth: the lowest ``omega`` where ``|L(j omega)| = 1``,
+    ``L = L_DF`` (default) or ``L_BLS``; NaN if ``|L|`` never crosses 1.
 
-    The highest frequency in ``omega_range`` where ``|L|`` falls through 1 (the bandwidth), located on a grid of
-    200 points per decade and refined by Brent's method on ``log |L|``; NaN if ``|L|`` never falls through 1.
+    Located by :func:`resetband.margins.margins` (dense log grid over ``omega_range``, default
+    :func:`~resetband.margins.default_omega_range`, refined by Brent's method on ``log |L|``). Warns
+    :class:`~resetband.margins.MultipleCrossoverWarning` when the loop crosses 1 more than once.
     """
-    fn = _loop_fn(plant, controller, method)
-    lo, hi = (positive("omega_range", v) for v in omega_range)
-    if not lo < hi:
-        raise invalid("omega_range", omega_range, "must be (low, high) with 0 < low < high")
-    grid = np.geomspace(lo, hi, max(int(200 * math.log10(hi / lo)), 2) + 1)
-    mag = np.log(np.abs(fn(grid)))
-    falls = np.nonzero((mag[:-1] >= 0) & (mag[1:] < 0))[0]
-    if falls.size == 0:
-        return math.nan
-    k = int(falls[-1])
-    if mag[k] == 0:
-        return float(grid[k])
+    from .margins import margins, warn_multiple
 
-    def f(logw: float) -> float:
-        return float(np.log(np.abs(fn(np.array([math.exp(logw)]))[0])))
-
-    root = scipy.optimize.brentq(f, math.log(grid[k]), math.log(grid[k + 1]), xtol=1e-14, rtol=1e-14)
-    return math.exp(root)
+    m = margins(plant, controller, method, omega_range)
+    warn_multiple(m)
+    return m.crossover
 
 
 def phase_margin(plant: Any, controller: Any, method: Method = "df", omega_c: float | None = None) -> float:
-    """Phase margin (deg): ``180 + arg L(j omega_c)`` wrapped into (-180, 180], at the :func:`crossover`
-    ``omega_c`` of ``L_DF`` (default) or ``L_BLS`` unless ``omega_c`` is given."""
-    fn = _loop_fn(plant, controller, method)
-    wc = crossover(plant, controller, method) if omega_c is None else positive("omega_c", omega_c)
-    if math.isnan(wc):
-        return math.nan
-    pm = 180.0 + math.degrees(float(np.angle(fn(np.array([wc]))[0])))
-    return float(180.0 - (180.0 - pm) % 360.0)
+    """Phase margin (deg): ``180 + arg L(j omega_c)`` wrapped into [-180, 180), of ``L_DF`` (default) or ``L_BLS``.
+
+    Without ``omega_c``, the smallest (closest to instability, ``min |PM|``) over every gain crossover, as
+    :attr:`resetband.margins.Margins.phase_margin`; NaN if ``|L|`` never crosses 1.
+    """
+    if omega_c is None:
+        from .margins import margins
+
+        return margins(plant, controller, method).phase_margin
+    wc = positive("omega_c", omega_c)
+    arg = math.degrees(float(np.angle(_loop_fn(plant, controller, method)(np.array([wc]))[0])))
+    return float(np.remainder(arg, 360.0)) - 180.0
 
 
 def calibrate_gain(plant: Any, controller: Any, omega_c: float, method: Method = "df") -> float:

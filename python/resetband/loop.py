@@ -45,15 +45,8 @@ def _warn_above_nyquist(controller: ResetSystem, fs: float) -> None:
     """Warns when a pole or zero of the controller's BLS is faster than the Nyquist frequency ``pi fs``."""
     if controller.order == 0:
         return
-    import scipy.linalg as la
-
-    n = controller.order
-    # invariant zeros: finite generalized eigenvalues of ([[A, B], [C, D]], [[I, 0], [0, 0]])
-    m = np.block([[controller.A, controller.B[:, None]], [controller.C[None, :], np.array([[controller.D]])]])
-    zeros = la.eigvals(m, np.diag(np.r_[np.ones(n), 0.0]))
-    poles = np.linalg.eigvals(controller.A)
     nyquist = math.pi * fs
-    fast = [abs(x) for x in np.concatenate([np.ravel(zeros), np.ravel(poles)]) if np.isfinite(x) and abs(x) > nyquist]
+    fast = [abs(x) for x in np.concatenate([controller.zeros(), controller.poles()]) if abs(x) > nyquist]
     if fast:
         warnings.warn(
             f"the controller has a pole or zero at {max(fast):.4g} rad/s, above the Nyquist frequency "

@@ -25,16 +25,21 @@ if TYPE_CHECKING:
     from .search import DeltaSensitivityResult
 
 __all__ = [
+    "MAX_LEGEND",
     "ControlPlot",
     "bode_plot",
     "delta_sensitivity_plot",
     "error_estimate_plot",
+    "loop_phase",
+    "margins_plot",
     "open_loop_plot",
     "s_sigma_plot",
     "time_response_plot",
     "time_responses_plot",
 ]
 
+#: Legends list at most this many entries (more curves: evenly spaced ones are labelled).
+MAX_LEGEND = 11
 _UNITS = {"m": 1.0, "mm": 1e3, "um": 1e6, "nm": 1e9}
 _UNIT_LABEL = {"m": "m", "mm": "mm", "um": "µm", "nm": "nm"}
 
@@ -78,6 +83,7 @@ def bode_plot(
     bls: bool = True,
     ax: Any = None,
     label: str = "",
+    hz: bool = False,
 ) -> ControlPlot:
     """Bode plot of a reset system: the BLS, the SIDF (eq. (G), or eq. (GeneralizedDF) with a reset band) and the
     HOSIDFs ``G_n`` for ``n`` in ``harmonics`` (magnitude in dB and phase in deg against omega in rad/s).
@@ -98,6 +104,8 @@ def bode_plot(
         Two axes (magnitude, phase), or None for a new figure.
     label
         Prefix of the legend labels.
+    hz
+        Frequency axis in Hz (``omega`` is still given in rad/s).
     """
     w = finite_array("omega", omega, 1)
     rs = as_reset_system(system)
@@ -109,7 +117,16 @@ def bode_plot(
     curves.append((f"{prefix}SIDF", sidf(rs, w, delta, amplitude), {"linewidth": 2.0}))
     for n in harmonics:
         curves.append((f"{prefix}HOSIDF n={n}", hosidf(rs, w, n, delta, amplitude), {"linewidth": 1.0}))
-    return _bode(fig, axes, w, curves, ("magnitude (dB)", "phase (deg)"))
+    return _bode(fig, axes, w, curves, ("magnitude (dB)", "phase (deg)"), hz=hz)
+
+
+def _x(w: np.ndarray, hz: bool) -> np.ndarray:
+    """The frequency axis values: omega (rad/s), or omega / (2 pi) (Hz)."""
+    return w / (2 * np.pi) if hz else w
+
+
+def _xlabel(hz: bool) -> str:
+    return "frequency f (Hz)" if hz else "frequency ω (rad/s)"
 
 
 def _bode(
@@ -118,28 +135,79 @@ def _bode(
     w: np.ndarray,
     curves: Sequence[tuple[str, np.ndarray, dict[str, Any]]],
     ylabels: tuple[str, str],
-    negative_phase: bool = False,
+    phases: dict[str, np.ndarray] | None = None,
+    hz: bool = False,
 ) -> ControlPlot:
-    """Draws ``(label, response, style)`` curves as magnitude (dB) and unwrapped phase (deg) against omega;
-    with ``negative_phase`` each phase curve is shifted by whole turns to lie at or below 0 (open loops)."""
+    """Draws ``(label, response, style)`` curves as magnitude (dB) and phase (deg) against omega (or Hz): the phase
+    from ``phases[label]`` when given, else the unwrapped angle."""
     lines: dict[str, list[Any]] = {}
+    x = _x(w, hz)
     for name, g, style in curves:
         with np.errstate(divide="ignore"):
             mag = 20 * np.log10(np.abs(g))
-        (m,) = axes[0].semilogx(w, mag, label=name, **style)
+        (m,) = axes[0].semilogx(x, mag, label=name, **style)
         phase_style = {k: v for k, v in style.items() if k != "color"}
-        phase = np.degrees(np.unwrap(np.angle(g)))
-        if negative_phase and phase.size:
-            phase -= 360.0 * max(np.ceil(np.max(phase) / 360.0), 0.0)
-        (p,) = axes[1].semilogx(w, phase, label=name, color=m.get_color(), **phase_style)
+        phase = phases[name] if phases is not None else np.degrees(np.unwrap(np.angle(g)))
+        (p,) = axes[1].semilogx(x, phase, label=name, color=m.get_color(), **phase_style)
         lines[name] = [m, p]
     axes[0].set_ylabel(ylabels[0])
     axes[1].set_ylabel(ylabels[1])
-    axes[1].set_xlabel("frequency ω (rad/s)")
+    axes[1].set_xlabel(_xlabel(hz))
     for a in axes:
         a.grid(True, which="both", alpha=0.3)
     axes[0].legend(loc="best", fontsize="small")
     return ControlPlot(fig, axes, lines)
+
+
+def loop_phase(plant: Any, controller: Any, omega: ArrayLike, response: ArrayLike | None = None) -> np.ndarray:
+    """The continuous phase (deg) of an open loop at ``omega`` (rad/s), anchored at its low-frequency asymptote.
+
+    ``arg L(j omega) = sum_z arg(j omega - z) - sum_p arg(j omega - p) + r(omega)`` over the poles ``p`` and zeros
+    ``z`` of ``P`` and ``C_BLS``: each factor's angle is continuous in omega however sharp a resonance, and a pole
+    at 0 contributes -90 deg, so a type-n loop starts at ``-90 n`` deg (-270 deg for a double-integrator plant with
+    integral action). ``r`` is the angle of ``response / prod(...)``: the sign of the gain (0, or -180 deg for a
+    negative gain) for the BLS, plus the phase the reset adds for a describing-function ``response``; it varies
+    slowly and is unwrapped on the grid from its value at the lowest frequency, taken in [-180, 180) deg.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop.
+    omega
+        Frequencies (rad/s, > 0), 1-D and ascending.
+    response
+        ``L(j omega)`` to take the phase of (default :func:`~resetband.describing.loop_bls`); e.g. ``loop_df``.
+    """
+    from .systems import as_statespace
+
+    w = finite_array("omega", omega, 1)
+    if np.any(w <= 0) or np.any(np.diff(w) <= 0):
+        raise invalid("omega", w.tolist(), "frequencies must be > 0 rad/s and ascending")
+    g = loop_bls(plant, controller, w) if response is None else np.asarray(response, dtype=complex).reshape(-1)
+    if g.size != w.size:
+        raise invalid("response", g.size, f"needs one value per frequency ({w.size})")
+    p, c = as_statespace(plant, "plant"), as_reset_system(controller).base
+    zeros, poles = np.concatenate([p.zeros(), c.zeros()]), np.concatenate([p.poles(), c.poles()])
+    jw = 1j * w[:, None]
+    factors = np.sum(np.angle(jw - zeros[None, :]), axis=1) - np.sum(np.angle(jw - poles[None, :]), axis=1)
+    rest = np.unwrap(np.angle(g * np.exp(-1j * factors)))
+    rest -= 2 * np.pi * np.round(rest[0] / (2 * np.pi) + 1e-9)  # rest[0] in [-pi, pi)
+    return np.degrees(factors + rest)
+
+
+def _legend(a: Axes, max_entries: int = MAX_LEGEND) -> None:
+    """A legend of at most ``max_entries`` entries: with more artists, evenly spaced ones and a note of the total."""
+    from matplotlib.lines import Line2D
+
+    handles, labels = a.get_legend_handles_labels()
+    if not handles:
+        return
+    if len(handles) > max_entries:
+        keep = np.unique(np.linspace(0, len(handles) - 1, max_entries - 1).round().astype(int))
+        note = f"({len(handles)} curves, {keep.size} labelled)"
+        handles = [handles[i] for i in keep] + [Line2D([], [], linestyle="none")]
+        labels = [labels[i] for i in keep] + [note]
+    a.legend(handles, labels, loc="best", fontsize="small")
 
 
 def s_sigma_plot(
@@ -148,6 +216,8 @@ def s_sigma_plot(
     predicted: PseudoSensitivity | Sequence[PseudoSensitivity] | tuple[ArrayLike, ArrayLike] | None = None,
     measured: bool = False,
     resets: bool = False,
+    hz: bool = False,
+    bands: Sequence[tuple[ArrayLike, ArrayLike]] | None = None,
 ) -> ControlPlot:
     """S_sigma in dB against omega (log axis) for simulated :class:`~resetband.loop.SSigmaResult` objects, with
     optional predictions beside them.
@@ -155,7 +225,9 @@ def s_sigma_plot(
     Parameters
     ----------
     results
-        Simulated S_sigma curves (true error ``r - y``; the label of each result is its legend entry).
+        Simulated S_sigma curves (true error ``r - y``; the label of each result is its legend entry). With more
+        than :data:`MAX_LEGEND` curves they are coloured along a colour map and the legend labels evenly spaced
+        ones.
     ax
         Axes to draw into, or None for a new figure.
     predicted
@@ -166,17 +238,35 @@ def s_sigma_plot(
     resets
         Add a second axes below with the steady-state resets per period of each curve (``ax`` must then be two
         axes or None).
+    hz
+        Frequency axis in Hz.
+    bands
+        One ``(low, high)`` pair of S_sigma arrays (linear, like ``result.s``) per result, shaded around its curve
+        (e.g. the spread over noise seeds, :meth:`resetband.sweep.SweepResult.plot`).
     """
     fig, axes = _axes(ax, 2 if resets else 1)
     a = axes[0]
+    if bands is not None and len(bands) != len(results):
+        raise invalid("bands", len(bands), f"give one (low, high) pair per result ({len(results)})")
+    many = len(results) > MAX_LEGEND
+    if many:
+        import matplotlib as mpl
+
+        colors: list[Any] = list(mpl.colormaps["viridis"](np.linspace(0.0, 0.9, len(results))))
     lines: dict[str, list[Any]] = {}
     for k, res in enumerate(results):
         name = res.label or f"simulated {k + 1}"
-        (ln,) = a.semilogx(res.omega, res.s_db, marker="o", markersize=3, label=name)
+        style = {"color": colors[k]} if many else {}
+        x = _x(res.omega, hz)
+        (ln,) = a.semilogx(x, res.s_db, marker="o", markersize=3, label=name, **style)
         lines[name] = [ln]
+        if bands is not None:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                low, high = (20 * np.log10(np.asarray(b, dtype=float)) for b in bands[k])
+            lines[name].append(a.fill_between(x, low, high, color=ln.get_color(), alpha=0.2, linewidth=0))
         if measured:
             mname = f"{name} (measured error)"
-            (lm,) = a.semilogx(res.omega, res.s_q_db, linestyle=":", color=ln.get_color(), label=mname)
+            (lm,) = a.semilogx(x, res.s_q_db, linestyle=":", color=ln.get_color(), label=mname)
             lines[mname] = [lm]
     preds: list[Any]
     if predicted is None:
@@ -198,23 +288,24 @@ def s_sigma_plot(
                 raise invalid("predicted", (w.size, s.size), "omega and S must have the same length")
             db = 20 * np.log10(s)
             name = "prediction" if len(preds) == 1 else f"prediction {k + 1}"
-        (lp,) = a.semilogx(w, db, linestyle="--", label=name)
+        (lp,) = a.semilogx(_x(w, hz), db, linestyle="--", label=name)
         lines[name] = [lp]
-    a.set_xlabel("frequency ω (rad/s)")
+    a.set_xlabel(_xlabel(hz))
     a.set_ylabel("S_σ = max|e| / A (dB)")
     a.grid(True, which="both", alpha=0.3)
-    if lines:
-        a.legend(loc="best", fontsize="small")
+    _legend(a)
     if resets:
         b = axes[1]
         for k, res in enumerate(results):
             name = res.label or f"simulated {k + 1}"
             color = lines[name][0].get_color()
-            (lr,) = b.semilogx(res.omega, res.resets_per_period, marker="o", markersize=3, color=color, label=name)
+            (lr,) = b.semilogx(
+                _x(res.omega, hz), res.resets_per_period, marker="o", markersize=3, color=color, label=name
+            )
             lines[name].append(lr)
         b.set_yscale("symlog", linthresh=1.0)
         b.set_ylabel("resets per period")
-        b.set_xlabel("frequency ω (rad/s)")
+        b.set_xlabel(_xlabel(hz))
         b.grid(True, which="both", alpha=0.3)
     return ControlPlot(fig, axes, lines)
 
@@ -275,10 +366,13 @@ def time_response_plot(
     return ControlPlot(fig, axes, lines)
 
 
-def open_loop_plot(plant: Any, controller: Any, omega: ArrayLike, ax: Any = None) -> ControlPlot:
+def open_loop_plot(plant: Any, controller: Any, omega: ArrayLike, ax: Any = None, hz: bool = False) -> ControlPlot:
     """Bode plot of the open loop ``L = P C`` from the base linear system and from the SIDF (eq. (G)), with the
-    0 dB line and the crossover of each."""
-    from .describing import crossover
+    0 dB and -180 deg lines and every crossing of each marked: gain crossovers (circles at 0 dB) and phase
+    crossovers (squares at -180 deg, mod 360) from :func:`resetband.margins.margins`. The phase is continuous and
+    anchored at the low-frequency asymptote (:func:`loop_phase`), so a resonance or an anti-resonance that lifts
+    it above 0 deg does not shift the curve. ``hz``: frequencies in Hz."""
+    from .margins import margins
 
     w = finite_array("omega", omega, 1)
     fig, axes = _axes(ax, 2)
@@ -286,13 +380,74 @@ def open_loop_plot(plant: Any, controller: Any, omega: ArrayLike, ax: Any = None
         ("BLS loop P C_BLS", loop_bls(plant, controller, w), {"linestyle": "--", "color": "0.45"}),
         ("DF loop P G (SIDF)", loop_df(plant, controller, w), {"linewidth": 2.0}),
     ]
-    cp = _bode(fig, axes, w, curves, ("|L| (dB)", "arg L (deg)"), negative_phase=True)
+    phases = {name: loop_phase(plant, controller, w, g) for name, g, _ in curves}
+    cp = _bode(fig, axes, w, curves, ("|L| (dB)", "arg L (deg)"), phases=phases, hz=hz)
     for (name, _, _), method in zip(curves, ("bls", "df"), strict=True):
-        wc = crossover(plant, controller, method)
-        if np.isfinite(wc):
-            axes[0].axvline(wc, color=cp.lines[name][0].get_color(), linewidth=0.6, alpha=0.6)
+        marks = _mark_crossings(axes, margins(plant, controller, method), w, cp.lines[name][0].get_color(), hz)
+        cp.lines[f"{name}: gain crossovers"] = marks["gain"]
+        cp.lines[f"{name}: phase crossovers"] = marks["phase"]
     axes[0].axhline(0.0, color="k", linewidth=0.6)
     axes[1].axhline(-180.0, color="k", linewidth=0.6)
+    return cp
+
+
+def _mark_crossings(axes: np.ndarray, m: Any, w_curve: np.ndarray, color: Any, hz: bool) -> dict[str, list[Any]]:
+    """Marks the gain crossovers of ``m`` (circles at 0 dB, with thin vertical lines) and its phase crossovers
+    (squares on the magnitude and phase curves drawn over ``w_curve``) on magnitude/phase ``axes``; returns the
+    marker artists as ``{"gain": [on magnitude, on phase], "phase": [...]}``."""
+    wc, wp = m.crossovers, m.phase_crossovers
+    marks = np.concatenate([wc, wp])
+    phase = np.zeros(0)
+    if marks.size:
+        # the phase of the curve itself: computed over the curve's grid with the marks inserted
+        grid = np.unique(np.concatenate([w_curve, marks]))
+        phase = loop_phase(m.plant, m.controller, grid, m.loop(grid))[np.searchsorted(grid, marks)]
+    with np.errstate(divide="ignore"):
+        mag_wp = 20 * np.log10(np.abs(m.loop(wp))) if wp.size else np.zeros(0)
+    style = {"color": color, "fillstyle": "none", "linestyle": "none"}
+    (gc_mag,) = axes[0].semilogx(_x(wc, hz), np.zeros(wc.size), marker="o", markersize=5, **style)
+    (pc_mag,) = axes[0].semilogx(_x(wp, hz), mag_wp, marker="s", markersize=4, **style)
+    (gc_phase,) = axes[1].semilogx(_x(wc, hz), phase[: wc.size], marker="o", markersize=5, **style)
+    (pc_phase,) = axes[1].semilogx(_x(wp, hz), phase[wc.size :], marker="s", markersize=4, **style)
+    for w in wc:
+        axes[0].axvline(_x(w, hz), color=color, linewidth=0.6, alpha=0.6)
+    return {"gain": [gc_mag, gc_phase], "phase": [pc_mag, pc_phase]}
+
+
+def margins_plot(m: Any, omega: ArrayLike | None = None, ax: Any = None, hz: bool = False) -> ControlPlot:
+    """The open loop of a :class:`~resetband.margins.Margins` result (magnitude in dB, continuous phase in deg) with
+    every gain crossover and its phase margin, every phase crossover and its gain margin, and the frequency of the
+    peak sensitivity marked. ``omega`` defaults to a decade beyond the outermost crossing; ``hz``: Hz axis.
+
+    ``lines`` holds ``"L"`` (magnitude and phase), ``"gain crossovers"`` and ``"phase crossovers"`` (markers on
+    the magnitude and the phase axes) and ``"peak sensitivity"`` (a vertical line).
+    """
+    marks = np.concatenate([m.crossovers, m.phase_crossovers, [m.peak_sensitivity_omega]])
+    if omega is None:
+        lo, hi = max(marks.min() / 10, m.omega_range[0]), min(marks.max() * 10, m.omega_range[1])
+        w = np.unique(np.concatenate([np.geomspace(lo, hi, 2000), marks]))
+    else:
+        w = finite_array("omega", omega, 1)
+    fig, axes = _axes(ax, 2)
+    g = m.loop(w)
+    cp = _bode(fig, axes, w, [("L", g, {"linewidth": 1.5})], ("|L| (dB)", "arg L (deg)"),
+               phases={"L": loop_phase(m.plant, m.controller, w, g)}, hz=hz)  # fmt: skip
+    cp.lines["L"][0].set_label(m.label)
+    cp.lines["L"][1].set_label("_nolegend_")
+    marks = _mark_crossings(axes, m, w, "C3", hz)
+    marks["gain"][0].set_label("gain crossovers, PM " + ", ".join(f"{pm:.1f}°" for pm in m.phase_margins))
+    marks["phase"][1].set_label("phase crossovers, GM " + ", ".join(f"{gm:.1f} dB" for gm in m.gain_margins))
+    cp.lines["gain crossovers"], cp.lines["phase crossovers"] = marks["gain"], marks["phase"]
+    cp.lines["peak sensitivity"] = [
+        a.axvline(_x(m.peak_sensitivity_omega, hz), color="C2", linestyle=":", linewidth=1.0) for a in axes
+    ]
+    cp.lines["peak sensitivity"][0].set_label(
+        f"peak |S| = {m.peak_sensitivity:.3g} (modulus margin {m.modulus_margin:.3g})"
+    )
+    axes[0].axhline(0.0, color="k", linewidth=0.6)
+    axes[1].axhline(-180.0, color="k", linewidth=0.6)
+    axes[0].legend(loc="best", fontsize="small")
+    axes[1].legend(loc="best", fontsize="small")
     return cp
 
 

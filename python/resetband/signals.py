@@ -26,6 +26,16 @@ class Sine:
         object.__setattr__(self, "omega", positive("omega", self.omega))
         object.__setattr__(self, "phase", finite("phase", self.phase))
 
+    @classmethod
+    def from_hz(cls, amplitude: float, freq_hz: float, phase: float = 0.0) -> Sine:
+        """``amplitude * sin(2 pi freq_hz t + phase)``: the sine at ``freq_hz`` (Hz), ``omega = 2 pi freq_hz``."""
+        return cls(amplitude, 2 * np.pi * positive("freq_hz", freq_hz), phase)
+
+    @property
+    def freq_hz(self) -> float:
+        """The frequency ``omega / (2 pi)`` (Hz)."""
+        return self.omega / (2 * np.pi)
+
     @property
     def components(self) -> tuple[Sine, ...]:
         return (self,)

@@ -75,6 +75,17 @@ class StateSpace:
         """Eigenvalues of A."""
         return np.linalg.eigvals(self.A) if self.order else np.zeros(0, complex)
 
+    def zeros(self) -> NDArray[np.complex128]:
+        """Invariant zeros: the finite generalized eigenvalues of ``([[A, B], [C, D]], [[I, 0], [0, 0]])``."""
+        n = self.order
+        if n == 0:
+            return np.zeros(0, complex)
+        import scipy.linalg
+
+        m = np.block([[self.A, self.B[:, None]], [self.C[None, :], np.array([[self.D]])]])
+        z = scipy.linalg.eigvals(m, np.diag(np.r_[np.ones(n), 0.0]))
+        return np.asarray(z[np.isfinite(z)], dtype=np.complex128)
+
     def zoh(self, dt: float) -> DiscreteStateSpace:
         """Exact zero-order-hold discretization with sample period ``dt`` (s): ``A_d = e^(A dt)``."""
         return DiscreteStateSpace(*_core.zoh(self.A, self.B, self.C, self.D, float(dt)), dt=float(dt))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["db", "format_length", "length_unit"]
+__all__ = ["db", "format_frequency", "format_length", "length_unit"]
 
 
 def format_length(x: float, digits: int = 4) -> str:
@@ -17,6 +17,13 @@ def format_length(x: float, digits: int = 4) -> str:
         if abs(x) >= scale:
             return f"{x / scale:.{digits}g} {unit}"
     return f"{x / 1e-12:.{digits}g} pm"
+
+
+def format_frequency(omega: float, digits: int = 4) -> str:
+    """An angular frequency (rad/s) in both units, ``'942.5 rad/s (150 Hz)'``."""
+    if not math.isfinite(omega):
+        return f"{omega} rad/s"
+    return f"{omega:.{digits}g} rad/s ({omega / (2 * math.pi):.{digits}g} Hz)"
 
 
 def length_unit(x: float) -> tuple[float, str]:

@@ -1,0 +1,342 @@
+"""Loop margins on plants with several crossings: every gain and phase crossover of the open loop with its phase
+and gain margin, the peak sensitivity and the modulus margin, of the base linear loop or the describing-function
+loop.
+
+The open loop ``L`` is ``L_BLS = P C_BLS`` (:func:`~resetband.describing.loop_bls`) or ``L_DF = P G`` with the SIDF
+``G`` of eq. (G), or the reset-band SIDF for a ``delta`` and an error ``amplitude``
+(:func:`~resetband.describing.loop_df`). Crossings are bracketed on a dense log grid (:data:`POINTS_PER_DECADE`,
+plus a fine mesh across every lightly damped pole and zero of the plant, the controller and the closed loop, so
+that a narrow resonance is not stepped over) and refined by Brent's method in ``log omega``:
+
+- gain crossovers: ``|L(j omega)| = 1``; the phase margin there is ``180 + arg L`` wrapped into [-180, 180) deg;
+- phase crossovers: ``arg L(j omega) = -180 (mod 360) deg``, i.e. ``Im L = 0`` with ``Re L < 0``; the gain margin
+  there is ``-20 log10 |L|`` dB (negative where the loop gain is above 1: lowering the gain would destabilize);
+- the peak sensitivity ``max |S(j omega)| = 1 / min |1 + L(j omega)|``; the modulus margin is its inverse, the
+  distance of the Nyquist curve to -1.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import scipy.optimize
+from numpy.typing import NDArray
+
+from ._validate import finite, invalid, positive
+from .describing import Method, loop_bls, loop_df
+from .systems import as_reset_system, as_statespace
+
+if TYPE_CHECKING:
+    from .plotting import ControlPlot
+
+__all__ = ["POINTS_PER_DECADE", "Margins", "MultipleCrossoverWarning", "default_omega_range", "margins"]
+
+#: Density of the bracketing grid.
+POINTS_PER_DECADE = 500
+#: Poles and zeros with a damping ratio below this get a fine mesh across their resonance.
+_LIGHT_DAMPING = 0.05
+#: Decades the default range extends below the slowest and above the fastest non-zero pole or zero.
+_DECADES = 3
+
+
+class MultipleCrossoverWarning(UserWarning):
+    """The open loop crosses ``|L| = 1`` more than once (a resonance): one crossover does not describe it."""
+
+
+def _loop(plant: Any, controller: Any, method: Method, delta: float | None, amplitude: float | None) -> Callable:
+    if method == "df":
+        return lambda w: loop_df(plant, controller, w, delta, amplitude)
+    if method == "bls":
+        if delta is not None or amplitude is not None:
+            raise invalid("delta", delta, "a reset band applies to the describing-function loop (method='df')")
+        return lambda w: loop_bls(plant, controller, w)
+    raise invalid("method", method, "must be 'df' (describing-function loop) or 'bls' (base linear loop)")
+
+
+def _roots(plant: Any, controller: Any) -> NDArray[np.complex128]:
+    """Poles and zeros of ``P`` and ``C_BLS`` and the poles of the base linear closed loop (when it exists)."""
+    from .stability import _closed_loop
+
+    p = as_statespace(plant, "plant")
+    c = as_reset_system(controller).base
+    roots = [p.poles(), p.zeros(), c.poles(), c.zeros()]
+    if p.D == 0:
+        roots.append(np.linalg.eigvals(_closed_loop(p, c)[3]))
+    return np.concatenate(roots)
+
+
+def default_omega_range(plant: Any, controller: Any, method: Method = "bls") -> tuple[float, float]:
+    """The frequency range (rad/s) :func:`margins` searches by default.
+
+    ``_DECADES`` (3) decades below the slowest and above the fastest non-zero pole or zero of ``P``, ``C_BLS`` and
+    the base linear closed loop (1 rad/s if there is none), widened to include the asymptotic crossover: outside
+    that span ``L ~ g omega^-n`` has a constant phase and a monotonic magnitude, so at most one gain crossover
+    lies beyond each end, at ``omega_end |L(j omega_end)|^(1/n)``; the range then reaches a decade past it.
+    """
+    fn = _loop(plant, controller, method, None, None)
+    mag = np.abs(_roots(plant, controller))
+    mag = mag[np.isfinite(mag) & (mag > 1e-12 * max(float(np.max(mag, initial=0.0)), 1e-300))]
+    lo, hi = (float(mag.min()), float(mag.max())) if mag.size else (1.0, 1.0)
+    lo, hi = lo / 10**_DECADES, hi * 10**_DECADES
+    for end, step in ((lo, 10.0), (hi, 0.1)):
+        with np.errstate(divide="ignore"):
+            l_end, l_in = np.log(np.abs(fn(np.array([end, end * step]))))
+        n = round(float(l_end - l_in) / math.log(step))  # |L| ~ omega^-n beyond the end
+        if n and math.isfinite(l_end):
+            w_cross = end * math.exp(float(l_end) / n)
+            lo, hi = min(lo, w_cross / 10), max(hi, w_cross * 10)
+    return lo, hi
+
+
+def _grid(lo: float, hi: float, roots: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """A log grid of :data:`POINTS_PER_DECADE` on [lo, hi] plus, across every lightly damped root of natural
+    frequency ``omega_n`` and damping ``zeta``, 161 points spaced ``zeta omega_n / 4``."""
+    parts = [np.geomspace(lo, hi, max(int(POINTS_PER_DECADE * math.log10(hi / lo)), 2) + 1)]
+    wn = np.abs(roots)
+    keep = (wn > lo) & (wn < hi)
+    zeta = np.abs(roots.real[keep]) / wn[keep]
+    light = zeta < _LIGHT_DAMPING
+    width = np.maximum(zeta[light], 1e-9)
+    t = np.linspace(-20.0, 20.0, 161)
+    if light.any():
+        parts.append((wn[keep][light][:, None] * (1 + width[:, None] * t[None, :] / 4)).reshape(-1))
+    w = np.unique(np.concatenate(parts))
+    return w[(w >= lo) & (w <= hi)]
+
+
+def _crossings(f: Callable[[float], float], x: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The roots (rad/s) of ``f(log omega)`` from its grid values ``v`` at ``x = log omega``: a sign change on
+    ``[x_i, x_(i+1)]`` refined by Brent's method, or an exact zero at a grid point between opposite signs."""
+    s = np.sign(v)
+    out = [math.exp(x[i]) for i in np.flatnonzero(s[1:-1] == 0) + 1 if s[i - 1] * s[i + 1] < 0]
+    for i in np.flatnonzero(s[:-1] * s[1:] < 0):
+        out.append(math.exp(scipy.optimize.brentq(f, x[i], x[i + 1], xtol=1e-14, rtol=4 * np.finfo(float).eps)))
+    return np.sort(np.array(out, dtype=np.float64))
+
+
+@dataclass(frozen=True, eq=False)
+class Margins:
+    """Every crossing of an open loop and its margins (see :func:`margins`).
+
+    ``crossovers`` (rad/s, ascending) are the gain crossovers ``|L| = 1`` and ``phase_margins`` (deg, signed,
+    in [-180, 180)) the margin at each; ``phase_crossovers`` (rad/s) are the frequencies where ``arg L = -180``
+    deg and ``gain_margins`` (dB, signed) the margin at each. ``peak_sensitivity`` is ``max |S(j omega)|`` over
+    ``omega_range``, reached at ``peak_sensitivity_omega``. ``method`` is ``"df"`` or ``"bls"``; ``delta`` and
+    ``amplitude`` the reset band and error amplitude of a reset-band SIDF (None otherwise).
+    """
+
+    method: str
+    crossovers: NDArray[np.float64]
+    phase_margins: NDArray[np.float64]
+    phase_crossovers: NDArray[np.float64]
+    gain_margins: NDArray[np.float64]
+    peak_sensitivity: float
+    peak_sensitivity_omega: float
+    omega_range: tuple[float, float]
+    delta: float | None = None
+    amplitude: float | None = None
+    plant: Any = field(default=None, repr=False)
+    controller: Any = field(default=None, repr=False)
+
+    @property
+    def crossover(self) -> float:
+        """The lowest gain crossover (rad/s; the bandwidth), NaN if ``|L|`` never crosses 1."""
+        return float(self.crossovers[0]) if self.crossovers.size else math.nan
+
+    @property
+    def phase_margin(self) -> float:
+        """The phase margin closest to instability (smallest ``|PM|``, deg) over all gain crossovers, as
+        python-control's ``stability_margins``; NaN without a gain crossover."""
+        return float(self.phase_margins[self.phase_margin_index]) if self.crossovers.size else math.nan
+
+    @property
+    def phase_margin_index(self) -> int:
+        """Index into ``crossovers`` of :attr:`phase_margin` (-1 without a crossover)."""
+        return int(np.argmin(np.abs(self.phase_margins))) if self.crossovers.size else -1
+
+    @property
+    def gain_margin(self) -> float:
+        """The gain margin closest to instability (smallest ``|GM|``, dB) over all phase crossovers, as
+        python-control's ``stability_margins``; inf without a phase crossover."""
+        return float(self.gain_margins[self.gain_margin_index]) if self.phase_crossovers.size else math.inf
+
+    @property
+    def gain_margin_index(self) -> int:
+        """Index into ``phase_crossovers`` of :attr:`gain_margin` (-1 without a phase crossover)."""
+        return int(np.argmin(np.abs(self.gain_margins))) if self.phase_crossovers.size else -1
+
+    @property
+    def modulus_margin(self) -> float:
+        """``1 / peak_sensitivity = min |1 + L(j omega)|``: the distance of the Nyquist curve to -1."""
+        return 1.0 / self.peak_sensitivity
+
+    @property
+    def label(self) -> str:
+        """``"BLS loop"``, ``"DF loop (SIDF)"`` or ``"DF loop (reset-band SIDF, delta/E = ...)"``."""
+        if self.method == "bls":
+            return "BLS loop"
+        if self.delta is None:
+            return "DF loop (SIDF)"
+        return f"DF loop (reset-band SIDF, delta/E = {self.delta / self.amplitude:.3g})"  # type: ignore[operator]
+
+    def loop(self, omega: Any) -> NDArray[np.complex128]:
+        """``L(j omega)`` of this loop (the BLS, SIDF or reset-band SIDF open loop) at ``omega`` (rad/s)."""
+        return _loop(self.plant, self.controller, self.method, self.delta, self.amplitude)(omega)
+
+    def __str__(self) -> str:
+        from .units import format_frequency as f
+
+        lines = [f"Margins of the {self.label} ({f(self.omega_range[0])} to {f(self.omega_range[1])}):"]
+        if self.crossovers.size:
+            for w, pm in zip(self.crossovers, self.phase_margins, strict=True):
+                lines.append(f"  gain crossover  {f(w):>26}   phase margin {pm:7.2f} deg")
+        else:
+            lines.append("  no gain crossover")
+        for w, gm in zip(self.phase_crossovers, self.gain_margins, strict=True):
+            lines.append(f"  phase crossover {f(w):>26}   gain margin  {gm:7.2f} dB")
+        if self.crossovers.size:
+            lines.append(
+                f"  phase margin {self.phase_margin:.2f} deg at {f(self.crossovers[self.phase_margin_index])}"
+            )
+        if self.phase_crossovers.size:
+            lines.append(
+                f"  gain margin {self.gain_margin:.2f} dB at {f(self.phase_crossovers[self.gain_margin_index])}"
+            )
+        else:
+            lines.append("  gain margin inf (no phase crossover)")
+        lines.append(
+            f"  peak sensitivity {self.peak_sensitivity:.4g} ({20 * math.log10(self.peak_sensitivity):.2f} dB) at "
+            f"{f(self.peak_sensitivity_omega)}; modulus margin {self.modulus_margin:.4g}"
+        )
+        if self.crossovers.size > 1:
+            lines.append(f"  {self.crossovers.size} gain crossovers: the bandwidth is the lowest")
+        return "\n".join(lines)
+
+    def plot(self, omega: Any = None, ax: Any = None, hz: bool = False) -> ControlPlot:
+        """The open loop (magnitude and continuous phase) with every gain crossover, phase crossover and the
+        peak-sensitivity frequency marked (see :func:`resetband.plotting.margins_plot`)."""
+        from .plotting import margins_plot
+
+        return margins_plot(self, omega=omega, ax=ax, hz=hz)
+
+
+def margins(
+    plant: Any,
+    controller: Any,
+    method: Method = "df",
+    omega_range: tuple[float, float] | None = None,
+    delta: float | None = None,
+    amplitude: float | None = None,
+) -> Margins:
+    """Every gain and phase crossover of the open loop with its margin, the peak sensitivity and the modulus
+    margin (module docstring for the definitions).
+
+    Parameters
+    ----------
+    plant, controller
+        The loop; ``controller`` is a reset system (or a linear one).
+    method
+        ``"df"``: the describing-function loop ``L_DF = P G`` (SIDF, eq. (G)); ``"bls"``: the base linear loop.
+    omega_range
+        ``(low, high)`` in rad/s; default :func:`default_omega_range` (three decades beyond the loop's poles and
+        zeros, widened to include the asymptotic crossovers).
+    delta, amplitude
+        A reset band (same unit as the error) and the error amplitude ``E`` at the controller's input: the loop
+        then uses the reset-band SIDF (``method="df"`` only; ``delta >= E`` gives the BLS).
+
+    Returns
+    -------
+    Margins
+        ``crossovers``, ``phase_margins``, ``phase_crossovers``, ``gain_margins``, ``phase_margin``,
+        ``gain_margin``, ``peak_sensitivity``, ``modulus_margin``, ``.plot()``.
+    """
+    if delta is not None:
+        d = finite("delta", delta)
+        if d < 0:
+            raise invalid("delta", delta, "the reset band half-width must be >= 0")
+        if amplitude is None:
+            raise invalid("amplitude", amplitude, "a reset-band SIDF needs the error amplitude E > 0")
+    if amplitude is not None:
+        positive("amplitude", amplitude)
+        if delta is None:
+            raise invalid("delta", delta, "give the reset band delta with the error amplitude (or neither)")
+    fn = _loop(plant, controller, method, delta, amplitude)
+    if omega_range is None:
+        lo, hi = default_omega_range(plant, controller)
+    else:
+        try:
+            lo, hi = (positive("omega_range", v) for v in omega_range)
+        except (TypeError, ValueError) as exc:
+            raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high") from exc
+        if not lo < hi:
+            raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high")
+    w = _grid(lo, hi, _roots(plant, controller))
+    x = np.log(w)
+    loop = fn(w)
+
+    def at(logw: float) -> complex:
+        return complex(fn(np.array([math.exp(logw)]))[0])
+
+    with np.errstate(divide="ignore", invalid="ignore"):
+        log_mag = np.log(np.abs(loop))
+        sin_phase = loop.imag / np.abs(loop)
+
+    def gain(logw: float) -> float:
+        return math.log(abs(at(logw)))
+
+    def phase(logw: float) -> float:
+        v = at(logw)
+        return v.imag / abs(v)
+
+    wc = _crossings(gain, x, log_mag)
+    pm = np.remainder(np.degrees(np.angle(fn(wc))), 360.0) - 180.0 if wc.size else np.zeros(0)
+    # a phase that sits at -180 deg up to rounding (a double integrator) has no crossing
+    sin_phase[np.abs(sin_phase) < 1e-12] = 0.0
+    wp = _crossings(phase, x, sin_phase)
+    l_wp = fn(wp) if wp.size else np.zeros(0, complex)
+    wp, l_wp = wp[l_wp.real < 0], l_wp[l_wp.real < 0]
+    with np.errstate(divide="ignore"):
+        gm = -20 * np.log10(np.abs(l_wp))
+
+    dist = np.abs(1 + loop)
+    k = int(np.nanargmin(dist))
+    w_peak, d_min = float(w[k]), float(dist[k])
+    if 0 < k < w.size - 1:
+        opt = scipy.optimize.minimize_scalar(
+            lambda lw: abs(1 + at(lw)), bounds=(x[k - 1], x[k + 1]), method="bounded", options={"xatol": 1e-12}
+        )
+        if opt.fun < d_min:
+            w_peak, d_min = math.exp(opt.x), float(opt.fun)
+    return Margins(
+        method=method,
+        crossovers=wc,
+        phase_margins=pm,
+        phase_crossovers=wp,
+        gain_margins=gm,
+        peak_sensitivity=1.0 / d_min,
+        peak_sensitivity_omega=w_peak,
+        omega_range=(lo, hi),
+        delta=None if delta is None else float(delta),
+        amplitude=None if amplitude is None else float(amplitude),
+        plant=plant,
+        controller=controller,
+    )
+
+
+def warn_multiple(m: Margins, stacklevel: int = 3) -> None:
+    """Warns :class:`MultipleCrossoverWarning` when ``m`` has more than one gain crossover."""
+    if m.crossovers.size > 1:
+        from .units import format_frequency as f
+
+        shown = ", ".join(f(w) for w in m.crossovers)
+        warnings.warn(
+            f"the {m.label} crosses |L| = 1 {m.crossovers.size} times ({shown}): the crossover (bandwidth) is the "
+            "lowest; see resetband.margins() for every crossover and its phase margin",
+            MultipleCrossoverWarning,
+            stacklevel=stacklevel,
+        )
