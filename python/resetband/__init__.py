@@ -27,11 +27,12 @@ from .describing import (
     sidf,
 )
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
-from .errors import DivergenceError, InvalidParameterError, ResetbandError
+from .errors import DivergenceError, DivergenceWarning, InvalidParameterError, ResetbandError, UnstableLoopError
 from .loop import Loop, SimulationResult, SSigmaResult
 from .margins import Margins, MultipleCrossoverWarning, margins
 from .quantizer import Quantizer
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
+from .sampled import SampledStability, sampled_stability
 from .search import TuneResult, delta_sensitivity, linear_range, tune_delta
 from .signals import MultiSine, Sampled, Sine
 from .stability import HBetaResult, hbeta
@@ -42,6 +43,7 @@ __all__ = [
     "DeltaRule",
     "DiscreteStateSpace",
     "DivergenceError",
+    "DivergenceWarning",
     "HBetaResult",
     "InvalidParameterError",
     "LimitCycleWarning",
@@ -57,12 +59,14 @@ __all__ = [
     "ResetbandError",
     "SSigmaResult",
     "Sampled",
+    "SampledStability",
     "Schedule",
     "SimulationResult",
     "Sine",
     "StateSpace",
     "SweepResult",
     "TuneResult",
+    "UnstableLoopError",
     "ZeroCrossing",
     "__version__",
     "as_statespace",
@@ -95,6 +99,7 @@ __all__ = [
     "plotting",
     "process_sensitivity_bls",
     "pseudo_sensitivity",
+    "sampled_stability",
     "sensitivity_bls",
     "sensitivity_df",
     "series",

@@ -5,7 +5,7 @@ Every message names the parameter, its value and what is allowed.
 
 from __future__ import annotations
 
-__all__ = ["DivergenceError", "InvalidParameterError", "ResetbandError"]
+__all__ = ["DivergenceError", "DivergenceWarning", "InvalidParameterError", "ResetbandError", "UnstableLoopError"]
 
 
 class ResetbandError(Exception):
@@ -18,3 +18,12 @@ class InvalidParameterError(ResetbandError, ValueError):
 
 class DivergenceError(ResetbandError):
     """A closed-loop simulation left the divergence bound: the loop is unstable for these parameters."""
+
+
+class UnstableLoopError(ResetbandError):
+    """The base linear loop (reset disabled) is unstable, sampled or in continuous time: a band tuned on it, or
+    its sensitivity, means nothing. The message names the unstable pole and what to change."""
+
+
+class DivergenceWarning(UserWarning):
+    """Some scenarios of a batch (S_sigma, a sweep) diverged; their rows are NaN."""

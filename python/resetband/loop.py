@@ -25,6 +25,7 @@ from .systems import ResetSystem, as_reset_system, as_statespace
 
 if TYPE_CHECKING:
     from .plotting import ControlPlot
+    from .sampled import SampledStability
 
 __all__ = [
     "Loop",
@@ -363,3 +364,9 @@ class Loop:
             specs.append((self, Sine(amp, float(wk)), duration, start))
         fields = s_sigma_fields(run_scenarios(specs), amp, periods)
         return SSigmaResult(omega=w, amplitude=amp, label=label, **fields)
+
+    def sampled_stability(self) -> SampledStability:
+        """The z-plane poles of the sampled BLS loop with its delay (:func:`resetband.sampled.sampled_stability`)."""
+        from .sampled import sampled_stability
+
+        return sampled_stability(self.plant, self.controller, self.fs, self.delay)
