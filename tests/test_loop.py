@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import resetband as rb
+from resetband.units import UnitsWarning
 
 MASS = rb.examples.mass()
 FS = MASS.fs
@@ -54,7 +55,8 @@ def test_identity_reset_matrix_gives_the_linear_trajectory_exactly() -> None:
 
 
 def test_band_above_the_whole_error_range_never_resets() -> None:
-    res = MASS.loop(reset=rb.ResetBand(6e-3)).simulate(rb.Sine(5e-3, 50.0), 1.0)
+    with pytest.warns(UnitsWarning, match="band delta = 6 mm exceeds the reference amplitude 5 mm"):
+        res = MASS.loop(reset=rb.ResetBand(6e-3)).simulate(rb.Sine(5e-3, 50.0), 1.0)
     assert np.max(np.abs(res.e_q)) < 6e-3
     assert res.n_resets == 0
     assert not res.reset.any()
@@ -117,7 +119,8 @@ def test_quantization_bump_and_its_removal_by_a_20_um_band() -> None:
 
 def test_schedule_switches_on_the_band_mid_run() -> None:
     sched = rb.Schedule([(0.0, rb.ZeroCrossing()), (0.5, rb.ResetBand(6e-3))])
-    res = MASS.loop(reset=sched).simulate(rb.Sine(5e-3, 50.0), 1.0)
+    with pytest.warns(UnitsWarning):
+        res = MASS.loop(reset=sched).simulate(rb.Sine(5e-3, 50.0), 1.0)
     assert res.reset[res.t < 0.5].any()
     assert not res.reset[res.t >= 0.5].any()
 
@@ -156,7 +159,8 @@ def test_unstable_loop_raises_divergence_error_naming_the_time() -> None:
 
 def test_s_sigma_flags_divergence_per_frequency() -> None:
     ctrl = rb.cglp_pid(K=-6e5, wi=94, wd=530, wt=1680, wra=160, wr=172, wf=9420, gamma=0.5)
-    res = rb.Loop(MASS.plant, ctrl, FS).s_sigma([50.0, 100.0], 5e-3)
+    with pytest.warns(rb.DivergenceWarning, match="2 of 2 scenarios diverged.*omega = 50 rad/s"):
+        res = rb.Loop(MASS.plant, ctrl, FS).s_sigma([50.0, 100.0], 5e-3)
     assert res.diverged.all()
     assert np.isnan(res.s).all()
 

@@ -109,6 +109,7 @@ def test_plant_spread_labelled_by_a_mapping() -> None:
     np.testing.assert_array_equal(res.sel(plant="1.3 kg")["s"], ref.s)
 
 
+@pytest.mark.filterwarnings("ignore::resetband.units.UnitsWarning")  # the 6 mm band is wider than the 5 mm reference
 def test_reset_axis_takes_laws_and_schedules() -> None:
     switch = rb.Schedule([(0.0, rb.ZeroCrossing()), (0.1, rb.ResetBand(6e-3))])
     laws = [rb.NoReset(), rb.ZeroCrossing(), switch]
@@ -134,7 +135,8 @@ def test_explicit_reference_is_normalized_by_its_peak() -> None:
 
 def test_divergence_is_flagged_per_scenario_and_the_others_carry_on() -> None:
     unstable = rb.cglp_pid(K=-6e5, wi=94, wd=530, wt=1680, wra=160, wr=172, wf=9420, gamma=0.5)
-    res = sweep(MASS.loop(), omega=50.0, amplitude=A, controller=[MASS.controller, unstable], duration=2.0)
+    with pytest.warns(rb.DivergenceWarning, match="1 of 2 scenarios diverged.*controller="):
+        res = sweep(MASS.loop(), omega=50.0, amplitude=A, controller=[MASS.controller, unstable], duration=2.0)
     assert res["diverged"].tolist() == [False, True]
     assert np.isnan(res["s"][1])
     assert np.isnan(res["rms"][1])

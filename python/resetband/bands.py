@@ -25,7 +25,9 @@ from numpy.typing import ArrayLike, NDArray
 from ._validate import finite, finite_array, invalid, positive
 from .describing import process_sensitivity_bls, sensitivity_bls
 from .margins import margins
+from .sampled import require_stable_bls
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal
+from .systems import as_reset_system
 from .units import format_length as _length
 
 if TYPE_CHECKING:
@@ -36,6 +38,8 @@ __all__ = [
     "NEAR_BANDWIDTH_FACTOR",
     "DeltaRule",
     "LimitCycleWarning",
+    "NoResetWarning",
+    "check_loop",
     "delta_lemma2",
     "delta_multisine",
     "fourier_components",
@@ -52,6 +56,24 @@ _DC_OMEGA = 1e-9
 class LimitCycleWarning(UserWarning):
     """``delta / E`` is close to 1 near the bandwidth: the loop may limit-cycle (paper, "Stability" of the
     reset band, after Banos et al. 2009)."""
+
+
+class NoResetWarning(UserWarning):
+    """The controller has no resetting state (every ``A_rho`` entry is 1): a reset band changes nothing."""
+
+
+def check_loop(plant: Any, controller: Any, fs: float | None, delay: int, caller: str) -> None:
+    """What every band rule and search checks first: the base linear loop is stable (sampled at ``fs`` with
+    ``delay``, or continuous without ``fs``; else :class:`~resetband.errors.UnstableLoopError`), and the controller
+    has something to reset (else :class:`NoResetWarning`)."""
+    require_stable_bls(plant, controller, fs, delay, caller)
+    if not np.any(as_reset_system(controller).resetting):
+        warnings.warn(
+            f"{caller}: the controller has nothing to reset (every A_rho entry is 1, e.g. gamma = 1): no reset law "
+            "changes its state, so the band has no effect and the loop is the linear one",
+            NoResetWarning,
+            stacklevel=3,
+        )
 
 
 # --- closed-form rules ------------------------------------------------------------------------------------------
@@ -319,6 +341,14 @@ def delta_lemma2(
     which keeps a sine reference of amplitude ``|r|`` free of resets for ``omega < omega_s``. Valid for rounding
     and truncation quantizers alike (Remark 1).
 
+    With ``k = 1`` the rule falls below the simulation-verified band on the paper's own examples: the quantized
+    loop feeds the quantization error back, so its steady-state error peak exceeds ``|S_BLS| |r| + q/2``. Mass
+    example (5 mm reference, q = 9.77 um): 10.11 um by the rule against 18.48 um verified at 6.4 Hz (x 1.83) and
+    14.54 um against 21.14 um at 50 rad/s (x 1.45); precision stage (30 um, q = 10 nm) at 7.9 Hz: 67.1 nm against
+    71.2 nm (x 1.06). At the rule's band those loops still reset 42 to 87 times per period. Use
+    :func:`resetband.search.tune_delta` for the band itself (this rule is its starting point), or a safety factor
+    ``k`` of about 2.
+
     Parameters
     ----------
     plant, controller
@@ -339,17 +369,21 @@ def delta_lemma2(
         Input disturbance (N): a :class:`Sine`, :class:`MultiSine` or samples (with ``fs``); its error
         ``|P S_BLS| |d|`` at each component is added.
     fs
-        Sampling rate (Hz) of a sampled disturbance.
+        Sampling rate (Hz) of a sampled disturbance and of the controller: with it the BLS stability check is that
+        of the sampled loop, without it that of the continuous loop.
 
     Returns
     -------
     DeltaRule
         The value as ``.delta`` and every term. Warns :class:`LimitCycleWarning` when ``delta / E <
         LIMIT_CYCLE_RATIO`` (1.25) at ``omega_s >= omega_c / 3``, where ``E = |S_BLS(j omega_s)| |r|`` is the
-        error amplitude at ``omega_s`` and ``omega_c`` the crossover of ``L_BLS``.
+        error amplitude at ``omega_s`` and ``omega_c`` the crossover of ``L_BLS``, and :class:`NoResetWarning`
+        when the controller has no resetting state. Raises :class:`~resetband.errors.UnstableLoopError` when the
+        base linear loop is unstable (``S_BLS`` then describes no steady state).
     """
     amp = positive("amplitude", amplitude)
     w = positive("omega_s", omega_s)
+    check_loop(plant, controller, fs, 0, "delta_lemma2")
     return _rule(
         plant,
         controller,
@@ -399,6 +433,7 @@ def delta_multisine(
     sig = as_signal(reference, "reference")
     if sig is None:
         raise invalid("reference", reference, "must be a Sine, a MultiSine or an array of samples")
+    check_loop(plant, controller, fs, 0, "delta_multisine")
     mean = 0.0
     if isinstance(sig, Sampled):
         if fs is None:

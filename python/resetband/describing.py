@@ -336,6 +336,7 @@ def numeric_hosidf(
     from . import loop as loop_module
     from .loop import Loop
     from .signals import Sine
+    from .units import UnitsWarning
 
     warping = getattr(loop_module, "TustinWarpingWarning", None)
 
@@ -367,11 +368,13 @@ def numeric_hosidf(
             fs = n * float(wk) / (2 * np.pi)
             phase = np.pi / n - psi
             with warnings.catch_warnings():
-                # this harness picks its own fs; discretization error is what the extrapolation removes
+                # this harness picks its own fs; discretization error is what the extrapolation removes; a band
+                # wider than the input is asked for on purpose (it measures the BLS)
                 if warping is not None:
                     warnings.simplefilter("ignore", warping)
+                warnings.simplefilter("ignore", UnitsWarning)
                 loop = Loop(zero_plant, rs, fs, reset=law)
-            res = loop.simulate(Sine(amp, float(wk), phase), ((settle + 1) * n + 0.5) / fs, record=True)
+                res = loop.simulate(Sine(amp, float(wk), phase), ((settle + 1) * n + 0.5) / fs, record=True)
             spectrum = np.fft.fft(res.u[settle * n : (settle + 1) * n])
             est.append(2j * spectrum[idx] / n * np.exp(-1j * idx * phase) / amp)
         out[i] = (8 * est[2] - 6 * est[1] + est[0]) / 3 if extrapolate else est[0]

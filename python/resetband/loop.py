@@ -22,6 +22,7 @@ from .quantizer import Quantizer
 from .reset import Law, Schedule, ZeroCrossing, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
 from .systems import ResetSystem, as_reset_system, as_statespace
+from .units import check_units
 
 if TYPE_CHECKING:
     from .plotting import ControlPlot
@@ -318,9 +319,12 @@ class Loop:
 
         ``reference``: a :class:`Sine`, :class:`MultiSine` or samples (one per ``1/fs``). Metrics cover
         ``t >= window_start`` (default: the S_sigma window of a periodic reference, else the second half).
-        Raises :class:`~resetband.DivergenceError` if the loop diverges.
+        Raises :class:`~resetband.DivergenceError` if the loop diverges; warns
+        :class:`~resetband.units.UnitsWarning` when the quantizer step or the noise exceeds a quarter of the
+        reference's peak, or a band exceeds it (:func:`~resetband.units.check_units`).
         """
         ref = as_signal(reference, "reference")
+        check_units(peak(ref), None if self.quantizer is None else self.quantizer.q, self.noise_std, self.reset)
         n = self._steps(duration)
         if record and n * _BYTES_PER_SAMPLE > MAX_RECORD_BYTES:
             raise invalid(
@@ -350,19 +354,22 @@ class Loop:
         label: str = "",
     ) -> SSigmaResult:
         """``S_sigma(omega) = max |e(t)| / amplitude`` over the last ``periods`` periods after ``settle`` (default
-        ``max(1 s, 20 periods)``) for a sine reference at each omega (rad/s), run in parallel by the core."""
-        from .sweep import run_scenarios
+        ``max(1 s, 20 periods)``) for a sine reference at each omega (rad/s), run in parallel by the core. A run
+        that diverges gives NaN (``diverged=True``) and one :class:`~resetband.errors.DivergenceWarning`."""
+        from .sweep import run_scenarios, warn_diverged
 
         w = finite_array("omega", omega, 1)
         if np.any(w <= 0):
             raise invalid("omega", w.tolist(), "frequencies must be > 0 rad/s")
         amp = positive("amplitude", amplitude)
         positive("periods", periods)
+        check_units(amp, None if self.quantizer is None else self.quantizer.q, self.noise_std, self.reset)
         specs = []
         for wk in w:
             start, duration = steady_state_window(float(wk), periods, settle)
             specs.append((self, Sine(amp, float(wk)), duration, start))
         fields = s_sigma_fields(run_scenarios(specs), amp, periods)
+        warn_diverged(fields["diverged"], lambda i: f"omega = {w[i]:.6g} rad/s")
         return SSigmaResult(omega=w, amplitude=amp, label=label, **fields)
 
     def sampled_stability(self) -> SampledStability:

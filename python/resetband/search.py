@@ -19,10 +19,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, finite_array, invalid, positive
-from .bands import DeltaRule, _loop_rule
+from .bands import DeltaRule, _loop_rule, check_loop
 from .describing import sensitivity_bls
 from .loop import Loop, SSigmaDecibels, s_sigma_fields
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
+from .sampled import require_stable_bls
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal, peak
 from .sweep import run_scenarios
 from .units import db as _db
@@ -464,7 +465,9 @@ def tune_delta(
     TuneResult
         ``.delta`` (holds for all starts and variants), per-start thresholds, the Lemma 2 value and the margin.
         Warns :class:`TuningWarning` (and gives ``delta = nan`` if nothing passed) when the search did not end
-        with a verified band.
+        with a verified band, and :class:`~resetband.bands.NoResetWarning` when the controller has no resetting
+        state. Raises :class:`~resetband.errors.UnstableLoopError` when the sampled base linear loop (at the loop's
+        ``fs``, with its delay) is unstable: no band can be tuned on it.
     """
     if not isinstance(loop, Loop):
         raise invalid("loop", loop, "must be a resetband.Loop")
@@ -487,6 +490,7 @@ def tune_delta(
         raise invalid("phases", phases, "must not be empty")
     refs = [_shifted(ref, p, timing.period) for p in phase_t]
     amp = _amplitude(ref)
+    check_loop(loop.plant, loop.controller, loop.fs, loop.delay, "tune_delta")
     lemma = _loop_rule(loop, ref, timing.period, noise_sigmas)
 
     # 1. the linear and zero-crossing loops, over the verification window of the switched starts
@@ -630,9 +634,11 @@ def delta_sensitivity(
     """``S_sigma = max |e| / |R|`` over the steady-state window for each band in ``deltas`` (m), eq. (Ssigma)
     with the reset band (paper, "Sensitivity to delta"). ``|R|`` is a sine's amplitude, else the reference's
     peak. ``start`` and the timing are those of :func:`tune_delta`; with ``"cold"`` the window is
-    :meth:`Loop.s_sigma`'s."""
+    :meth:`Loop.s_sigma`'s. Raises :class:`~resetband.errors.UnstableLoopError` if the sampled BLS loop is
+    unstable."""
     if not isinstance(loop, Loop):
         raise invalid("loop", loop, "must be a resetband.Loop")
+    require_stable_bls(loop.plant, loop.controller, loop.fs, loop.delay, "delta_sensitivity")
     ref = _reference(reference)
     d = finite_array("deltas", deltas, 1)
     if np.any(d < 0):
@@ -714,9 +720,11 @@ def linear_range(
     """The frequency range in which the band ``delta`` (m) keeps a sine reference of ``amplitude`` (m) free of
     steady-state resets (the paper's ``omega < omega_s``), from an S_sigma sweep over ``omega`` (rad/s, sorted
     here). ``start`` and the timing are those of :func:`tune_delta`; the window is ``periods`` periods (longer
-    than S_sigma's 2, since the quantized loop's error peak still grows over tens of periods)."""
+    than S_sigma's 2, since the quantized loop's error peak still grows over tens of periods). Raises
+    :class:`~resetband.errors.UnstableLoopError` if the sampled BLS loop is unstable."""
     if not isinstance(loop, Loop):
         raise invalid("loop", loop, "must be a resetband.Loop")
+    require_stable_bls(loop.plant, loop.controller, loop.fs, loop.delay, "linear_range")
     d = finite("delta", delta)
     if d < 0:
         raise invalid("delta", delta, "the reset band must be >= 0 (m)")

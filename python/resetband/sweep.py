@@ -11,10 +11,12 @@ depends on its own parameters and seed only, never on the chunking, the executor
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
 import itertools
 import math
 import time
-from collections.abc import Mapping, Sequence
+import warnings
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -22,17 +24,19 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._validate import finite, invalid, positive
+from .errors import DivergenceWarning
 from .loop import Loop, SSigmaDecibels, SSigmaResult, steady_state_window
 from .quantizer import Quantizer
 from .reset import Law, NoReset, ResetBand, Schedule, ZeroCrossing, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
+from .units import check_units, widest_band
 
 if TYPE_CHECKING:
     import pandas as pd
 
     from .plotting import ControlPlot
 
-__all__ = ["AXES", "FIELDS", "SweepResult", "run_scenarios", "sweep", "sweep_scenarios"]
+__all__ = ["AXES", "FIELDS", "REDUCTIONS", "SweepResult", "run_scenarios", "sweep", "sweep_scenarios", "warn_diverged"]
 
 #: Grid axes of :func:`sweep`, in the order they appear as dimensions (``delta`` and ``reset`` share a place).
 AXES = ("omega", "amplitude", "delta", "reset", "q", "noise_std", "seed", "plant", "controller")
@@ -57,6 +61,8 @@ CHUNK_RUN_STEPS = 3e8
 #: Automatic chunks are multiples of this many scenarios (SIMD lanes times a few threads).
 CHUNK_MULTIPLE = 16
 _OBJECT_AXES = ("reset", "plant", "controller")
+#: The named reductions of :meth:`SweepResult.reduce` (besides quantiles, given as a number in [0, 1]).
+REDUCTIONS = ("max", "mean", "min")
 
 
 def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[str, NDArray[np.float64]]:
@@ -77,6 +83,20 @@ def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[st
         signals.extend(sig)
         scenarios.append(scenario)
     return _core.sweep(loops, signals, scenarios)
+
+
+def warn_diverged(diverged: NDArray[np.bool_], describe: Callable[[int], str], stacklevel: int = 3) -> None:
+    """One :class:`~resetband.errors.DivergenceWarning` naming how many runs diverged and the first one
+    (``describe(flat index)``); nothing if none did."""
+    flat = np.asarray(diverged, dtype=bool).reshape(-1)
+    n = int(np.count_nonzero(flat))
+    if n:
+        warnings.warn(
+            f"{n} of {flat.size} scenarios diverged (their S_sigma and error metrics are NaN, diverged=True); the "
+            f"first: {describe(int(np.flatnonzero(flat)[0]))}",
+            DivergenceWarning,
+            stacklevel=stacklevel,
+        )
 
 
 # --- the result --------------------------------------------------------------------------------------------------
@@ -210,6 +230,55 @@ class SweepResult(SSigmaDecibels):
         data = {k: _select(v, index) for k, v in self.data.items()}
         return SweepResult(tuple(dims), coords, data, self.attrs)
 
+    def scenario_label(self, index: int) -> str:
+        """The coordinates of the scenario at flat position ``index`` (C order over :attr:`shape`), e.g.
+        ``"omega=50, delta=2e-05"``, with its divergence time if it diverged."""
+        pos = np.unravel_index(index, self.shape) if self.dims else ()
+        if self.dims == ("scenario",):
+            parts = [f"scenario {index}"] + [
+                f"{k}={_label(_item(v[index]))}" for k, v in self.coords.items() if k != "scenario" and v.ndim == 1
+            ]
+        else:
+            parts = [f"{d}={_label(_item(self.coords[d][i]))}" for d, i in zip(self.dims, pos, strict=True)]
+        at = self.data["diverged_at"].reshape(-1)[index] if "diverged_at" in self.data else math.nan
+        return ", ".join(parts) + (f" (diverged at t = {at:.4g} s)" if math.isfinite(at) else "")
+
+    def reduce(self, dim: str, how: str | float = "max") -> SweepResult:
+        """The result with dimension ``dim`` reduced: every metric by ``how``, one of :data:`REDUCTIONS`
+        (``"max"``, ``"mean"``, ``"min"``) or a quantile in [0, 1] (``0.95``; ``0.5`` the median; numpy's linear
+        interpolation), e.g. the worst case over noise seeds ``res.reduce("seed", "max")``.
+
+        A diverged run has NaN error metrics, so a reduction over it is NaN (no bound is known); ``diverged``
+        becomes "some run along ``dim`` diverged" and ``diverged_at`` the earliest divergence time. Counts stay
+        integers for ``"max"`` and ``"min"``. ``attrs["reduced"]`` lists the reductions applied.
+        """
+        if dim not in self.dims:
+            raise invalid("dim", dim, f"must be one of the dimensions {self.dims}")
+        if isinstance(how, str):
+            if how not in REDUCTIONS:
+                raise invalid("how", how, f"must be one of {REDUCTIONS} or a quantile in [0, 1]")
+            fn: Callable[..., NDArray[Any]] = getattr(np, how)
+        else:
+            qv = finite("how", how)
+            if not 0.0 <= qv <= 1.0:
+                raise invalid("how", how, f"a quantile must be in [0, 1] (or one of {REDUCTIONS})")
+
+            def fn(x: NDArray[Any], axis: int) -> NDArray[Any]:
+                return np.quantile(x, qv, axis=axis)
+
+        axis = self.dims.index(dim)
+        data: dict[str, NDArray[Any]] = {}
+        for k, v in self.data.items():
+            if k == "diverged":
+                data[k] = np.any(v, axis=axis)
+            elif k == "diverged_at":
+                data[k] = np.fmin.reduce(v, axis=axis)
+            else:
+                data[k] = fn(v, axis=axis)
+        coords = {k: v for k, v in self.coords.items() if k != dim and (k in self.dims or v.ndim == 0)}
+        attrs = {**self.attrs, "reduced": [*self.attrs.get("reduced", []), (dim, how)]}
+        return SweepResult(tuple(d for d in self.dims if d != dim), coords, data, attrs)
+
     def s_sigma_curves(self) -> list[SSigmaResult]:
         """One :class:`~resetband.loop.SSigmaResult` against ``omega`` per combination of the other dimensions,
         labelled by their values (``"delta=2e-05"``)."""
@@ -233,12 +302,34 @@ class SweepResult(SSigmaDecibels):
             )
         return curves
 
-    def plot(self, **kwargs: Any) -> ControlPlot:
+    def plot(self, seeds: str | tuple[float, float] = "minmax", **kwargs: Any) -> ControlPlot:
         """S_sigma in dB against omega, one curve per combination of the other dimensions (see
-        :func:`resetband.plotting.s_sigma_plot`; ``measured=True`` adds the measured-error curves)."""
+        :func:`resetband.plotting.s_sigma_plot`; ``measured=True`` adds the measured-error curves, ``hz=True`` a
+        Hz axis). With a ``seed`` dimension the seeds are not drawn one by one: each curve is their median, with a
+        shaded band from the minimum to the maximum (``seeds="minmax"``) or between two quantiles (``seeds=(0.05,
+        0.95)``). With more than :data:`resetband.plotting.MAX_LEGEND` curves the legend labels evenly spaced ones.
+        """
         from .plotting import s_sigma_plot
 
-        return s_sigma_plot(self.s_sigma_curves(), **kwargs)
+        if "seed" not in self.dims or self.sizes["seed"] < 2:
+            return s_sigma_plot(self.s_sigma_curves(), **kwargs)
+        if seeds == "minmax":
+            low, high = "min", "max"
+        else:
+            try:
+                low, high = (finite("seeds", v) for v in seeds)  # type: ignore[union-attr]
+            except (TypeError, ValueError) as exc:
+                raise invalid("seeds", seeds, "must be 'minmax' or a pair of quantiles (low, high)") from exc
+            if not 0.0 <= low < high <= 1.0:
+                raise invalid("seeds", seeds, "quantiles must satisfy 0 <= low < high <= 1")
+        n = self.sizes["seed"]
+        median = [
+            c if c.label else dataclasses.replace(c, label=f"median of {n} seeds")
+            for c in self.reduce("seed", 0.5).s_sigma_curves()
+        ]
+        lows, highs = (self.reduce("seed", h).s_sigma_curves() for h in (low, high))
+        bands = [(lo.s, hi.s) for lo, hi in zip(lows, highs, strict=True)]
+        return s_sigma_plot(median, bands=bands, **kwargs)
 
     def to_pandas(self) -> pd.DataFrame:
         """A long table, one row per scenario: a column per coordinate (fixed ones repeated), then the fields."""
@@ -256,6 +347,10 @@ class SweepResult(SSigmaDecibels):
         for k, v in self.data.items():
             columns[k] = v.reshape(-1)
         return pd.DataFrame(columns)
+
+
+def _item(value: Any) -> Any:
+    return value.item() if isinstance(value, np.generic | np.ndarray) else value
 
 
 def _label(value: Any) -> str:
@@ -453,6 +548,15 @@ def _options(periods: float, settle: float | None, duration: float | None) -> tu
     return periods, settle, None if duration is None else positive("duration", duration)
 
 
+def _check_grid_units(windows: list[Any], quants: list[Any], noises: list[float], laws: list[Any]) -> None:
+    """:func:`~resetband.units.check_units` over a grid: every combination exists, so the extremes decide."""
+    amps = [w[4] for w in windows if w[4] > 0]
+    steps = [w[0] for w in quants if w is not None]
+    bands = [b for b in map(widest_band, laws) if math.isfinite(b)]
+    if amps:
+        check_units(min(amps), max(steps, default=None), max(noises), max(bands, default=None), stacklevel=4)
+
+
 def _check_loop(loop: Any) -> Loop:
     if not isinstance(loop, Loop):
         raise invalid("loop", loop, "must be a resetband.Loop")
@@ -616,6 +720,7 @@ def sweep(
     quants = [_quantizer_wire(lp, v) for v in axes["q"][1]] if "q" in axes else [_loop_quantizer(lp)]
     noises = [float(v) for v in values("noise_std", lp.noise_std)]
     seeds = [int(v) for v in values("seed", lp.seed)]
+    _check_grid_units(windows, quants, noises, axes[law_name][1] if law_name in axes else [lp.reset])
     middle = [
         (qw, nz, sd, sc, _structure(qw, nz)) for sc in schedules for qw in quants for nz in noises for sd in seeds
     ]
@@ -650,7 +755,9 @@ def sweep(
     metrics, info = _execute(plan, n_steps, structure, group, executor, chunk_size, progress)
     data = _fields(metrics, amp, window_periods, shape)
     info.update(fs=lp.fs, periods=periods, build_time=build_time, elapsed=time.perf_counter() - t_start)
-    return SweepResult(tuple(dims), coords, data, info)
+    res = SweepResult(tuple(dims), coords, data, info)
+    warn_diverged(res.data["diverged"], res.scenario_label)
+    return res
 
 
 def sweep_scenarios(
@@ -695,6 +802,7 @@ def sweep_scenarios(
     windows: dict[tuple[Any, ...], tuple[int, int, int, float, float, float]] = {}
     rates: dict[float, int] = {}
     used: list[tuple[tuple[int, int, int, float, float, float], Any, float, int, int, int]] = []
+    bands: list[float] = []
     for i, sc in enumerate(scenarios):
         if type(sc) is not dict and not isinstance(sc, Mapping):
             raise invalid(f"scenarios[{i}]", sc, "each scenario must be a mapping of parameter names to values")
@@ -736,6 +844,7 @@ def sweep_scenarios(
         if sched is None:
             sched = laws[lk] = (lp.reset if law_value is None else _law_of(name, law_value)).wire(lp.fs)
             plan._keep.append(law_value)
+        bands.append(widest_band(lp.reset if law_value is None else law_value))
         # Noise.
         nz = get("noise_std")
         if nz is None:
@@ -783,6 +892,7 @@ def sweep_scenarios(
         "noise_std": np.array([u[2] for u in used]),
         "seed": np.array([u[3] for u in used], dtype=np.uint64),
     }
+    check_units(amp, effective["q"], effective["noise_std"], np.array(bands), stacklevel=3)
     coords: dict[str, NDArray[Any]] = {"scenario": np.arange(len(scenarios))}
     for k in keys:
         coords[k] = effective[k] if k in effective else _column(k, [sc.get(k) for sc in scenarios])
@@ -790,7 +900,9 @@ def sweep_scenarios(
     metrics, info = _execute(plan, n_steps, structure, group, executor, chunk_size, progress)
     data = _fields(metrics, amp, window_periods, (len(scenarios),))
     info.update(fs=base.fs, periods=periods0, build_time=build_time, elapsed=time.perf_counter() - t_start)
-    return SweepResult(("scenario",), coords, data, info)
+    res = SweepResult(("scenario",), coords, data, info)
+    warn_diverged(res.data["diverged"], res.scenario_label)
+    return res
 
 
 def _column(key: str, values: list[Any]) -> NDArray[Any]:
