@@ -4,7 +4,9 @@ two-mass stage with three crossings and a resonance narrower than any fixed grid
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import control
 import numpy as np
@@ -209,3 +211,23 @@ def test_margins_is_a_result_with_a_plot() -> None:
     cp = m.plot()
     assert len(cp.lines["gain crossovers"][0].get_xdata()) == 3
     assert len(cp.lines["phase crossovers"][0].get_xdata()) == 2
+
+
+def test_resetband_tune_prints_and_stores_every_crossover_in_both_units(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from resetband.cli import main
+
+    examples = Path(__file__).resolve().parents[1] / "examples"
+    assert main(["tune", str(examples / "stage.toml"), "--quick", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    bls, df = margins(STAGE.plant, STAGE.controller, "bls"), margins(STAGE.plant, STAGE.controller, "df")
+    assert str(bls) in out
+    assert str(df) in out
+    assert "gain crossover        942.4 rad/s (150 Hz)   phase margin   40.05 deg" in out
+    r = json.loads((tmp_path / "results.json").read_text())
+    np.testing.assert_allclose(r["margins"]["df"]["crossovers_rad_s"], df.crossovers)
+    np.testing.assert_allclose(r["margins"]["df"]["crossovers_hz"], df.crossovers / (2 * math.pi))
+    np.testing.assert_allclose(r["margins"]["bls"]["gain_margins_db"], bls.gain_margins)
+    assert r["margins"]["df"]["modulus_margin"] == pytest.approx(df.modulus_margin)
+    assert "## Loop margins" in (tmp_path / "report.md").read_text()

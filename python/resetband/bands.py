@@ -28,6 +28,7 @@ from .margins import margins
 from .sampled import require_stable_bls
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal
 from .systems import as_reset_system
+from .units import format_frequency as _frequency
 from .units import format_length as _length
 
 if TYPE_CHECKING:
@@ -142,7 +143,7 @@ class DeltaRule:
         for w, a, s in zip(self.omega, self.amplitude, self.sensitivity, strict=True):
             rows.append(
                 (
-                    f"|S_BLS| |r| at {w:.4g} rad/s ({w / 2 / math.pi:.4g} Hz)",
+                    f"|S_BLS| |r| at {_frequency(w)}",
                     s * a,
                     f"|S| = {s:.4g}, |r| = {_length(a)}",
                 )
@@ -154,7 +155,7 @@ class DeltaRule:
         rows.append(("q/2 (Lemma 1)", self.quantization, f"q = {_length(self.q)}"))
         rows.append(("noise (peak)", self.noise, ""))
         for w, a, ps in zip(self.disturbance_omega, self.disturbance_amplitude, self.process_sensitivity, strict=True):
-            rows.append((f"|PS| |d| at {w:.4g} rad/s", ps * a, f"|PS| = {ps:.4g} m/N, |d| = {a:.4g} N"))
+            rows.append((f"|PS| |d| at {_frequency(w)}", ps * a, f"|PS| = {ps:.4g} m/N, |d| = {a:.4g} N"))
         rows.append(("sum", self.delta / self.k, ""))
         rows.append(("safety factor k", math.nan, f"{self.k:g}"))
         lines = [f"Reset band ({self.label}): delta = {_length(self.delta)}"]
@@ -163,8 +164,8 @@ class DeltaRule:
             lines.append(f"  {name:<44} {shown:>11}  {note}")
         lines.append(f"  {'delta = k * sum':<44} {_length(self.delta):>11}")
         lines.append(
-            f"  delta / E = {self.ratio:.3g} (E = {_length(self.tracking)} at {self.omega_e:.4g} rad/s; "
-            f"crossover {self.omega_c:.4g} rad/s)"
+            f"  delta / E = {self.ratio:.3g} (E = {_length(self.tracking)} at {_frequency(self.omega_e)}; "
+            f"crossover {_frequency(self.omega_c)})"
         )
         return "\n".join(lines)
 

@@ -34,7 +34,14 @@ from .systems import as_reset_system, as_statespace
 if TYPE_CHECKING:
     from .plotting import ControlPlot
 
-__all__ = ["POINTS_PER_DECADE", "Margins", "MultipleCrossoverWarning", "default_omega_range", "margins"]
+__all__ = [
+    "POINTS_PER_DECADE",
+    "Margins",
+    "MultipleCrossoverWarning",
+    "default_omega_range",
+    "frequency_grid",
+    "margins",
+]
 
 #: Density of the bracketing grid.
 POINTS_PER_DECADE = 500
@@ -93,7 +100,7 @@ def default_omega_range(plant: Any, controller: Any, method: Method = "bls") -> 
     return lo, hi
 
 
-def _grid(lo: float, hi: float, roots: NDArray[np.complex128]) -> NDArray[np.float64]:
+def frequency_grid(lo: float, hi: float, roots: NDArray[np.complex128]) -> NDArray[np.float64]:
     """A log grid of :data:`POINTS_PER_DECADE` on [lo, hi] plus, across every lightly damped root of natural
     frequency ``omega_n`` and damping ``zeta``, 161 points spaced ``zeta omega_n / 4``."""
     parts = [np.geomspace(lo, hi, max(int(POINTS_PER_DECADE * math.log10(hi / lo)), 2) + 1)]
@@ -191,7 +198,8 @@ class Margins:
     def __str__(self) -> str:
         from .units import format_frequency as f
 
-        lines = [f"Margins of the {self.label} ({f(self.omega_range[0])} to {f(self.omega_range[1])}):"]
+        lo, hi = self.omega_range
+        lines = [f"Margins of the {self.label} (searched {lo:.4g} to {hi:.4g} rad/s):"]
         if self.crossovers.size:
             for w, pm in zip(self.crossovers, self.phase_margins, strict=True):
                 lines.append(f"  gain crossover  {f(w):>26}   phase margin {pm:7.2f} deg")
@@ -275,7 +283,7 @@ def margins(
             raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high") from exc
         if not lo < hi:
             raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high")
-    w = _grid(lo, hi, _roots(plant, controller))
+    w = frequency_grid(lo, hi, _roots(plant, controller))
     x = np.log(w)
     loop = fn(w)
 

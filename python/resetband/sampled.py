@@ -145,12 +145,13 @@ def require_stable_bls(plant: Any, controller: Any, fs: float | None, delay: int
     cont = np.linalg.eigvals(_closed_loop(plant, controller)[3])
     worst = complex(cont[np.argmax(cont.real)]) if cont.size else complex(-math.inf)
     lower = "lower the controller gain (calibrate_gain) or add phase lead at the crossover (see resetband.margins)"
+    need = f"{caller} needs a stable base linear loop"
     if fs is None:
         if worst.real < 0:
             return
         raise UnstableLoopError(
-            f"{caller}: the base linear loop (reset disabled) is unstable: closed-loop pole s = {worst:.5g} rad/s "
-            f"(Re s >= 0, at {format_frequency(abs(worst))}); {caller} needs a stable BLS loop: {lower}"
+            f"the base linear loop (reset disabled) is unstable: closed-loop pole s = {worst:.5g} rad/s (Re s >= 0, "
+            f"at {format_frequency(abs(worst))}): {lower}; {need}"
         )
     st = sampled_stability(plant, controller, fs, delay)
     if st.stable:
@@ -165,6 +166,6 @@ def require_stable_bls(plant: Any, controller: Any, fs: float | None, delay: int
     else:
         advice = f"the continuous-time loop is unstable too (pole s = {worst:.5g} rad/s): {lower}"
     raise UnstableLoopError(
-        f"{caller}: the base linear loop (reset disabled) is unstable {where}: closed-loop pole z = {z:.5g}, "
-        f"|z| = {abs(z):.6g} (at {format_frequency(st.natural_frequency)}, damping {st.damping:.3g}); {advice}"
+        f"the base linear loop (reset disabled) is unstable {where}: closed-loop pole z = {z:.5g}, |z| = "
+        f"{abs(z):.6g} (at {format_frequency(st.natural_frequency)}, damping {st.damping:.3g}); {advice}; {need}"
     )

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from ._validate import invalid, positive
 from .systems import as_reset_system, as_statespace
 
-__all__ = ["HBetaResult", "hbeta"]
+__all__ = ["HBetaResult", "HBetaScan", "hbeta", "hbeta_scan"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,7 +41,7 @@ class HBetaResult:
     the controller's state indices in that order and ``A_cl`` is the closed-loop matrix in it. ``margin`` is the
     normalized LMI margin ``t`` (``t I <= P <= I``, ``A^T P + P A <= -t I`` on the balanced, frequency-scaled
     problem; > 0 when stable). ``status`` is the solver status (or ``"not solved"``); ``reason`` explains the
-    verdict in words.
+    verdict in words. ``scan`` (one resetting state, LMI infeasible) is the :class:`HBetaScan` that explains why.
     """
 
     stable: bool
@@ -53,6 +53,7 @@ class HBetaResult:
     A_cl: NDArray[np.float64] | None = field(default=None, repr=False)
     order: NDArray[np.int64] | None = field(default=None, repr=False)
     margin: float = math.nan
+    scan: HBetaScan | None = None
 
     def __bool__(self) -> bool:
         return self.stable
@@ -68,6 +69,62 @@ class HBetaResult:
         w = np.atleast_1d(np.asarray(omega, dtype=float))
         res = 1j * w[:, None, None] * np.eye(n) - self.A_cl
         return c0 @ np.linalg.solve(res, np.broadcast_to(b0, (w.size, n, nr)).astype(complex))
+
+
+@dataclass(frozen=True)
+class HBetaScan:
+    """The best normalized positive-realness of ``H_beta`` over ``beta`` (one resetting state): ``value =
+    max_beta min_omega Re H_beta(j omega) / |H_beta(j omega)|``, reached for ``beta_over_p_rho = beta / P_rho``
+    with the minimum over omega at ``omega`` (rad/s). ``value < 0``: no ``beta`` makes ``H_beta`` positive real, so
+    no certificate exists (the SPR condition needs ``value > 0`` on every finite omega)."""
+
+    value: float
+    omega: float
+    beta_over_p_rho: float
+
+
+def hbeta_scan(a_cl: NDArray[np.float64], c_p: NDArray[np.float64]) -> HBetaScan:
+    """:class:`HBetaScan` of the closed loop ``A_cl`` (state order ``[plant, non-resetting, resetting]``, one
+    resetting state last) with plant output ``C_p``.
+
+    With ``P_rho > 0`` scaled out, ``H_beta / P_rho = b a(omega) + c(omega)``, ``b = beta / P_rho``, ``a = [C_p, 0, 0]
+    X``, ``c = [0, 0, 1] X``, ``X = (j omega I - A_cl)^-1 [0; 0; 1]``; ``Re H / |H|`` is evaluated on
+    :func:`resetband.margins.frequency_grid` (three decades beyond the closed-loop poles, fine across lightly
+    damped ones) for ``b = 0`` and ``+-s 10^(-4..4)`` (``s`` the median ``|c| / |a|``), then refined by a bounded
+    scalar search in ``b`` around the best grid value.
+    """
+    from .margins import frequency_grid
+
+    n, np_ = a_cl.shape[0], c_p.size
+    poles = np.linalg.eigvals(a_cl)
+    mag = np.abs(poles)
+    mag = mag[mag > 1e-9 * max(float(mag.max(initial=0.0)), 1e-300)]
+    w = frequency_grid(float(mag.min()) / 1e3, float(mag.max()) * 1e3, poles) if mag.size else np.geomspace(1e-3, 1e3)
+    b0 = np.zeros(n, complex)
+    b0[-1] = 1.0
+    x = np.linalg.solve(1j * w[:, None, None] * np.eye(n) - a_cl, np.broadcast_to(b0[:, None], (w.size, n, 1)))[..., 0]
+    a, c = x[:, :np_] @ c_p, x[:, -1]
+
+    def worst(b: float) -> tuple[float, int]:
+        h = b * a + c
+        f = h.real / np.abs(h)
+        k = int(np.argmin(f))
+        return float(f[k]), k
+
+    nz = np.abs(a) > 0
+    scale = float(np.median(np.abs(c[nz]) / np.abs(a[nz]))) if nz.any() else 1.0
+    side = scale * np.geomspace(1e-4, 1e4, 161)
+    betas = np.concatenate([-side[::-1], [0.0], side])
+    values = np.array([worst(b)[0] for b in betas])
+    i = int(np.argmax(values))
+    lo, hi = betas[max(i - 1, 0)], betas[min(i + 1, betas.size - 1)]
+    best = betas[i]
+    if lo < hi:
+        opt = scipy.optimize.minimize_scalar(lambda b: -worst(b)[0], bounds=(lo, hi), method="bounded")
+        if -opt.fun > values[i]:
+            best = float(opt.x)
+    value, k = worst(best)
+    return HBetaScan(value=value, omega=float(w[k]), beta_over_p_rho=float(best))
 
 
 def _closed_loop(plant: Any, controller: Any) -> tuple[Any, ...]:
@@ -164,6 +221,7 @@ def hbeta(plant: Any, controller: Any, tol: float = 1e-7) -> HBetaResult:
         return HBetaResult(False, None, None, status, f"no solution from the solver ({status})", A_cl=a_cl,
                            order=order)  # fmt: skip
     margin = float(t.value)
+    scan = None
 
     # impose the structure exactly, then check the certificate by eigenvalues in the balanced coordinates
     pv = (pz.value + pz.value.T) / 2
@@ -191,7 +249,18 @@ def hbeta(plant: Any, controller: Any, tol: float = 1e-7) -> HBetaResult:
         reason = f"the LMI was not solved ({status})"
     elif margin <= tol:
         reason = f"no H_beta certificate: the best margin t = {margin:.3g} is not > {tol:g} (LMI infeasible)"
+        if nr == 1:
+            from .units import format_frequency
+
+            scan = hbeta_scan(a_cl, p.C)
+            reason += (
+                f"; a scan of Re H_beta(jw) / |H_beta(jw)| over beta is at best {scan.value:.3g} (beta / P_rho = "
+                f"{scan.beta_over_p_rho:.4g}, its minimum at {format_frequency(scan.omega)})"
+                + (": no beta makes H_beta positive real" if scan.value < 0 else "")
+            )
     else:
         failed = ", ".join(k for k, v in checks.items() if not v)
         reason = f"the solver's certificate fails the independent check ({failed})"
-    return HBetaResult(bool(ok), beta, p_rho, status, reason, P=p_full, A_cl=a_cl, order=order, margin=margin)
+    return HBetaResult(
+        bool(ok), beta, p_rho, status, reason, P=p_full, A_cl=a_cl, order=order, margin=margin, scan=scan
+    )

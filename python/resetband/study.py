@@ -24,9 +24,11 @@ import numpy as np
 from . import bands, describing, plotting, search, stability
 from .examples import Example, mass, stage
 from .loop import Loop, SimulationResult, SSigmaResult, steady_state_window
+from .margins import margins
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
 from .signals import MultiSine, Sine
 from .units import db as _db
+from .units import format_frequency as _freq
 from .units import format_length as _len
 
 __all__ = ["Study", "main", "run_study"]
@@ -112,6 +114,11 @@ def loop_section(st: Study) -> None:
         "gain_to_design_crossover_df": describing.calibrate_gain(ex.plant, ex.controller, ex.omega_c, "df"),
         "gain_to_design_crossover_bls": describing.calibrate_gain(ex.plant, ex.controller, ex.omega_c, "bls"),
     }
+    loops = {method: margins(ex.plant, ex.controller, method) for method in ("bls", "df")}
+    for method, m in loops.items():
+        num[f"gain_margin_{method}_db"] = m.gain_margin
+        num[f"peak_sensitivity_{method}"] = m.peak_sensitivity
+        num[f"modulus_margin_{method}"] = m.modulus_margin
     f_s = 6.4 if ex.name == "mass" else 7.9
     num[f"S_bls_at_{f_s}_hz"] = float(np.abs(describing.sensitivity_bls(ex.plant, ex.controller, [TWO_PI * f_s]))[0])
     st.text("## 1. The loop")
@@ -125,26 +132,30 @@ def loop_section(st: Study) -> None:
         "open_loop",
         {
             "omega_rad_s": w,
+            "freq_hz": w / TWO_PI,
             "L_bls_db": 20 * np.log10(np.abs(l_bls)),
-            "L_bls_deg": np.degrees(np.angle(l_bls)),
+            "L_bls_deg": plotting.loop_phase(ex.plant, ex.controller, w, l_bls),
             "L_df_db": 20 * np.log10(np.abs(l_df)),
-            "L_df_deg": np.degrees(np.angle(l_df)),
+            "L_df_deg": plotting.loop_phase(ex.plant, ex.controller, w, l_df),
         },
     )
     st.figure(
         "open_loop",
         plotting.open_loop_plot(ex.plant, ex.controller, w),
         "Open loop L = P C of the base linear system (BLS) and of the sinusoidal-input describing function (SIDF, "
-        "eq. (G)). Reset adds phase at the crossover without the gain cost of a linear lead.",
+        "eq. (G)), every crossing marked (circles: gain crossovers, squares: phase crossovers). Reset adds phase "
+        "at the crossover without the gain cost of a linear lead.",
     )
     st.text(
-        f"{ex.description}. Crossover of the describing-function loop {num['crossover_df_hz']:.1f} Hz with "
-        f"{num['phase_margin_df_deg']:.1f} deg phase margin; of the BLS loop {num['crossover_bls_hz']:.1f} Hz with "
+        f"{ex.description}. Crossover of the describing-function loop {num['crossover_df_hz']:.1f} Hz "
+        f"({TWO_PI * num['crossover_df_hz']:.1f} rad/s) with {num['phase_margin_df_deg']:.1f} deg phase margin; of "
+        f"the BLS loop {num['crossover_bls_hz']:.1f} Hz ({TWO_PI * num['crossover_bls_hz']:.1f} rad/s) with "
         f"{num['phase_margin_bls_deg']:.1f} deg. The gain that would put the crossover exactly at the design "
-        f"{ex.omega_c:g} rad/s is {num['gain_to_design_crossover_df']:.4f} x K on the DF loop and "
+        f"{_freq(ex.omega_c)} is {num['gain_to_design_crossover_df']:.4f} x K on the DF loop and "
         f"{num['gain_to_design_crossover_bls']:.4f} x K on the BLS loop. |S_BLS| at {f_s} Hz = "
         f"{num[f'S_bls_at_{f_s}_hz']:.5f}. H_beta: {'holds' if hb.stable else 'not shown'} ({hb.reason}).",
     )
+    st.text("Every crossing and margin (resetband.margins):", "", "```", str(loops["bls"]), str(loops["df"]), "```")
 
 
 def _ssigma_curves(st: Study, delta: float) -> dict[str, SSigmaResult]:
@@ -196,7 +207,7 @@ def s_sigma_section(st: Study, delta: float) -> None:
         "largest_quantization_bump_rad_s": float(w[k]),
     }
     st.text(
-        f"Quantization-induced resets raise S_sigma by up to {bump[k]:.1f} dB (at {w[k]:.3g} rad/s) above the "
+        f"Quantization-induced resets raise S_sigma by up to {bump[k]:.1f} dB (at {_freq(w[k], 3)}) above the "
         "quantized linear loop, "
         f"with {curves['quantized, zero crossing'].resets_per_period[k]:.0f} resets per period instead of "
         f"{curves['ideal, zero crossing'].resets_per_period[k]:.0f}. With the band of {_len(delta, 3)} the "
@@ -296,7 +307,7 @@ def tuning_section(st: Study) -> dict[str, Any]:
         }
         starts = " / ".join(_len(by[s], 3) for s in tuned.starts)
         lines.append(
-            f"| {_len(amp, 3)} at {name} | {_len(rule.delta, 3)} | {starts} | {_len(tuned.delta, 3)} | "
+            f"| {_len(amp, 3)} at {_freq(w, 3)} | {_len(rule.delta, 3)} | {starts} | {_len(tuned.delta, 3)} | "
             f"{max(tuned.s_db.values()):.1f} dB | {max(tuned.s_db_lemma2.values()):.1f} dB | "
             f"{tuned.s_db_zero_crossing:.1f} dB | {tuned.s_db_linear:.1f} dB |"
         )
@@ -445,7 +456,11 @@ def key_numbers(st: Study) -> None:
     ex, r = st.example, st.results
     paper = PAPER[ex.name]
     rows: list[tuple[str, str, str]] = [
-        ("DF-loop crossover", f"{r['loop']['crossover_df_hz']:.1f} Hz", f"{paper['crossover_hz']:g} Hz"),
+        (
+            "DF-loop crossover",
+            f"{r['loop']['crossover_df_hz']:.1f} Hz ({TWO_PI * r['loop']['crossover_df_hz']:.0f} rad/s)",
+            f"{paper['crossover_hz']:g} Hz",
+        ),
     ]
     if ex.name == "mass":
         t = r["tuning"]
@@ -458,7 +473,7 @@ def key_numbers(st: Study) -> None:
             (
                 "largest reset-induced degradation (quantized ZC vs linear)",
                 f"{r['s_sigma']['largest_quantization_bump_db']:.1f} dB at "
-                f"{r['s_sigma']['largest_quantization_bump_rad_s']:.3g} rad/s",
+                f"{_freq(r['s_sigma']['largest_quantization_bump_rad_s'], 3)}",
                 "bump around 63 rad/s",
             ),
         ]

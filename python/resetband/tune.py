@@ -1,7 +1,9 @@
 """``resetband tune CONFIG.toml [--out DIR]``: the reset band for a user's own loop.
 
-Reads the loop from a TOML file (:mod:`resetband.config`), prints the closed-form band of Lemma 2 with its
-terms, the simulation-verified band per start condition and the margin between them, and writes the study's
+Reads the loop from a TOML file (:mod:`resetband.config`), checks that its sampled base linear loop is stable
+(else one line naming the unstable pole, exit status 2), prints every crossover of the BLS and describing-function
+loops with its margins (:func:`resetband.margins.margins`), the closed-form band of Lemma 2 with its terms, the
+simulation-verified band per start condition and the margin between them, and writes the study's
 figures for that loop (open loop, S_sigma against frequency, S_sigma against delta, the steady state with the
 recommended band) with their CSV data, ``results.json`` and ``report.md`` to ``DIR``.
 """
@@ -21,9 +23,11 @@ from . import describing, plotting, search
 from .config import load_config
 from .examples import Example
 from .loop import SSigmaResult, steady_state_window
+from .margins import Margins, margins
 from .reset import NoReset, ResetBand, ZeroCrossing
+from .sampled import require_stable_bls
 from .study import Study, jsonable
-from .units import format_length
+from .units import format_frequency, format_length
 
 __all__ = ["add_arguments", "run", "tune_config"]
 
@@ -48,7 +52,9 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     plant, ctrl = lp.plant, lp.controller
-    omega_c = describing.crossover(plant, ctrl, "df")
+    require_stable_bls(plant, ctrl, lp.fs, lp.delay, "resetband tune")
+    loops = {"bls": margins(plant, ctrl, "bls"), "df": margins(plant, ctrl, "df")}
+    omega_c = loops["df"].crossover
     amp = cfg.amplitude
     ex = Example(cfg.name or Path(path).stem, plant, ctrl, lp.fs, lp.quantizer, amp, omega_c, cfg.description)
     st = Study(ex, folder, quick)
@@ -56,6 +62,7 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
     tuned = cfg.tune(**({"periods": 20} if quick else {}))
     robust = tuned.delta * cfg.safety_factor
     st.results["config"] = cfg.to_dict()
+    st.results["margins"] = {k: margins_dict(m) for k, m in loops.items()}
     st.results["lemma2"] = {"delta_m": rule.delta, "terms_m": rule.terms, "ratio_delta_over_E": rule.ratio}
     st.results["verified"] = {
         "delta_m": tuned.delta,
@@ -70,6 +77,12 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
         "s_db_linear": tuned.s_db_linear,
     }
     st.text(f"# resetband tune: {ex.name}", "", cfg.summary(), "", "```", str(rule), "```", "")
+    st.text("## Loop margins", "", "```", str(loops["bls"]), str(loops["df"]), "```")
+    if loops["bls"].crossovers.size > 1 or loops["df"].crossovers.size > 1:
+        st.text(
+            f"The open loop crosses 0 dB more than once; the bandwidth is the lowest crossover, "
+            f"{format_frequency(omega_c)} on the describing-function loop."
+        )
     starts = ", ".join(f"{s}: {format_length(v)}" for s, v in tuned.delta_by_start.items())
     st.text(
         "## The reset band",
@@ -82,11 +95,16 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
         f"{tuned.s_db_linear:.1f} dB).",
     )
 
-    w = np.geomspace(1.0, 1e5, 300)
-    st.figure("open_loop", plotting.open_loop_plot(plant, ctrl, w), "Open loop of the BLS and of the SIDF.")
+    top = max((float(m.crossovers.max()) for m in loops.values() if m.crossovers.size), default=1e3)
+    w = np.geomspace(min(1.0, omega_c / 1e3), max(1e5, 100 * top), 300)
+    st.figure("open_loop", plotting.open_loop_plot(plant, ctrl, w),
+              "Open loop of the BLS and of the SIDF, every crossing marked (circles: gain crossovers, squares: "
+              "phase crossovers).")  # fmt: skip
     l_bls, l_df = describing.loop_bls(plant, ctrl, w), describing.loop_df(plant, ctrl, w)
-    st.table("open_loop", {"omega_rad_s": w, "L_bls_db": 20 * np.log10(np.abs(l_bls)),
-                           "L_df_db": 20 * np.log10(np.abs(l_df))})  # fmt: skip
+    st.table("open_loop", {"omega_rad_s": w, "freq_hz": w / (2 * math.pi), "L_bls_db": 20 * np.log10(np.abs(l_bls)),
+                           "L_bls_deg": plotting.loop_phase(plant, ctrl, w, l_bls),
+                           "L_df_db": 20 * np.log10(np.abs(l_df)),
+                           "L_df_deg": plotting.loop_phase(plant, ctrl, w, l_df)})  # fmt: skip
 
     omega_ref = 2 * math.pi / cfg.period
     grid = _omega_grid(omega_ref, omega_c, lp.fs, 8 if quick else 30)
@@ -123,11 +141,33 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
     return st
 
 
+def margins_dict(m: Margins) -> dict[str, Any]:
+    """The numbers of a :class:`~resetband.margins.Margins` result for ``results.json`` (rad/s, Hz, deg, dB)."""
+    two_pi = 2 * math.pi
+    return {
+        "crossovers_rad_s": m.crossovers,
+        "crossovers_hz": m.crossovers / two_pi,
+        "phase_margins_deg": m.phase_margins,
+        "phase_crossovers_rad_s": m.phase_crossovers,
+        "phase_crossovers_hz": m.phase_crossovers / two_pi,
+        "gain_margins_db": m.gain_margins,
+        "phase_margin_deg": m.phase_margin,
+        "gain_margin_db": m.gain_margin,
+        "peak_sensitivity": m.peak_sensitivity,
+        "peak_sensitivity_rad_s": m.peak_sensitivity_omega,
+        "modulus_margin": m.modulus_margin,
+        "text": str(m),
+    }
+
+
 def run(args: argparse.Namespace) -> int:
-    """``resetband tune``: prints the band and writes the report."""
+    """``resetband tune``: prints the margins and the band and writes the report."""
     st = tune_config(args.config, args.out, quick=args.quick)
     r: dict[str, Any] = st.results
     print(st.report[2])
+    print()
+    for m in r["margins"].values():
+        print(m["text"])
     print()
     print("\n".join(st.report[st.report.index("```") + 1 : st.report.index("```", st.report.index("```") + 1)]))
     v = r["verified"]
