@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import resetband as rb
-from resetband import tuning
+from resetband import search
 from resetband.plotting import ControlPlot
 
 M1, M2, K, C = 0.5, 0.2, 2e5, 2.0
@@ -218,8 +218,8 @@ def test_tune_delta_on_the_fit_of_noisy_data_is_within_3_percent_of_the_true_mod
     ex, plant, ref = EXAMPLES[example]
     data, _ = measured(plant, NOISE, seed=1)
     fitted = rb.fit(data, 2).system
-    on_true = tuning.tune_delta(ex.loop(), ref)
-    on_fit = tuning.tune_delta(ex.loop().with_(plant=fitted), ref)
+    on_true = search.tune_delta(ex.loop(), ref)
+    on_fit = search.tune_delta(ex.loop().with_(plant=fitted), ref)
     assert on_true.verified
     assert on_fit.verified
     assert on_fit.delta == pytest.approx(on_true.delta, rel=0.03)

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 import resetband as rb
-from resetband import tuning
+from resetband import search
+from resetband.bands import NoResetWarning
 from resetband.frd import as_frd, is_frd, measured_range, plant_response
 from resetband.plotting import ControlPlot, bode_plot, open_loop_plot
 
@@ -241,8 +242,8 @@ def test_a_mean_of_the_reference_needs_integral_action_with_data() -> None:
     b = rb.delta_multisine(STAGE.plant, STAGE.controller, samples, 10e-9, fs=fs, period=0.2)
     assert a.offset_sensitivity == 0.0  # the controller integrates: S_BLS(0) = 0
     assert a.delta == pytest.approx(b.delta, rel=5e-3)
-    no_integrator = rb.lead(wd=100.0, wt=1000.0)
-    with pytest.raises(rb.InvalidParameterError, match="measured plant data does not reach"):
+    no_integrator = rb.lead(wd=100.0, wt=1000.0)  # nothing to reset either: NoResetWarning
+    with pytest.warns(NoResetWarning), pytest.raises(rb.InvalidParameterError, match="measured plant data does not"):
         rb.delta_multisine(STAGE_FRD, no_integrator, samples, 10e-9, fs=fs, period=0.2)
 
 
@@ -272,7 +273,7 @@ def test_model_only_functions_refuse_data_pointing_at_fit() -> None:
     with pytest.raises(rb.InvalidParameterError, match=r"resetband\.fit"):
         rb.as_statespace(control.frd(STAGE_TF, W))
     with pytest.raises(rb.InvalidParameterError, match=r"resetband\.fit"):
-        tuning.tune_delta(STAGE.loop().with_(plant=STAGE_FRD), rb.Sine(30e-6, 49.6))
+        search.tune_delta(STAGE.loop().with_(plant=STAGE_FRD), rb.Sine(30e-6, 49.6))
 
 
 # --- plots --------------------------------------------------------------------------------------------------------

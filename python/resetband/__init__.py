@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from . import examples, plotting
 from ._core import __version__
+from .bands import DeltaRule, LimitCycleWarning, delta_lemma2, delta_multisine, fourier_components
 from .describing import (
     PseudoSensitivity,
     calibrate_gain,
@@ -27,10 +28,11 @@ from .describing import (
 )
 from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
-from .errors import DivergenceError, InvalidParameterError, ResetbandError
+from .errors import DivergenceError, DivergenceWarning, InvalidParameterError, ResetbandError, UnstableLoopError
 from .fit import FitResult, fit
 from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
+from .margins import Margins, MultipleCrossoverWarning, margins
 from .observer import Observer, kalman_observer, observer
 from .quantizer import Quantizer
 from .reset import (
@@ -44,21 +46,12 @@ from .reset import (
     TimeRegularized,
     ZeroCrossing,
 )
+from .sampled import SampledStability, sampled_stability
+from .search import TuneResult, delta_sensitivity, linear_range, tune_delta
 from .signals import MultiSine, Sampled, Sine
 from .stability import HBetaResult, hbeta
 from .sweep import SweepResult, sweep, sweep_scenarios
 from .systems import DiscreteStateSpace, ResetSystem, StateSpace, as_statespace, series, ss, tf
-from .tuning import (
-    DeltaRule,
-    LimitCycleWarning,
-    TuneResult,
-    delta_lemma2,
-    delta_multisine,
-    delta_sensitivity,
-    fourier_components,
-    linear_range,
-    tune_delta,
-)
 
 __all__ = [
     "AdaptiveBand",
@@ -67,6 +60,7 @@ __all__ = [
     "DeltaRule",
     "DiscreteStateSpace",
     "DivergenceError",
+    "DivergenceWarning",
     "FitResult",
     "FrequencyResponse",
     "HBetaResult",
@@ -74,7 +68,9 @@ __all__ = [
     "InvalidParameterError",
     "LimitCycleWarning",
     "Loop",
+    "Margins",
     "MultiSine",
+    "MultipleCrossoverWarning",
     "NoReset",
     "Observer",
     "ObserverTrigger",
@@ -85,6 +81,7 @@ __all__ = [
     "ResetbandError",
     "SSigmaResult",
     "Sampled",
+    "SampledStability",
     "Schedule",
     "Shaped",
     "SimulationResult",
@@ -93,6 +90,7 @@ __all__ = [
     "SweepResult",
     "TimeRegularized",
     "TuneResult",
+    "UnstableLoopError",
     "ZeroCrossing",
     "__version__",
     "as_statespace",
@@ -123,6 +121,7 @@ __all__ = [
     "linear_range",
     "loop_bls",
     "loop_df",
+    "margins",
     "numeric_hosidf",
     "observer",
     "phase_margin",
@@ -131,6 +130,7 @@ __all__ = [
     "plotting",
     "process_sensitivity_bls",
     "pseudo_sensitivity",
+    "sampled_stability",
     "sensitivity_bls",
     "sensitivity_df",
     "series",

@@ -21,13 +21,15 @@ from typing import Any
 
 import numpy as np
 
-from . import describing, plotting, stability, tuning
+from . import bands, describing, plotting, search, stability
 from .design import design_cglp_pid
 from .examples import Example, mass, stage
 from .loop import Loop, SimulationResult, SSigmaResult, steady_state_window
+from .margins import margins
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
 from .signals import MultiSine, Sine
 from .units import db as _db
+from .units import format_frequency as _freq
 from .units import format_length as _len
 
 __all__ = ["Study", "main", "run_study"]
@@ -117,6 +119,11 @@ def loop_section(st: Study) -> None:
         "gain_to_design_crossover_df": describing.calibrate_gain(ex.plant, ex.controller, ex.omega_c, "df"),
         "gain_to_design_crossover_bls": describing.calibrate_gain(ex.plant, ex.controller, ex.omega_c, "bls"),
     }
+    loops = {method: margins(ex.plant, ex.controller, method) for method in ("bls", "df")}
+    for method, m in loops.items():
+        num[f"gain_margin_{method}_db"] = m.gain_margin
+        num[f"peak_sensitivity_{method}"] = m.peak_sensitivity
+        num[f"modulus_margin_{method}"] = m.modulus_margin
     f_s = 6.4 if ex.name == "mass" else 7.9
     num[f"S_bls_at_{f_s}_hz"] = float(np.abs(describing.sensitivity_bls(ex.plant, ex.controller, [TWO_PI * f_s]))[0])
     st.text("## 1. The loop")
@@ -130,26 +137,30 @@ def loop_section(st: Study) -> None:
         "open_loop",
         {
             "omega_rad_s": w,
+            "freq_hz": w / TWO_PI,
             "L_bls_db": 20 * np.log10(np.abs(l_bls)),
-            "L_bls_deg": np.degrees(np.angle(l_bls)),
+            "L_bls_deg": plotting.loop_phase(ex.plant, ex.controller, w, l_bls),
             "L_df_db": 20 * np.log10(np.abs(l_df)),
-            "L_df_deg": np.degrees(np.angle(l_df)),
+            "L_df_deg": plotting.loop_phase(ex.plant, ex.controller, w, l_df),
         },
     )
     st.figure(
         "open_loop",
         plotting.open_loop_plot(ex.plant, ex.controller, w),
         "Open loop L = P C of the base linear system (BLS) and of the sinusoidal-input describing function (SIDF, "
-        "eq. (G)). Reset adds phase at the crossover without the gain cost of a linear lead.",
+        "eq. (G)), every crossing marked (circles: gain crossovers, squares: phase crossovers). Reset adds phase "
+        "at the crossover without the gain cost of a linear lead.",
     )
     st.text(
-        f"{ex.description}. Crossover of the describing-function loop {num['crossover_df_hz']:.1f} Hz with "
-        f"{num['phase_margin_df_deg']:.1f} deg phase margin; of the BLS loop {num['crossover_bls_hz']:.1f} Hz with "
+        f"{ex.description}. Crossover of the describing-function loop {num['crossover_df_hz']:.1f} Hz "
+        f"({TWO_PI * num['crossover_df_hz']:.1f} rad/s) with {num['phase_margin_df_deg']:.1f} deg phase margin; of "
+        f"the BLS loop {num['crossover_bls_hz']:.1f} Hz ({TWO_PI * num['crossover_bls_hz']:.1f} rad/s) with "
         f"{num['phase_margin_bls_deg']:.1f} deg. The gain that would put the crossover exactly at the design "
-        f"{ex.omega_c:g} rad/s is {num['gain_to_design_crossover_df']:.4f} x K on the DF loop and "
+        f"{_freq(ex.omega_c)} is {num['gain_to_design_crossover_df']:.4f} x K on the DF loop and "
         f"{num['gain_to_design_crossover_bls']:.4f} x K on the BLS loop. |S_BLS| at {f_s} Hz = "
         f"{num[f'S_bls_at_{f_s}_hz']:.5f}. H_beta: {'holds' if hb.stable else 'not shown'} ({hb.reason}).",
     )
+    st.text("Every crossing and margin (resetband.margins):", "", "```", str(loops["bls"]), str(loops["df"]), "```")
     _design_rule(st)
 
 
@@ -222,7 +233,7 @@ def s_sigma_section(st: Study, delta: float) -> None:
         "largest_quantization_bump_rad_s": float(w[k]),
     }
     st.text(
-        f"Quantization-induced resets raise S_sigma by up to {bump[k]:.1f} dB (at {w[k]:.3g} rad/s) above the "
+        f"Quantization-induced resets raise S_sigma by up to {bump[k]:.1f} dB (at {_freq(w[k], 3)}) above the "
         "quantized linear loop, "
         f"with {curves['quantized, zero crossing'].resets_per_period[k]:.0f} resets per period instead of "
         f"{curves['ideal, zero crossing'].resets_per_period[k]:.0f}. With the band of {_len(delta, 3)} the "
@@ -305,8 +316,8 @@ def tuning_section(st: Study) -> dict[str, Any]:
     periods = 20 if st.quick else 50
     table_at = len(st.report)
     for name, w in cases.items():
-        rule = tuning.delta_lemma2(ex.plant, ex.controller, amp, w, q)
-        tuned = tuning.tune_delta(ex.loop(), Sine(amp, w), periods=periods)
+        rule = bands.delta_lemma2(ex.plant, ex.controller, amp, w, q)
+        tuned = search.tune_delta(ex.loop(), Sine(amp, w), periods=periods)
         by = tuned.delta_by_start
         out[name] = {
             "omega_rad_s": w,
@@ -322,7 +333,7 @@ def tuning_section(st: Study) -> dict[str, Any]:
         }
         starts = " / ".join(_len(by[s], 3) for s in tuned.starts)
         lines.append(
-            f"| {_len(amp, 3)} at {name} | {_len(rule.delta, 3)} | {starts} | {_len(tuned.delta, 3)} | "
+            f"| {_len(amp, 3)} at {_freq(w, 3)} | {_len(rule.delta, 3)} | {starts} | {_len(tuned.delta, 3)} | "
             f"{max(tuned.s_db.values()):.1f} dB | {max(tuned.s_db_lemma2.values()):.1f} dB | "
             f"{tuned.s_db_zero_crossing:.1f} dB | {tuned.s_db_linear:.1f} dB |"
         )
@@ -330,7 +341,7 @@ def tuning_section(st: Study) -> dict[str, Any]:
     w0 = cases[first]
     d_max = 2.5 * out[first]["verified_delta_m"]
     deltas = np.linspace(0.0, d_max, 11 if st.quick else 41)
-    sens = tuning.delta_sensitivity(ex.loop(), Sine(amp, w0), deltas)
+    sens = search.delta_sensitivity(ex.loop(), Sine(amp, w0), deltas)
     st.table(
         "s_sigma_vs_delta",
         {"delta_m": deltas, "s_db": sens.s_db, "s_q_db": sens.s_q_db, "resets_per_period": sens.resets_per_period},
@@ -355,8 +366,8 @@ def double_sine_section(st: Study) -> None:
     """The paper's double sine: 5 mm at 5 Hz plus 5/3 mm at 25 Hz, with the band of the multi-sine rule."""
     ex = st.example
     ref = MultiSine([Sine(5e-3, TWO_PI * 5), Sine(5e-3 / 3, TWO_PI * 25)])
-    rule = tuning.delta_multisine(ex.plant, ex.controller, ref, ex.quantizer.q)
-    tuned = tuning.tune_delta(ex.loop(), ref, periods=20)
+    rule = bands.delta_multisine(ex.plant, ex.controller, ref, ex.quantizer.q)
+    tuned = search.tune_delta(ex.loop(), ref, periods=20)
     duration = 1.2 if st.quick else 2.2
     marginal = ex.loop(reset=ResetBand(rule.delta)).simulate(ref, duration, window_start=duration - 0.2)
     res = ex.loop(reset=ResetBand(tuned.delta)).simulate(ref, duration, window_start=duration - 0.2)
@@ -471,7 +482,11 @@ def key_numbers(st: Study) -> None:
     ex, r = st.example, st.results
     paper = PAPER[ex.name]
     rows: list[tuple[str, str, str]] = [
-        ("DF-loop crossover", f"{r['loop']['crossover_df_hz']:.1f} Hz", f"{paper['crossover_hz']:g} Hz"),
+        (
+            "DF-loop crossover",
+            f"{r['loop']['crossover_df_hz']:.1f} Hz ({TWO_PI * r['loop']['crossover_df_hz']:.0f} rad/s)",
+            f"{paper['crossover_hz']:g} Hz",
+        ),
     ]
     if ex.name == "mass":
         t = r["tuning"]
@@ -484,7 +499,7 @@ def key_numbers(st: Study) -> None:
             (
                 "largest reset-induced degradation (quantized ZC vs linear)",
                 f"{r['s_sigma']['largest_quantization_bump_db']:.1f} dB at "
-                f"{r['s_sigma']['largest_quantization_bump_rad_s']:.3g} rad/s",
+                f"{_freq(r['s_sigma']['largest_quantization_bump_rad_s'], 3)}",
                 "bump around 63 rad/s",
             ),
         ]
