@@ -185,6 +185,12 @@ def test_hz_option_divides_the_frequency_axis_by_2_pi() -> None:
     cp = bode_plot(cglp(160.0, 172.0, 9420.0, 0.5), w, harmonics=(), hz=True)
     np.testing.assert_allclose(cp.lines["SIDF"][0].get_xdata(), w / (2 * np.pi))
     assert "Hz" in cp.axes[1].get_xlabel()
+    from resetband.search import LinearRangeResult
+
+    lr = LinearRangeResult(w, np.ones(3), np.ones(3), np.zeros(3), np.ones(3, bool), 300.0, 200.0, 1e-5, 1.0)
+    fig = lr.plot(hz=True)
+    np.testing.assert_allclose(fig.axes[0].lines[0].get_xdata(), w / (2 * np.pi))
+    assert "Hz" in fig.axes[0].get_xlabel()
 
 
 def test_sine_from_hz_is_the_sine_at_2_pi_f() -> None:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from . import examples, plotting
 from ._core import __version__
-from .bands import DeltaRule, LimitCycleWarning, delta_lemma2, delta_multisine, fourier_components
+from .bands import DeltaRule, LimitCycleWarning, NoResetWarning, delta_lemma2, delta_multisine, fourier_components
 from .describing import (
     PseudoSensitivity,
     calibrate_gain,
@@ -38,6 +38,7 @@ from .signals import MultiSine, Sampled, Sine
 from .stability import HBetaResult, hbeta
 from .sweep import SweepResult, sweep, sweep_scenarios
 from .systems import DiscreteStateSpace, ResetSystem, StateSpace, as_statespace, series, ss, tf
+from .units import UnitsWarning
 
 __all__ = [
     "DeltaRule",
@@ -52,6 +53,7 @@ __all__ = [
     "MultiSine",
     "MultipleCrossoverWarning",
     "NoReset",
+    "NoResetWarning",
     "PseudoSensitivity",
     "Quantizer",
     "ResetBand",
@@ -66,6 +68,7 @@ __all__ = [
     "StateSpace",
     "SweepResult",
     "TuneResult",
+    "UnitsWarning",
     "UnstableLoopError",
     "ZeroCrossing",
     "__version__",

@@ -670,17 +670,19 @@ class LinearRangeResult(SSigmaDecibels):
     delta: float
     amplitude: float
 
-    def plot(self) -> Figure:
-        """S_sigma (dB) against frequency, the linear range shaded, Lemma 2's omega_s dashed."""
+    def plot(self, hz: bool = False) -> Figure:
+        """S_sigma (dB) against frequency (rad/s, or Hz with ``hz``), the linear range shaded, Lemma 2's omega_s
+        dashed."""
         import matplotlib.pyplot as plt
 
+        k = 1 / (2 * math.pi) if hz else 1.0
         fig, ax = plt.subplots()
-        ax.semilogx(self.omega, self.s_db, ".-")
+        ax.semilogx(self.omega * k, self.s_db, ".-")
         if math.isfinite(self.omega_s):
-            ax.axvspan(self.omega[0], self.omega_s, alpha=0.15, label="linear (no resets)")
+            ax.axvspan(self.omega[0] * k, self.omega_s * k, alpha=0.15, label="linear (no resets)")
         if math.isfinite(self.omega_s_lemma2):
-            ax.axvline(self.omega_s_lemma2, color="k", ls="--", label="Lemma 2 omega_s")
-        ax.set_xlabel("omega (rad/s)")
+            ax.axvline(self.omega_s_lemma2 * k, color="k", ls="--", label="Lemma 2 omega_s")
+        ax.set_xlabel("frequency (Hz)" if hz else "omega (rad/s)")
         ax.set_ylabel("S_sigma (dB)")
         ax.legend()
         return fig

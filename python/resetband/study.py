@@ -106,16 +106,14 @@ def loop_section(st: Study) -> None:
     """1. The loop: BLS vs SIDF open loop, crossover and phase margin, |S_BLS|, H_beta."""
     ex = st.example
     w = np.geomspace(1.0, 1e5, 400)
-    num = {
-        "crossover_df_hz": describing.crossover(ex.plant, ex.controller, "df") / TWO_PI,
-        "crossover_bls_hz": describing.crossover(ex.plant, ex.controller, "bls") / TWO_PI,
-        "phase_margin_df_deg": describing.phase_margin(ex.plant, ex.controller, "df"),
-        "phase_margin_bls_deg": describing.phase_margin(ex.plant, ex.controller, "bls"),
-        "gain_to_design_crossover_df": describing.calibrate_gain(ex.plant, ex.controller, ex.omega_c, "df"),
-        "gain_to_design_crossover_bls": describing.calibrate_gain(ex.plant, ex.controller, ex.omega_c, "bls"),
-    }
     loops = {method: margins(ex.plant, ex.controller, method) for method in ("bls", "df")}
+    num: dict[str, Any] = {}
     for method, m in loops.items():
+        num[f"crossover_{method}_hz"] = m.crossover / TWO_PI  # the lowest crossover, as describing.crossover
+        num[f"phase_margin_{method}_deg"] = m.phase_margin
+        num[f"gain_to_design_crossover_{method}"] = describing.calibrate_gain(
+            ex.plant, ex.controller, ex.omega_c, method
+        )
         num[f"gain_margin_{method}_db"] = m.gain_margin
         num[f"peak_sensitivity_{method}"] = m.peak_sensitivity
         num[f"modulus_margin_{method}"] = m.modulus_margin
