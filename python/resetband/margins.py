@@ -87,7 +87,7 @@ def default_omega_range(plant: Any, controller: Any, method: Method = "bls") -> 
     """
     fn = _loop(plant, controller, method, None, None)
     mag = np.abs(_roots(plant, controller))
-    mag = mag[np.isfinite(mag) & (mag > 1e-12 * max(float(np.max(mag, initial=0.0)), 1e-300))]
+    mag = mag[np.isfinite(mag) & (mag > 1e-7 * max(float(np.max(mag, initial=0.0)), 1e-300))]  # not integrators
     lo, hi = (float(mag.min()), float(mag.max())) if mag.size else (1.0, 1.0)
     lo, hi = lo / 10**_DECADES, hi * 10**_DECADES
     for end, step in ((lo, 10.0), (hi, 0.1)):
@@ -101,8 +101,9 @@ def default_omega_range(plant: Any, controller: Any, method: Method = "bls") -> 
 
 
 def frequency_grid(lo: float, hi: float, roots: NDArray[np.complex128]) -> NDArray[np.float64]:
-    """A log grid of :data:`POINTS_PER_DECADE` on [lo, hi] plus, across every lightly damped root of natural
-    frequency ``omega_n`` and damping ``zeta``, 161 points spaced ``zeta omega_n / 4``."""
+    """A log grid of :data:`POINTS_PER_DECADE` on [lo, hi] plus, across every lightly damped root (damping
+    ``zeta < 0.05``) of natural frequency ``omega_n``, 161 points spaced ``zeta omega_n / 16`` over
+    ``omega_n +- 5 zeta omega_n`` (the resonance is about ``2 zeta omega_n`` wide)."""
     parts = [np.geomspace(lo, hi, max(int(POINTS_PER_DECADE * math.log10(hi / lo)), 2) + 1)]
     wn = np.abs(roots)
     keep = (wn > lo) & (wn < hi)
@@ -326,7 +327,7 @@ def margins(
         phase_margins=pm,
         phase_crossovers=wp,
         gain_margins=gm,
-        peak_sensitivity=1.0 / d_min,
+        peak_sensitivity=1.0 / d_min if d_min > 0 else math.inf,
         peak_sensitivity_omega=w_peak,
         omega_range=(lo, hi),
         delta=None if delta is None else float(delta),
