@@ -62,7 +62,22 @@ def _omega(omega: ArrayLike) -> NDArray[np.float64]:
 
 
 def loop_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
-    """Open loop of the base linear system, ``L_BLS(j omega) = P(j omega) C_BLS(j omega)``."""
+    """Open loop of the base linear system, ``L_BLS(j omega) = P(j omega) C_BLS(j omega)``.
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller (its base linear system is used) or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     w = _omega(omega)
     p = as_statespace(plant, "plant").frequency_response(w)
     c = as_reset_system(controller).base.frequency_response(w)
@@ -70,18 +85,63 @@ def loop_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.comple
 
 
 def sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
-    """``S_BLS = 1 / (1 + P C_BLS)``: the sensitivity with the reset action disabled (the paper's ``|S|_BLS``)."""
+    """``S_BLS = 1 / (1 + P C_BLS)``: the sensitivity with the reset action disabled (the paper's ``|S|_BLS``).
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller (its base linear system is used) or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     return 1.0 / (1.0 + loop_bls(plant, controller, omega))
 
 
 def process_sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
-    """``PS_BLS = P / (1 + P C_BLS)``: error (m) per unit input disturbance (N), the tuning rules' ``e/d``."""
+    """``PS_BLS = P / (1 + P C_BLS)``: error (m) per unit input disturbance (N), the tuning rules' ``e/d``.
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller (its base linear system is used) or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     w = _omega(omega)
     return as_statespace(plant, "plant").frequency_response(w) * sensitivity_bls(plant, controller, w)
 
 
 def complementary_sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
-    """``T_BLS = P C_BLS / (1 + P C_BLS)``: the complementary sensitivity of the base linear loop."""
+    """``T_BLS = P C_BLS / (1 + P C_BLS)``: the complementary sensitivity of the base linear loop.
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller (its base linear system is used) or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     loop = loop_bls(plant, controller, omega)
     return loop / (1.0 + loop)
 
@@ -387,6 +447,22 @@ def loop_df(
     """Open loop of the describing function, ``L_DF(j omega) = P(j omega) G(j omega)`` with ``G`` from :func:`sidf`.
 
     With a reset band, ``amplitude`` is the amplitude of the controller's input (the error), not of the reference.
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+    delta, amplitude
+        Optional reset band half-width and amplitude of the controller's input (the error), as in :func:`sidf`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
     """
     w = _omega(omega)
     return as_statespace(plant, "plant").frequency_response(w) * sidf(controller, w, delta, amplitude)
@@ -395,14 +471,49 @@ def loop_df(
 def sensitivity_df(
     plant: Any, controller: Any, omega: ArrayLike, delta: float | None = None, amplitude: float | None = None
 ) -> NDArray[np.complex128]:
-    """``S_DF = 1 / (1 + L_DF)``: the first-harmonic sensitivity of the describing-function loop."""
+    """``S_DF = 1 / (1 + L_DF)``: the first-harmonic sensitivity of the describing-function loop (``L_DF`` of
+    :func:`loop_df`).
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+    delta, amplitude
+        Optional reset band half-width and amplitude of the controller's input (the error), as in :func:`sidf`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     return 1.0 / (1.0 + loop_df(plant, controller, omega, delta, amplitude))
 
 
 def complementary_sensitivity_df(
     plant: Any, controller: Any, omega: ArrayLike, delta: float | None = None, amplitude: float | None = None
 ) -> NDArray[np.complex128]:
-    """``T_DF = L_DF / (1 + L_DF)``: the first-harmonic complementary sensitivity."""
+    """``T_DF = L_DF / (1 + L_DF)``: the first-harmonic complementary sensitivity (``L_DF`` of :func:`loop_df`).
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+    delta, amplitude
+        Optional reset band half-width and amplitude of the controller's input (the error), as in :func:`sidf`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     loop = loop_df(plant, controller, omega, delta, amplitude)
     return loop / (1.0 + loop)
 
@@ -422,6 +533,20 @@ def crossover(
 
     The highest frequency in ``omega_range`` where ``|L|`` falls through 1 (the bandwidth), located on a grid of
     200 points per decade and refined by Brent's method on ``log |L|``; NaN if ``|L|`` never falls through 1.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop (as in :func:`loop_bls`).
+    method
+        ``"df"``: the describing-function loop ``L_DF`` (eq. (G)); ``"bls"``: the base linear loop ``L_BLS``.
+    omega_range
+        ``(low, high)`` search range (rad/s).
+
+    Returns
+    -------
+    float
+        The crossover frequency (rad/s), or NaN.
     """
     fn = _loop_fn(plant, controller, method)
     lo, hi = (positive("omega_range", v) for v in omega_range)
@@ -445,7 +570,22 @@ def crossover(
 
 def phase_margin(plant: Any, controller: Any, method: Method = "df", omega_c: float | None = None) -> float:
     """Phase margin (deg): ``180 + arg L(j omega_c)`` wrapped into (-180, 180], at the :func:`crossover`
-    ``omega_c`` of ``L_DF`` (default) or ``L_BLS`` unless ``omega_c`` is given."""
+    ``omega_c`` of ``L_DF`` (default) or ``L_BLS`` unless ``omega_c`` is given.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop (as in :func:`loop_bls`).
+    method
+        ``"df"``: the describing-function loop ``L_DF`` (eq. (G)); ``"bls"``: the base linear loop ``L_BLS``.
+    omega_c
+        Frequency (rad/s) at which to evaluate, default the crossover of the chosen loop.
+
+    Returns
+    -------
+    float
+        The phase margin (deg), NaN without a crossover.
+    """
     fn = _loop_fn(plant, controller, method)
     wc = crossover(plant, controller, method) if omega_c is None else positive("omega_c", omega_c)
     if math.isnan(wc):
@@ -459,6 +599,20 @@ def calibrate_gain(plant: Any, controller: Any, omega_c: float, method: Method =
 
     The SIDF is linear in the output scaling (eq. (G)), so ``K' = 1 / |L_DF(j omega_c)|`` (``method='df'``) or
     ``1 / |L_BLS(j omega_c)|`` (``method='bls'``). ``K' = 1`` means the controller is already designed on that loop.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop (as in :func:`loop_bls`).
+    omega_c
+        The wanted crossover frequency (rad/s).
+    method
+        ``"df"`` (``L_DF``) or ``"bls"`` (``L_BLS``).
+
+    Returns
+    -------
+    float
+        The gain ``K'`` (dimensionless).
     """
     wc = positive("omega_c", omega_c)
     return float(1.0 / np.abs(_loop_fn(plant, controller, method)(np.array([wc]))[0]))
@@ -492,13 +646,34 @@ class PseudoSensitivity:
         return 20 * np.log10(self.peak)
 
     def error(self, index: int, points: int = 1024) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``(t, e(t)/A)`` over one period at ``omega[index]``, reconstructed from the harmonics."""
+        """``(t, e(t)/A)`` over one period at ``omega[index]``, reconstructed from the harmonics.
+
+        Parameters
+        ----------
+        index
+            Position in ``omega``.
+        points
+            Samples over the period.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            Times (s) from 0 and the error per unit reference amplitude.
+        """
         t = np.arange(points) * (2 * np.pi / self.omega[index]) / points
         phasor = np.exp(1j * np.outer(self.omega[index] * t, self.harmonics))
         return t, (phasor * self.S[index]).imag.sum(axis=1)
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> ControlPlot:
-        """The predicted peak in dB against frequency (see :func:`resetband.plotting.s_sigma_plot`)."""
+        """The predicted peak in dB against frequency (see :func:`resetband.plotting.s_sigma_plot`).
+
+        Parameters
+        ----------
+        ax
+            Axes to draw into, or None for a new figure.
+        **kwargs
+            Passed to :func:`resetband.plotting.s_sigma_plot`.
+        """
         from .plotting import s_sigma_plot
 
         return s_sigma_plot([], ax=ax, predicted=self, **kwargs)

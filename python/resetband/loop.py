@@ -117,7 +117,13 @@ class SimulationResult:
         return self.t[self.reset]
 
     def plot(self, **kwargs: Any) -> ControlPlot:
-        """Error and reset instants over time (see :func:`resetband.plotting.time_response_plot`)."""
+        """Error and reset instants over time (see :func:`resetband.plotting.time_response_plot`).
+
+        Parameters
+        ----------
+        **kwargs
+            Passed to :func:`resetband.plotting.time_response_plot`.
+        """
         from .plotting import time_response_plot
 
         return time_response_plot(self, **kwargs)
@@ -154,7 +160,13 @@ class SSigmaResult(SSigmaDecibels):
     diverged: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, bool))
 
     def plot(self, **kwargs: Any) -> ControlPlot:
-        """S_sigma in dB against frequency (see :func:`resetband.plotting.s_sigma_plot`)."""
+        """S_sigma in dB against frequency (see :func:`resetband.plotting.s_sigma_plot`).
+
+        Parameters
+        ----------
+        **kwargs
+            Passed to :func:`resetband.plotting.s_sigma_plot`.
+        """
         from .plotting import s_sigma_plot
 
         return s_sigma_plot([self], **kwargs)
@@ -223,7 +235,18 @@ class Loop:
         )
 
     def with_(self, **changes: Any) -> Loop:
-        """A copy with some constructor arguments changed (``loop.with_(reset=ResetBand(2e-5))``)."""
+        """A copy with some constructor arguments changed (``loop.with_(reset=ResetBand(2e-5))``).
+
+        Parameters
+        ----------
+        **changes
+            Constructor arguments of :class:`Loop` to replace (``plant``, ``controller``, ``fs``, ``quantizer``,
+            ``reset``, ``noise_std``, ``seed``, ``disturbance``, ``divergence_bound``).
+
+        Returns
+        -------
+        Loop
+        """
         args = {
             "plant": self.plant,
             "controller": self.controller,
@@ -285,9 +308,35 @@ class Loop:
     ) -> SimulationResult:
         """Simulates ``duration`` seconds from rest.
 
-        ``reference``: a :class:`Sine`, :class:`MultiSine` or samples (one per ``1/fs``). Metrics cover
-        ``t >= window_start`` (default: the S_sigma window of a periodic reference, else the second half).
-        Raises :class:`~resetband.DivergenceError` if the loop diverges.
+        Parameters
+        ----------
+        reference
+            A :class:`Sine`, :class:`MultiSine` or samples (one per ``1/fs``, m).
+        duration
+            Length of the run (s); ``ceil(duration fs)`` samples.
+        record
+            Keep the trajectories (False: metrics only, faster and without memory per sample).
+        window_start
+            Metrics cover ``t >= window_start`` (s); default: the last two periods of a periodic reference, else
+            the second half.
+
+        Returns
+        -------
+        SimulationResult
+            The arrays per sample (empty unless ``record``) and the metrics over the window.
+
+        Raises
+        ------
+        DivergenceError
+            If the loop diverges.
+
+        Examples
+        --------
+        >>> import resetband as rb
+        >>> ex = rb.examples.mass()
+        >>> res = ex.loop().simulate(rb.Sine(5e-3, 50.0), 2.0)
+        >>> res.n_resets > 0
+        True
         """
         ref = as_signal(reference, "reference")
         n = self._steps(duration)
@@ -319,7 +368,27 @@ class Loop:
         label: str = "",
     ) -> SSigmaResult:
         """``S_sigma(omega) = max |e(t)| / amplitude`` over the last ``periods`` periods after ``settle`` (default
-        ``max(1 s, 20 periods)``) for a sine reference at each omega (rad/s), run in parallel by the core."""
+        ``max(1 s, 20 periods)``) for a sine reference at each omega (rad/s), run in parallel by the core
+        (eq. (Ssigma)).
+
+        Parameters
+        ----------
+        omega
+            Reference frequencies (rad/s, > 0), 1-D.
+        amplitude
+            Reference amplitude (m).
+        periods
+            Length of the steady-state window in periods.
+        settle
+            Time (s) before the window, default ``max(1 s, 20 periods)``.
+        label
+            Legend label of the result.
+
+        Returns
+        -------
+        SSigmaResult
+            ``s`` (true error), ``s_q`` (measured error), resets per period, per omega.
+        """
         from .sweep import run_scenarios
 
         w = finite_array("omega", omega, 1)

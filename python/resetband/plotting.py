@@ -49,11 +49,23 @@ class ControlPlot:
     lines: dict[str, list[Any]] = field(default_factory=dict)
 
     def set_title(self, title: str) -> None:
-        """Figure title."""
+        """Sets the figure title.
+
+        Parameters
+        ----------
+        title
+            The title.
+        """
         self.figure.suptitle(title)
 
     def savefig(self, *args: Any, **kwargs: Any) -> None:
-        """``figure.savefig``."""
+        """Saves the figure (``matplotlib.figure.Figure.savefig``).
+
+        Parameters
+        ----------
+        *args, **kwargs
+            Passed to ``Figure.savefig`` (the file name first).
+        """
         self.figure.savefig(*args, **kwargs)
 
 
@@ -277,7 +289,21 @@ def time_response_plot(
 
 def open_loop_plot(plant: Any, controller: Any, omega: ArrayLike, ax: Any = None) -> ControlPlot:
     """Bode plot of the open loop ``L = P C`` from the base linear system and from the SIDF (eq. (G)), with the
-    0 dB line and the crossover of each."""
+    0 dB line and the crossover of each.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop.
+    omega
+        Frequencies (rad/s, > 0), 1-D.
+    ax
+        Two axes (magnitude, phase), or None for a new figure.
+
+    Returns
+    -------
+    ControlPlot
+    """
     from .describing import crossover
 
     w = finite_array("omega", omega, 1)
@@ -298,7 +324,21 @@ def open_loop_plot(plant: Any, controller: Any, omega: ArrayLike, ax: Any = None
 
 def time_responses_plot(runs: dict[str, SimulationResult], ncols: int = 1, unit: str = "um") -> ControlPlot:
     """One :func:`time_response_plot` panel per run (keyed by title), over each run's metrics window, time
-    measured from the window start; ``ncols`` panels per row."""
+    measured from the window start; ``ncols`` panels per row.
+
+    Parameters
+    ----------
+    runs
+        ``{title: SimulationResult}``, recorded runs.
+    ncols
+        Panels per row.
+    unit
+        Unit of the error axes: ``"m"``, ``"mm"``, ``"um"`` or ``"nm"``.
+
+    Returns
+    -------
+    ControlPlot
+    """
     import matplotlib.pyplot as plt
 
     if not runs:
@@ -320,7 +360,19 @@ def time_responses_plot(runs: dict[str, SimulationResult], ncols: int = 1, unit:
 
 def delta_sensitivity_plot(result: DeltaSensitivityResult, marks: dict[str, float] | None = None) -> ControlPlot:
     """S_sigma (dB) and steady-state resets per period against the band delta (the paper's Fig. "Sqdelta"),
-    with vertical lines at the bands in ``marks`` (label: delta in m)."""
+    with vertical lines at the bands in ``marks`` (label: delta in m).
+
+    Parameters
+    ----------
+    result
+        A :class:`~resetband.tuning.DeltaSensitivityResult` (from :func:`~resetband.tuning.delta_sensitivity`).
+    marks
+        ``{label: delta}`` (m) of bands to mark, e.g. Lemma 2 and the verified band.
+
+    Returns
+    -------
+    ControlPlot
+    """
     fig, axes = _axes(None, 2)
     d_um = result.delta * 1e6
     lines: dict[str, list[Any]] = {}
@@ -346,7 +398,23 @@ def error_estimate_plot(
     result: SimulationResult, estimate: ArrayLike, ideal: SimulationResult | None = None, unit: str = "um"
 ) -> ControlPlot:
     """The error of a run over its metrics window beside a linear estimate of it (same samples), e.g.
-    ``sum_i S_BLS(j w_i) R_i sin(w_i t + ...)`` for a multi-sine reference (the paper's Fig. "doublesine")."""
+    ``sum_i S_BLS(j w_i) R_i sin(w_i t + ...)`` for a multi-sine reference (the paper's Fig. "doublesine").
+
+    Parameters
+    ----------
+    result
+        A recorded run.
+    estimate
+        The estimated error (m), one value per sample of ``result``.
+    ideal
+        Optionally the same run with an ideal sensor, drawn beside it.
+    unit
+        Unit of the error axis: ``"m"``, ``"mm"``, ``"um"`` or ``"nm"``.
+
+    Returns
+    -------
+    ControlPlot
+    """
     est = finite_array("estimate", estimate, 1)
     if est.size != result.t.size:
         raise invalid("estimate", est.size, f"needs one value per sample ({result.t.size})")

@@ -48,14 +48,47 @@ class Quantizer:
         cls, range: float, bits: int, mode: Mode = "round", saturation: tuple[float, float] | None = None
     ) -> Quantizer:
         """A sensor with measuring ``range`` resolved in ``bits`` bits: ``q = range / 2**bits``
-        (the paper: 5 mm / 2**9 = 9.77 um)."""
+        (the paper: 5 mm / 2**9 = 9.77 um).
+
+        Parameters
+        ----------
+        range
+            Measuring range (m, > 0).
+        bits
+            Resolution in bits, an integer in [0, 62].
+        mode
+            ``"round"``, ``"floor"``, ``"ceil"`` or ``"trunc"``.
+        saturation
+            Optional ``(lo, hi)`` output range (m).
+
+        Returns
+        -------
+        Quantizer
+
+        Examples
+        --------
+        >>> import resetband as rb
+        >>> rb.Quantizer.from_range(5e-3, 9).q
+        9.765625e-06
+        """
         r = positive("range", range)
         if isinstance(bits, bool) or not isinstance(bits, int | np.integer) or not 0 <= bits <= 62:
             raise invalid("bits", bits, "must be an integer in [0, 62]")
         return cls(r / 2 ** int(bits), mode, saturation)
 
     def apply(self, x: ArrayLike) -> NDArray[np.float64]:
-        """The quantized values of ``x`` (same shape)."""
+        """The quantized values of ``x`` (same shape), computed by the core.
+
+        Parameters
+        ----------
+        x
+            Values (m), finite, any shape.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``q * n(x / q)``, clipped to ``saturation`` if set.
+        """
         arr = np.asarray(x, dtype=np.float64)
         flat = finite_array("x", arr.reshape(-1), 1, allow_empty=True)
         return _core.quantize(flat, self.q, self.mode, self.saturation).reshape(arr.shape)

@@ -26,6 +26,7 @@ class NoReset:
     """Never reset: the base linear system."""
 
     def wire(self) -> tuple[str, float]:
+        """``(kind, delta)`` of this law for the core."""
         return ("none", 0.0)
 
 
@@ -34,6 +35,7 @@ class ZeroCrossing:
     """Reset when the measured error crosses or touches zero."""
 
     def wire(self) -> tuple[str, float]:
+        """``(kind, delta)`` of this law for the core."""
         return ("zero_crossing", 0.0)
 
 
@@ -50,6 +52,7 @@ class ResetBand:
         object.__setattr__(self, "delta", d)
 
     def wire(self) -> tuple[str, float]:
+        """``(kind, delta)`` of this law for the core."""
         return ("band", self.delta)
 
 
@@ -75,14 +78,26 @@ class Schedule:
         object.__setattr__(self, "segments", segs)
 
     def wire(self, fs: float) -> list[tuple[int, str, float]]:
-        """``[(start_step, kind, delta)]`` for the core, switching at ``round(t fs)``."""
+        """``[(start_step, kind, delta)]`` for the core, switching at ``round(t fs)``.
+
+        Parameters
+        ----------
+        fs
+            Sampling rate (Hz).
+        """
         steps = [round(t * fs) for t, _ in self.segments]
         if len(set(steps)) != len(steps):
             raise invalid("reset", self.segments, f"switching times must be at least one sample (1/{fs:g} s) apart")
         return [(k, *law.wire()) for k, (_, law) in zip(steps, self.segments, strict=True)]
 
     def law_at(self, t: float) -> Law:
-        """The law in force at time ``t``."""
+        """The law in force at time ``t``.
+
+        Parameters
+        ----------
+        t
+            Time (s).
+        """
         times = np.array([s[0] for s in self.segments])
         return self.segments[int(np.searchsorted(times, t, side="right")) - 1][1]
 

@@ -28,6 +28,7 @@ class Sine:
 
     @property
     def components(self) -> tuple[Sine, ...]:
+        """``(self,)``: a sine is a one-component multi-sine."""
         return (self,)
 
     @property

@@ -58,7 +58,18 @@ class HBetaResult:
         return self.stable
 
     def h_beta(self, omega: Any) -> NDArray[np.complex128]:
-        """``H_beta(j omega)`` of the certificate (n_r x n_r per frequency), for checking positive realness."""
+        """``H_beta(j omega)`` of the certificate (n_r x n_r per frequency), for checking positive realness.
+
+        Parameters
+        ----------
+        omega
+            Frequencies (rad/s), scalar or 1-D.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex, shape ``(len(omega), n_r, n_r)``.
+        """
         if self.A_cl is None or self.beta is None or self.P_rho is None or self.P is None:
             raise invalid("result", self.reason, "there is no certificate to evaluate")
         n, nr = self.A_cl.shape[0], self.P_rho.shape[0]

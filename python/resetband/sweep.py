@@ -159,7 +159,13 @@ class SweepResult(SSigmaDecibels):
 
     def isel(self, **indexers: int | slice | Sequence[int] | NDArray[Any]) -> SweepResult:
         """Selection by position along dimensions: an integer drops the dimension (its coordinate becomes fixed),
-        a slice or a sequence keeps it."""
+        a slice or a sequence keeps it.
+
+        Parameters
+        ----------
+        **indexers
+            ``dimension=position`` (an integer, a slice, or a sequence of integers).
+        """
         index: list[Any] = [slice(None)] * len(self.dims)
         for name, ix in indexers.items():
             if name not in self.dims:
@@ -173,6 +179,11 @@ class SweepResult(SSigmaDecibels):
 
         A coordinate along ``scenario`` that is not a dimension (a list of scenarios) selects the scenarios
         whose value matches: ``res.sel(delta=20e-6)`` keeps ``scenario``.
+
+        Parameters
+        ----------
+        **indexers
+            ``coordinate=value`` (a value or a sequence of values).
         """
         index: list[Any] = [slice(None)] * len(self.dims)
         for name, value in indexers.items():
@@ -235,7 +246,13 @@ class SweepResult(SSigmaDecibels):
 
     def plot(self, **kwargs: Any) -> ControlPlot:
         """S_sigma in dB against omega, one curve per combination of the other dimensions (see
-        :func:`resetband.plotting.s_sigma_plot`; ``measured=True`` adds the measured-error curves)."""
+        :func:`resetband.plotting.s_sigma_plot`; ``measured=True`` adds the measured-error curves).
+
+        Parameters
+        ----------
+        **kwargs
+            Passed to :func:`resetband.plotting.s_sigma_plot`.
+        """
         from .plotting import s_sigma_plot
 
         return s_sigma_plot(self.s_sigma_curves(), **kwargs)
@@ -672,6 +689,17 @@ def sweep_scenarios(
     loop, e.g. at another ``fs``), ``reference``, ``duration``, ``periods``, ``settle``; the keyword arguments
     are the defaults of the last four. ``{"omega": 50.0, "amplitude": 5e-3, "delta": 20e-6}`` runs
     :meth:`Loop.s_sigma`'s window at 50 rad/s with a 20 um band.
+
+    Parameters
+    ----------
+    loop
+        The base loop.
+    scenarios
+        One mapping per scenario (keys above).
+    reference, duration, periods, settle
+        Defaults of the scenarios' keys of the same name, as in :func:`sweep`.
+    executor, chunk_size, progress
+        As in :func:`sweep`.
 
     Returns
     -------

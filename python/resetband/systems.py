@@ -62,7 +62,18 @@ class StateSpace:
         return self.A.shape[0]
 
     def frequency_response(self, omega: ArrayLike) -> NDArray[np.complex128]:
-        """``G(j omega) = C (j omega I - A)^-1 B + D`` at each omega (rad/s)."""
+        """``G(j omega) = C (j omega I - A)^-1 B + D`` at each omega (rad/s).
+
+        Parameters
+        ----------
+        omega
+            Frequencies (rad/s), any shape.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex, the shape of ``omega``.
+        """
         w = finite_array("omega", omega).reshape(-1)
         n = self.order
         if n == 0:
@@ -76,11 +87,33 @@ class StateSpace:
         return np.linalg.eigvals(self.A) if self.order else np.zeros(0, complex)
 
     def zoh(self, dt: float) -> DiscreteStateSpace:
-        """Exact zero-order-hold discretization with sample period ``dt`` (s): ``A_d = e^(A dt)``."""
+        """Exact zero-order-hold discretization with sample period ``dt`` (s): ``A_d = e^(A dt)``,
+        ``B_d = int_0^dt e^(A s) ds B``, from one matrix exponential of ``[[A, B], [0, 0]] dt``.
+
+        Parameters
+        ----------
+        dt
+            Sample period (s, > 0).
+
+        Returns
+        -------
+        DiscreteStateSpace
+        """
         return DiscreteStateSpace(*_core.zoh(self.A, self.B, self.C, self.D, float(dt)), dt=float(dt))
 
     def tustin(self, dt: float) -> DiscreteStateSpace:
-        """Tustin (bilinear) discretization with sample period ``dt`` (s), as scipy's ``cont2discrete``."""
+        """Tustin (bilinear) discretization with sample period ``dt`` (s), as scipy's ``cont2discrete``:
+        ``A_d = (I - A dt/2)^-1 (I + A dt/2)``.
+
+        Parameters
+        ----------
+        dt
+            Sample period (s, > 0).
+
+        Returns
+        -------
+        DiscreteStateSpace
+        """
         return DiscreteStateSpace(*_core.tustin(self.A, self.B, self.C, self.D, float(dt)), dt=float(dt))
 
     def __repr__(self) -> str:
@@ -148,6 +181,23 @@ def series(*blocks: Any) -> ResetSystem:
 
     For ``u1 = G1 e``, ``u2 = G2 u1``: ``A = [[A1, 0], [B2 C1, A2]]``, ``B = [B1; B2 D1]``,
     ``C = [D2 C1, C2]``, ``D = D2 D1``. Reset states keep their ``A_rho``; linear blocks get 1.
+
+    Parameters
+    ----------
+    *blocks
+        Reset systems or linear models (resetband or python-control), in signal order; at least one.
+
+    Returns
+    -------
+    ResetSystem
+        The chain, states in block order.
+
+    Examples
+    --------
+    >>> import resetband as rb
+    >>> C = rb.series(rb.fore(160.0, gamma=0.5), rb.lead(172.0, 9420.0))  # a CgLp as two blocks
+    >>> C.order, C.resetting.tolist()
+    (2, [True, False])
     """
     if not blocks:
         raise invalid("blocks", (), "series needs at least one block")
@@ -166,13 +216,48 @@ def series(*blocks: Any) -> ResetSystem:
 
 
 def ss(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike = 0.0) -> StateSpace:
-    """A continuous SISO state-space model (A n x n, B n x 1, C 1 x n, D scalar)."""
+    """A continuous SISO state-space model ``x' = A x + B u, y = C x + D u``.
+
+    Parameters
+    ----------
+    A
+        n x n state matrix.
+    B
+        Input matrix, n x 1 (or length n).
+    C
+        Output matrix, 1 x n (or length n).
+    D
+        Feedthrough, a scalar.
+
+    Returns
+    -------
+    StateSpace
+    """
     return StateSpace(A, B, C, D)
 
 
 def tf(num: ArrayLike, den: ArrayLike) -> StateSpace:
     """A proper SISO transfer function ``num(s) / den(s)`` (coefficients in descending powers of s) as a
-    controllable-canonical state-space model."""
+    controllable-canonical state-space model.
+
+    Parameters
+    ----------
+    num
+        Numerator coefficients, descending powers of s.
+    den
+        Denominator coefficients, descending powers of s (``deg den >= deg num``).
+
+    Returns
+    -------
+    StateSpace
+
+    Examples
+    --------
+    >>> import resetband as rb
+    >>> P = rb.tf([3.038e4], [1.0, 0.7413, 243.3])  # the paper's precision stage
+    >>> P.order
+    2
+    """
     n = np.trim_zeros(finite_array("num", num, 1), "f")
     d = np.trim_zeros(finite_array("den", den, 1), "f")
     if d.size == 0:
@@ -199,7 +284,20 @@ def tf(num: ArrayLike, den: ArrayLike) -> StateSpace:
 
 def as_statespace(system: Any, name: str = "system") -> StateSpace:
     """``system`` as a :class:`StateSpace`: accepts resetband models and python-control ``StateSpace`` /
-    ``TransferFunction`` objects (continuous time, single input and output)."""
+    ``TransferFunction`` objects (continuous time, single input and output).
+
+    Parameters
+    ----------
+    system
+        The model.
+    name
+        The parameter name used in error messages.
+
+    Returns
+    -------
+    StateSpace
+        ``system`` itself if it is one (a :class:`ResetSystem` stays a reset system).
+    """
     if isinstance(system, StateSpace):
         return system
     module = type(system).__module__ or ""

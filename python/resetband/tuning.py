@@ -372,6 +372,8 @@ def delta_lemma2(
         Largest measurement-noise amplitude (m), added to the band.
     noise_rms
         Or the noise rms (m): ``noise_sigmas * noise_rms`` is added (default 3 sigma).
+    noise_sigmas
+        How many standard deviations of ``noise_rms`` the band covers.
     disturbance
         Input disturbance (N): a :class:`Sine`, :class:`MultiSine` or samples (with ``fs``); its error
         ``|P S_BLS| |d|`` at each component is added.
@@ -425,13 +427,24 @@ def delta_multisine(
 
     Parameters
     ----------
+    plant, controller
+        The loop; ``S_BLS = 1 / (1 + P C_BLS)`` uses the controller's base linear system.
     reference
         A :class:`Sine`, a :class:`MultiSine`, or samples (one per ``1/fs``, decomposed by
         :func:`fourier_components`; their mean counts with ``|S_BLS(0)|``, zero with integral action).
+    q
+        Quantization step (m).
+    k
+        Safety factor ``k >= 1``.
     fs, period
         Sampling rate (Hz) and period (s) of a sampled reference.
+    noise_peak, noise_rms, noise_sigmas, disturbance
+        The noise and disturbance margins, as in :func:`delta_lemma2`.
 
-    The other parameters and the warning are those of :func:`delta_lemma2`.
+    Returns
+    -------
+    DeltaRule
+        As :func:`delta_lemma2` (and the same :class:`LimitCycleWarning`).
     """
     sig = as_signal(reference, "reference")
     if sig is None:
@@ -889,12 +902,22 @@ def tune_delta(
         Delays of the reference, as phases of its period (rad); Sine and MultiSine only.
     periods, verify_periods
         Windows of the search and of the verification, in periods of the reference.
+    settle, switch_time
+        Settling time (s) before the window (default ``max(1 s, 20 periods)``) and the switching time (s) of the
+        switched starts (default ``settle``).
+    period
+        The reference's period (s); required for samples, default the (slowest) sine's period.
     bounds
         ``(lo, hi)`` of the initial grid (m).
+    n_grid, n_refine
+        Bands in the initial grid (>= 3), and bands per refinement step between a threshold and the largest
+        failing band below it (>= 1).
     rtol, guard
         Relative resolution of the thresholds, and relative width of the guard meshes.
     noise_sigmas
         The Lemma 2 value for comparison adds ``noise_sigmas * noise_std``.
+    max_iter
+        Most refinement and verification rounds (>= 1).
 
     Returns
     -------
@@ -1067,7 +1090,28 @@ def delta_sensitivity(
     """``S_sigma = max |e| / |R|`` over the steady-state window for each band in ``deltas`` (m), eq. (Ssigma)
     with the reset band (paper, "Sensitivity to delta"). ``|R|`` is a sine's amplitude, else the reference's
     peak. ``start`` and the timing are those of :func:`tune_delta`; with ``"cold"`` the window is
-    :meth:`Loop.s_sigma`'s."""
+    :meth:`Loop.s_sigma`'s.
+
+    Parameters
+    ----------
+    loop
+        The loop; its reset law is replaced by ``ResetBand(delta)`` for each delta.
+    reference
+        A :class:`Sine`, :class:`MultiSine` or samples (with ``period``).
+    deltas
+        Reset band half-widths (m, >= 0), 1-D.
+    start
+        One start condition of :data:`STARTS` (``"cold"``, ``"after_zero_crossing"``, ``"after_linear"``).
+    periods
+        Window length in periods of the reference.
+    settle, switch_time, period
+        Timing as in :func:`tune_delta` (s).
+
+    Returns
+    -------
+    DeltaSensitivityResult
+        ``s``, ``s_q`` and ``resets_per_period`` per delta.
+    """
     if not isinstance(loop, Loop):
         raise invalid("loop", loop, "must be a resetband.Loop")
     ref = _reference(reference)
@@ -1151,7 +1195,32 @@ def linear_range(
     """The frequency range in which the band ``delta`` (m) keeps a sine reference of ``amplitude`` (m) free of
     steady-state resets (the paper's ``omega < omega_s``), from an S_sigma sweep over ``omega`` (rad/s, sorted
     here). ``start`` and the timing are those of :func:`tune_delta`; the window is ``periods`` periods (longer
-    than S_sigma's 2, since the quantized loop's error peak still grows over tens of periods)."""
+    than S_sigma's 2, since the quantized loop's error peak still grows over tens of periods).
+
+    Parameters
+    ----------
+    loop
+        The loop; its reset law is replaced by ``ResetBand(delta)``.
+    delta
+        Reset band half-width (m, >= 0).
+    amplitude
+        Amplitude of the sine reference (m).
+    omega
+        Reference frequencies (rad/s, > 0), 1-D.
+    start
+        One start condition of :data:`STARTS`.
+    resets_per_period
+        The budget of steady-state resets per period that still counts as linear.
+    periods
+        Window length in periods of the reference.
+    settle, switch_time
+        Timing as in :func:`tune_delta` (s).
+
+    Returns
+    -------
+    LinearRangeResult
+        Resets per period and ``S_sigma`` per omega, the linear mask, ``omega_s`` and the Lemma 2 ``omega_s``.
+    """
     if not isinstance(loop, Loop):
         raise invalid("loop", loop, "must be a resetband.Loop")
     d = finite("delta", delta)
