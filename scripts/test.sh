@@ -1,18 +1,35 @@
 #!/usr/bin/env bash
-# Installs what the tests need into ./.venv and runs every test: Rust lint and tests, Python lint and tests.
-# Starts from nothing but the machine's Rust toolchain and python3; Rust crates come from crates.io and
-# Python packages from PyPI.
+# Installs what the tests need into ./.venv and runs every test: Rust lint and tests, Python lint and tests, the
+# documentation site, and the release wheel without Rust. Starts from nothing but the machine's Rust toolchain and
+# python3; Rust crates come from crates.io and Python packages from PyPI.
+#
+# The release wheel is built once (scripts/build-wheels.sh: the sdist, and from it the abi3 manylinux wheel, fat
+# LTO) and used twice: installed here with the test and docs extras, and by scripts/test-wheel.sh in a fresh
+# environment without cargo or rustc on the PATH.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export MPLBACKEND=Agg
+step() { echo "== $1 (${SECONDS} s)"; }
 python3 -m venv .venv
 # shellcheck disable=SC1091
 . .venv/bin/activate
-python -m pip install --quiet --upgrade pip
-python -m pip install --quiet '.[test]'
+python -m pip install --quiet --upgrade pip 'maturin>=1.9.4,<2'
+step "build the wheel and the sdist"
+bash scripts/build-wheels.sh
+step "install the wheel with its test and docs extras"
+wheels=(dist/resetband-*.whl)
+python -m pip uninstall --quiet --yes resetband 2> /dev/null || true
+python -m pip install --quiet "${wheels[0]}[test,docs]"
 rm -f python/resetband/*.so       # never test a stale in-tree build: pytest imports the installed wheel
+step "Rust: fmt, clippy, test"
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
 cargo test --workspace --locked
-ruff check python tests benches
-cd tests && python -m pytest -q -p no:cacheprovider "$@"
+step "Python: ruff, pytest"
+ruff check python tests benches docs
+(cd tests && python -m pytest -q -p no:cacheprovider "$@")
+step "docs: mkdocs build --strict"
+NO_MKDOCS_2_WARNING=1 mkdocs build --strict --quiet --site-dir "$(mktemp -d)"
+step "wheel: install and run without Rust"
+bash scripts/test-wheel.sh
+step "done"

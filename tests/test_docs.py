@@ -66,5 +66,6 @@ def test_version_is_the_cargo_workspace_version_everywhere() -> None:
     assert resetband.__version__ == cargo
     assert version("resetband") == cargo
     citation = re.search(r'^version: "([^"]+)"$', (ROOT / "CITATION.cff").read_text(), re.M)
-    assert citation is not None and citation.group(1) == cargo
+    assert citation is not None
+    assert citation.group(1) == cargo
     assert f"\n## {cargo}\n" in (ROOT / "CHANGELOG.md").read_text()

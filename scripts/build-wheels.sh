@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Builds the release artifacts into dist/: the source distribution and, from it (which checks that the sdist is
+# complete), the abi3 wheel (one wheel for CPython >= 3.11) in the release profile (fat LTO), stripped.
+#
+# The wheel gets a manylinux tag that maturin audits (the symbol versions the library needs from glibc): by default
+# the lowest tag this machine's glibc allows (a build on glibc 2.28, e.g. in a manylinux_2_28 container as the
+# release workflow does, gives manylinux_2_28; this machine's glibc 2.36 gives manylinux_2_34); set
+# RESETBAND_MANYLINUX=manylinux_2_28 (any maturin --compatibility value) to require a tag, which fails if the
+# build cannot meet it. A plain linux_x86_64 wheel (what `pip install .` builds) is refused.
+#
+# Needs maturin on PATH (`pip install 'maturin>=1.9.4,<2'`, the bound of pyproject's build-system) and the Rust
+# toolchain. The runtime SIMD dispatch (AVX-512F / AVX2+FMA / baseline, chosen per CPU) is inside the wheel;
+# nothing is built for the build machine's CPU only.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+command -v maturin > /dev/null || { echo "build-wheels.sh: maturin not found: pip install 'maturin>=1.9.4,<2'" >&2; exit 1; }
+rm -rf dist
+compat=()
+if [[ -n "${RESETBAND_MANYLINUX:-}" ]]; then
+    compat=(--compatibility "$RESETBAND_MANYLINUX")
+fi
+maturin build --release --strip --sdist --locked --out dist "${compat[@]}"
+shopt -s nullglob
+wheels=(dist/resetband-*.whl)
+sdists=(dist/resetband-*.tar.gz)
+if [[ ${#wheels[@]} -ne 1 || ${#sdists[@]} -ne 1 ]]; then
+    echo "build-wheels.sh: expected one wheel and one sdist in dist/, found: $(ls dist)" >&2
+    exit 1
+fi
+if [[ "$(uname -s)" == Linux && "${wheels[0]}" != *manylinux* ]]; then
+    echo "build-wheels.sh: ${wheels[0]} has no manylinux tag" >&2
+    exit 1
+fi
+ls -l dist
