@@ -69,3 +69,18 @@ def test_version_is_the_cargo_workspace_version_everywhere() -> None:
     assert citation is not None
     assert citation.group(1) == cargo
     assert f"\n## {cargo}\n" in (ROOT / "CHANGELOG.md").read_text()
+
+
+def test_python_blocks_of_the_pages_run(tmp_path, monkeypatch) -> None:
+    import matplotlib.pyplot as plt
+
+    monkeypatch.chdir(tmp_path)
+    blocks = []
+    for page in sorted(DOCS.rglob("*.md")):
+        for code in re.findall(r"```python\n(.*?)```", page.read_text(), re.S):
+            if not code.startswith("--8<--"):  # the tutorials' scripts run in test_tutorials.py
+                blocks.append((page, code))
+    assert blocks
+    for page, code in blocks:
+        exec(compile(code, str(page), "exec"), {})
+        plt.close("all")
