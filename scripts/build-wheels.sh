@@ -14,6 +14,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v maturin > /dev/null || { echo "build-wheels.sh: maturin not found: pip install 'maturin>=1.9.4,<2'" >&2; exit 1; }
+if [[ "${RUSTFLAGS:-} ${CARGO_ENCODED_RUSTFLAGS:-}" == *target-cpu* ]]; then
+    echo "build-wheels.sh: RUSTFLAGS sets target-cpu: a wheel must run on every CPU of its platform" >&2
+    exit 1
+fi
 rm -rf dist
 compat=()
 if [[ -n "${RESETBAND_MANYLINUX:-}" ]]; then
