@@ -395,6 +395,8 @@ def delta_lemma2(
         Largest measurement-noise amplitude (m), added to the band.
     noise_rms
         Or the noise rms (m): ``noise_sigmas * noise_rms`` is added (default 3 sigma).
+    noise_sigmas
+        How many standard deviations of ``noise_rms`` the band covers.
     disturbance
         Input disturbance (N): a :class:`Sine`, :class:`MultiSine` or samples (with ``fs``); its error
         ``|P S_BLS| |d|`` at each component is added.
@@ -452,13 +454,24 @@ def delta_multisine(
 
     Parameters
     ----------
+    plant, controller
+        The loop; ``S_BLS = 1 / (1 + P C_BLS)`` uses the controller's base linear system.
     reference
         A :class:`Sine`, a :class:`MultiSine`, or samples (one per ``1/fs``, decomposed by
         :func:`fourier_components`; their mean counts with ``|S_BLS(0)|``, zero with integral action).
+    q
+        Quantization step (m).
+    k
+        Safety factor ``k >= 1``.
     fs, period
         Sampling rate (Hz) and period (s) of a sampled reference.
+    noise_peak, noise_rms, noise_sigmas, disturbance
+        The noise and disturbance margins, as in :func:`delta_lemma2`.
 
-    The other parameters and the warning are those of :func:`delta_lemma2`.
+    Returns
+    -------
+    DeltaRule
+        As :func:`delta_lemma2` (and the same :class:`LimitCycleWarning`).
     """
     sig = as_signal(reference, "reference")
     if sig is None:

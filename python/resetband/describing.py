@@ -66,7 +66,22 @@ def _omega(omega: ArrayLike) -> NDArray[np.float64]:
 
 
 def loop_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
-    """Open loop of the base linear system, ``L_BLS(j omega) = P(j omega) C_BLS(j omega)``."""
+    """Open loop of the base linear system, ``L_BLS(j omega) = P(j omega) C_BLS(j omega)``.
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller (its base linear system is used) or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     w = _omega(omega)
     p = plant_response(plant, w)
     c = as_reset_system(controller).base.frequency_response(w)
@@ -74,18 +89,63 @@ def loop_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.comple
 
 
 def sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
-    """``S_BLS = 1 / (1 + P C_BLS)``: the sensitivity with the reset action disabled (the paper's ``|S|_BLS``)."""
+    """``S_BLS = 1 / (1 + P C_BLS)``: the sensitivity with the reset action disabled (the paper's ``|S|_BLS``).
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller (its base linear system is used) or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     return 1.0 / (1.0 + loop_bls(plant, controller, omega))
 
 
 def process_sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
-    """``PS_BLS = P / (1 + P C_BLS)``: error (m) per unit input disturbance (N), the tuning rules' ``e/d``."""
+    """``PS_BLS = P / (1 + P C_BLS)``: error (m) per unit input disturbance (N), the tuning rules' ``e/d``.
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller (its base linear system is used) or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     w = _omega(omega)
     return plant_response(plant, w) * sensitivity_bls(plant, controller, w)
 
 
 def complementary_sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
-    """``T_BLS = P C_BLS / (1 + P C_BLS)``: the complementary sensitivity of the base linear loop."""
+    """``T_BLS = P C_BLS / (1 + P C_BLS)``: the complementary sensitivity of the base linear loop.
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller (its base linear system is used) or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     loop = loop_bls(plant, controller, omega)
     return loop / (1.0 + loop)
 
@@ -394,6 +454,22 @@ def loop_df(
     """Open loop of the describing function, ``L_DF(j omega) = P(j omega) G(j omega)`` with ``G`` from :func:`sidf`.
 
     With a reset band, ``amplitude`` is the amplitude of the controller's input (the error), not of the reference.
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+    delta, amplitude
+        Optional reset band half-width and amplitude of the controller's input (the error), as in :func:`sidf`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
     """
     w = _omega(omega)
     return plant_response(plant, w) * sidf(controller, w, delta, amplitude)
@@ -402,14 +478,49 @@ def loop_df(
 def sensitivity_df(
     plant: Any, controller: Any, omega: ArrayLike, delta: float | None = None, amplitude: float | None = None
 ) -> NDArray[np.complex128]:
-    """``S_DF = 1 / (1 + L_DF)``: the first-harmonic sensitivity of the describing-function loop."""
+    """``S_DF = 1 / (1 + L_DF)``: the first-harmonic sensitivity of the describing-function loop (``L_DF`` of
+    :func:`loop_df`).
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+    delta, amplitude
+        Optional reset band half-width and amplitude of the controller's input (the error), as in :func:`sidf`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     return 1.0 / (1.0 + loop_df(plant, controller, omega, delta, amplitude))
 
 
 def complementary_sensitivity_df(
     plant: Any, controller: Any, omega: ArrayLike, delta: float | None = None, amplitude: float | None = None
 ) -> NDArray[np.complex128]:
-    """``T_DF = L_DF / (1 + L_DF)``: the first-harmonic complementary sensitivity."""
+    """``T_DF = L_DF / (1 + L_DF)``: the first-harmonic complementary sensitivity (``L_DF`` of :func:`loop_df`).
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+    delta, amplitude
+        Optional reset band half-width and amplitude of the controller's input (the error), as in :func:`sidf`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     loop = loop_df(plant, controller, omega, delta, amplitude)
     return loop / (1.0 + loop)
 
@@ -431,6 +542,20 @@ def crossover(
     Located by :func:`resetband.margins.margins` (dense log grid over ``omega_range``, default
     :func:`~resetband.margins.default_omega_range`, refined by Brent's method on ``log |L|``). Warns
     :class:`~resetband.margins.MultipleCrossoverWarning` when the loop crosses 1 more than once.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop (as in :func:`loop_bls`).
+    method
+        ``"df"``: the describing-function loop ``L_DF`` (eq. (G)); ``"bls"``: the base linear loop ``L_BLS``.
+    omega_range
+        ``(low, high)`` search range (rad/s).
+
+    Returns
+    -------
+    float
+        The crossover frequency (rad/s), or NaN.
     """
     from .margins import margins, warn_multiple
 
@@ -444,6 +569,20 @@ def phase_margin(plant: Any, controller: Any, method: Method = "df", omega_c: fl
 
     Without ``omega_c``, the smallest (closest to instability, ``min |PM|``) over every gain crossover, as
     :attr:`resetband.margins.Margins.phase_margin`; NaN if ``|L|`` never crosses 1.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop (as in :func:`loop_bls`).
+    method
+        ``"df"``: the describing-function loop ``L_DF`` (eq. (G)); ``"bls"``: the base linear loop ``L_BLS``.
+    omega_c
+        Frequency (rad/s) at which to evaluate; default: the smallest margin over every gain crossover.
+
+    Returns
+    -------
+    float
+        The phase margin (deg), NaN without a crossover.
     """
     if omega_c is None:
         from .margins import margins
@@ -459,6 +598,20 @@ def calibrate_gain(plant: Any, controller: Any, omega_c: float, method: Method =
 
     The SIDF is linear in the output scaling (eq. (G)), so ``K' = 1 / |L_DF(j omega_c)|`` (``method='df'``) or
     ``1 / |L_BLS(j omega_c)|`` (``method='bls'``). ``K' = 1`` means the controller is already designed on that loop.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop (as in :func:`loop_bls`).
+    omega_c
+        The wanted crossover frequency (rad/s).
+    method
+        ``"df"`` (``L_DF``) or ``"bls"`` (``L_BLS``).
+
+    Returns
+    -------
+    float
+        The gain ``K'`` (dimensionless).
     """
     wc = positive("omega_c", omega_c)
     return float(1.0 / np.abs(_loop_fn(plant, controller, method)(np.array([wc]))[0]))
@@ -492,13 +645,34 @@ class PseudoSensitivity:
         return 20 * np.log10(self.peak)
 
     def error(self, index: int, points: int = 1024) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``(t, e(t)/A)`` over one period at ``omega[index]``, reconstructed from the harmonics."""
+        """``(t, e(t)/A)`` over one period at ``omega[index]``, reconstructed from the harmonics.
+
+        Parameters
+        ----------
+        index
+            Position in ``omega``.
+        points
+            Samples over the period.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            Times (s) from 0 and the error per unit reference amplitude.
+        """
         t = np.arange(points) * (2 * np.pi / self.omega[index]) / points
         phasor = np.exp(1j * np.outer(self.omega[index] * t, self.harmonics))
         return t, (phasor * self.S[index]).imag.sum(axis=1)
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> ControlPlot:
-        """The predicted peak in dB against frequency (see :func:`resetband.plotting.s_sigma_plot`)."""
+        """The predicted peak in dB against frequency (see :func:`resetband.plotting.s_sigma_plot`).
+
+        Parameters
+        ----------
+        ax
+            Axes to draw into, or None for a new figure.
+        **kwargs
+            Passed to :func:`resetband.plotting.s_sigma_plot`.
+        """
         from .plotting import s_sigma_plot
 
         return s_sigma_plot([], ax=ax, predicted=self, **kwargs)

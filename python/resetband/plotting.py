@@ -57,11 +57,23 @@ class ControlPlot:
     lines: dict[str, list[Any]] = field(default_factory=dict)
 
     def set_title(self, title: str) -> None:
-        """Figure title."""
+        """Sets the figure title.
+
+        Parameters
+        ----------
+        title
+            The title.
+        """
         self.figure.suptitle(title)
 
     def savefig(self, *args: Any, **kwargs: Any) -> None:
-        """``figure.savefig``."""
+        """Saves the figure (``matplotlib.figure.Figure.savefig``).
+
+        Parameters
+        ----------
+        *args, **kwargs
+            Passed to ``Figure.savefig`` (the file name first).
+        """
         self.figure.savefig(*args, **kwargs)
 
 
@@ -382,7 +394,23 @@ def open_loop_plot(plant: Any, controller: Any, omega: ArrayLike, ax: Any = None
     0 dB and -180 deg lines and every crossing of each marked: gain crossovers (circles at 0 dB) and phase
     crossovers (squares at -180 deg, mod 360) from :func:`resetband.margins.margins`. The phase is continuous and
     anchored at the low-frequency asymptote (:func:`loop_phase`), so a resonance or an anti-resonance that lifts
-    it above 0 deg does not shift the curve. ``hz``: frequencies in Hz."""
+    it above 0 deg does not shift the curve. ``hz``: frequencies in Hz.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop.
+    omega
+        Frequencies (rad/s, > 0), 1-D.
+    ax
+        Two axes (magnitude, phase), or None for a new figure.
+    hz
+        Frequency axis in Hz (``omega`` is still given in rad/s).
+
+    Returns
+    -------
+    ControlPlot
+    """
     from .margins import margins
 
     w = finite_array("omega", omega, 1)
@@ -493,7 +521,21 @@ def margins_plot(m: Any, omega: ArrayLike | None = None, ax: Any = None, hz: boo
 
 def time_responses_plot(runs: dict[str, SimulationResult], ncols: int = 1, unit: str = "um") -> ControlPlot:
     """One :func:`time_response_plot` panel per run (keyed by title), over each run's metrics window, time
-    measured from the window start; ``ncols`` panels per row."""
+    measured from the window start; ``ncols`` panels per row.
+
+    Parameters
+    ----------
+    runs
+        ``{title: SimulationResult}``, recorded runs.
+    ncols
+        Panels per row.
+    unit
+        Unit of the error axes: ``"m"``, ``"mm"``, ``"um"`` or ``"nm"``.
+
+    Returns
+    -------
+    ControlPlot
+    """
     import matplotlib.pyplot as plt
 
     if not runs:
@@ -515,7 +557,19 @@ def time_responses_plot(runs: dict[str, SimulationResult], ncols: int = 1, unit:
 
 def delta_sensitivity_plot(result: DeltaSensitivityResult, marks: dict[str, float] | None = None) -> ControlPlot:
     """S_sigma (dB) and steady-state resets per period against the band delta (the paper's Fig. "Sqdelta"),
-    with vertical lines at the bands in ``marks`` (label: delta in m)."""
+    with vertical lines at the bands in ``marks`` (label: delta in m).
+
+    Parameters
+    ----------
+    result
+        A :class:`~resetband.tuning.DeltaSensitivityResult` (from :func:`~resetband.tuning.delta_sensitivity`).
+    marks
+        ``{label: delta}`` (m) of bands to mark, e.g. Lemma 2 and the verified band.
+
+    Returns
+    -------
+    ControlPlot
+    """
     fig, axes = _axes(None, 2)
     d_um = result.delta * 1e6
     lines: dict[str, list[Any]] = {}
@@ -541,7 +595,23 @@ def error_estimate_plot(
     result: SimulationResult, estimate: ArrayLike, ideal: SimulationResult | None = None, unit: str = "um"
 ) -> ControlPlot:
     """The error of a run over its metrics window beside a linear estimate of it (same samples), e.g.
-    ``sum_i S_BLS(j w_i) R_i sin(w_i t + ...)`` for a multi-sine reference (the paper's Fig. "doublesine")."""
+    ``sum_i S_BLS(j w_i) R_i sin(w_i t + ...)`` for a multi-sine reference (the paper's Fig. "doublesine").
+
+    Parameters
+    ----------
+    result
+        A recorded run.
+    estimate
+        The estimated error (m), one value per sample of ``result``.
+    ideal
+        Optionally the same run with an ideal sensor, drawn beside it.
+    unit
+        Unit of the error axis: ``"m"``, ``"mm"``, ``"um"`` or ``"nm"``.
+
+    Returns
+    -------
+    ControlPlot
+    """
     est = finite_array("estimate", estimate, 1)
     if est.size != result.t.size:
         raise invalid("estimate", est.size, f"needs one value per sample ({result.t.size})")

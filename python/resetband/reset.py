@@ -307,7 +307,13 @@ class Schedule:
         object.__setattr__(self, "segments", segs)
 
     def wire(self, loop: Loop) -> list[tuple[Any, ...]]:
-        """``[(start_step, *law wire)]`` for the core, switching at ``round(t fs)``."""
+        """``[(start_step, *law wire)]`` for the core, switching at ``round(t fs)``.
+
+        Parameters
+        ----------
+        loop
+            The loop the schedule runs in (its ``fs``; an observer's default measurement noise).
+        """
         fs = loop.fs
         if any(not math.isfinite(t * fs) or t * fs > 2**62 for t, _ in self.segments):
             raise invalid("reset switching time", [t for t, _ in self.segments], "must be within the run")
@@ -317,7 +323,13 @@ class Schedule:
         return [(k, *law.wire(loop)) for k, (_, law) in zip(steps, self.segments, strict=True)]
 
     def law_at(self, t: float) -> Law:
-        """The law in force at time ``t``."""
+        """The law in force at time ``t``.
+
+        Parameters
+        ----------
+        t
+            Time (s).
+        """
         times = np.array([s[0] for s in self.segments])
         return self.segments[int(np.searchsorted(times, t, side="right")) - 1][1]
 

@@ -453,12 +453,22 @@ def tune_delta(
         Delays of the reference, as phases of its period (rad); Sine and MultiSine only.
     periods, verify_periods
         Windows of the search and of the verification, in periods of the reference.
+    settle, switch_time
+        Settling time (s) before the window (default ``max(1 s, 20 periods)``) and the switching time (s) of the
+        switched starts (default ``settle``).
+    period
+        The reference's period (s); required for samples, default the (slowest) sine's period.
     bounds
         ``(lo, hi)`` of the initial grid (m).
+    n_grid, n_refine
+        Bands in the initial grid (>= 3), and bands per refinement step between a threshold and the largest
+        failing band below it (>= 1).
     rtol, guard
         Relative resolution of the thresholds, and relative width of the guard meshes.
     noise_sigmas
         The Lemma 2 value for comparison adds ``noise_sigmas * noise_std``.
+    max_iter
+        Most refinement and verification rounds (>= 1).
 
     Returns
     -------
@@ -635,7 +645,28 @@ def delta_sensitivity(
     with the reset band (paper, "Sensitivity to delta"). ``|R|`` is a sine's amplitude, else the reference's
     peak. ``start`` and the timing are those of :func:`tune_delta`; with ``"cold"`` the window is
     :meth:`Loop.s_sigma`'s. Raises :class:`~resetband.errors.UnstableLoopError` if the sampled BLS loop is
-    unstable."""
+    unstable.
+
+    Parameters
+    ----------
+    loop
+        The loop; its reset law is replaced by ``ResetBand(delta)`` for each delta.
+    reference
+        A :class:`Sine`, :class:`MultiSine` or samples (with ``period``).
+    deltas
+        Reset band half-widths (m, >= 0), 1-D.
+    start
+        One start condition of :data:`STARTS` (``"cold"``, ``"after_zero_crossing"``, ``"after_linear"``).
+    periods
+        Window length in periods of the reference.
+    settle, switch_time, period
+        Timing as in :func:`tune_delta` (s).
+
+    Returns
+    -------
+    DeltaSensitivityResult
+        ``s``, ``s_q`` and ``resets_per_period`` per delta.
+    """
     if not isinstance(loop, Loop):
         raise invalid("loop", loop, "must be a resetband.Loop")
     require_stable_bls(loop.plant, loop.controller, loop.fs, loop.delay, "delta_sensitivity")
@@ -723,7 +754,32 @@ def linear_range(
     steady-state resets (the paper's ``omega < omega_s``), from an S_sigma sweep over ``omega`` (rad/s, sorted
     here). ``start`` and the timing are those of :func:`tune_delta`; the window is ``periods`` periods (longer
     than S_sigma's 2, since the quantized loop's error peak still grows over tens of periods). Raises
-    :class:`~resetband.errors.UnstableLoopError` if the sampled BLS loop is unstable."""
+    :class:`~resetband.errors.UnstableLoopError` if the sampled BLS loop is unstable.
+
+    Parameters
+    ----------
+    loop
+        The loop; its reset law is replaced by ``ResetBand(delta)``.
+    delta
+        Reset band half-width (m, >= 0).
+    amplitude
+        Amplitude of the sine reference (m).
+    omega
+        Reference frequencies (rad/s, > 0), 1-D.
+    start
+        One start condition of :data:`STARTS`.
+    resets_per_period
+        The budget of steady-state resets per period that still counts as linear.
+    periods
+        Window length in periods of the reference.
+    settle, switch_time
+        Timing as in :func:`tune_delta` (s).
+
+    Returns
+    -------
+    LinearRangeResult
+        Resets per period and ``S_sigma`` per omega, the linear mask, ``omega_s`` and the Lemma 2 ``omega_s``.
+    """
     if not isinstance(loop, Loop):
         raise invalid("loop", loop, "must be a resetband.Loop")
     require_stable_bls(loop.plant, loop.controller, loop.fs, loop.delay, "linear_range")
