@@ -6,9 +6,10 @@ zero-crossing or reset-band reset law, simulated by a Rust core exactly as a sam
 
 from __future__ import annotations
 
-from . import examples, plotting
+from . import examples, families, plotting
 from ._core import __version__
 from .bands import DeltaRule, LimitCycleWarning, NoResetWarning, delta_lemma2, delta_multisine, fourier_components
+from .compare import LawComparison, compare_laws
 from .describing import (
     PseudoSensitivity,
     calibrate_gain,
@@ -47,7 +48,7 @@ from .reset import (
     ZeroCrossing,
 )
 from .sampled import SampledStability, sampled_stability
-from .search import TuneResult, delta_sensitivity, linear_range, tune_delta
+from .search import TuneLawResult, TuneResult, delta_sensitivity, linear_range, tune_delta, tune_law
 from .signals import MultiSine, Sampled, Sine
 from .stability import HBetaResult, hbeta
 from .sweep import SweepResult, sweep, sweep_scenarios
@@ -67,6 +68,7 @@ __all__ = [
     "HBetaResult",
     "HysteresisBand",
     "InvalidParameterError",
+    "LawComparison",
     "LimitCycleWarning",
     "Loop",
     "Margins",
@@ -91,6 +93,7 @@ __all__ = [
     "StateSpace",
     "SweepResult",
     "TimeRegularized",
+    "TuneLawResult",
     "TuneResult",
     "UnitsWarning",
     "UnstableLoopError",
@@ -103,6 +106,7 @@ __all__ = [
     "cglp_max_phase",
     "cglp_pid",
     "clegg",
+    "compare_laws",
     "complementary_sensitivity_bls",
     "complementary_sensitivity_df",
     "crossover",
@@ -112,6 +116,7 @@ __all__ = [
     "design_cglp",
     "design_cglp_pid",
     "examples",
+    "families",
     "fit",
     "fore",
     "fourier_components",
@@ -144,4 +149,5 @@ __all__ = [
     "sweep_scenarios",
     "tf",
     "tune_delta",
+    "tune_law",
 ]

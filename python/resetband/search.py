@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -21,8 +21,9 @@ from numpy.typing import ArrayLike, NDArray
 from ._validate import finite, finite_array, invalid, positive
 from .bands import DeltaRule, _loop_rule, check_loop
 from .describing import sensitivity_bls
+from .families import Family
 from .loop import Loop, SSigmaDecibels, s_sigma_fields
-from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
+from .reset import Law, NoReset, ResetBand, Schedule, ZeroCrossing
 from .sampled import require_stable_bls
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal, peak
 from .sweep import run_scenarios
@@ -36,14 +37,17 @@ if TYPE_CHECKING:
     from .plotting import ControlPlot
 
 __all__ = [
+    "OBJECTIVES",
     "STARTS",
     "DeltaSensitivityResult",
     "LinearRangeResult",
+    "TuneLawResult",
     "TuneResult",
     "TuningWarning",
     "delta_sensitivity",
     "linear_range",
     "tune_delta",
+    "tune_law",
 ]
 
 
@@ -88,13 +92,17 @@ def _starts(starts: Sequence[str] | str, name: str = "starts") -> tuple[str, ...
     return out
 
 
-def _law(start: str, delta: float, switch_time: float) -> ResetBand | Schedule:
-    """The reset law of a start condition: the band from t = 0, or after a zero-crossing or linear phase."""
-    band = ResetBand(delta)
+def _switched(start: str, law: Law, switch_time: float) -> Law | Schedule:
+    """The reset law of a start condition: ``law`` from t = 0, or after a zero-crossing or linear phase."""
     if start == "cold":
-        return band
+        return law
     first = ZeroCrossing() if start == "after_zero_crossing" else NoReset()
-    return Schedule([(0.0, first), (switch_time, band)])
+    return Schedule([(0.0, first), (switch_time, law)])
+
+
+def _law(start: str, delta: float, switch_time: float) -> ResetBand | Schedule:
+    """The reset band ``delta`` of a start condition."""
+    return _switched(start, ResetBand(delta), switch_time)  # type: ignore[return-value]
 
 
 def _amplitude(reference: Signal) -> float:
@@ -245,35 +253,62 @@ def _shifted(reference: Signal, phase: float, period: float) -> Signal:
     raise invalid("phases", phase, "phase variants need a Sine or MultiSine reference")
 
 
+@dataclass(frozen=True)
+class _Variant:
+    """One simulated reference: a phase variant of reference number ``index``, with that reference's timing."""
+
+    signal: Signal
+    timing: _Timing
+    index: int
+
+
 def _simulate(
     loop: Loop,
-    refs: Sequence[Signal],
-    timing: _Timing,
+    variants: Sequence[_Variant],
     points: Sequence[tuple[str, float]],
     seeds: tuple[int, ...],
     periods: float,
-) -> list[dict[str, float]]:
-    """One core call for every (start, delta) x seed x reference variant; per point the worst variant."""
+    family: Callable[[float], Law],
+    amplitudes: Sequence[float],
+) -> list[dict[str, Any]]:
+    """One core call for every (start, p) x seed x reference variant, the law ``family(p)``; per point the worst
+    variant (``rpp``, ``max_abs_e``, ``max_abs_e_q``) and, per reference, the worst S_sigma of the true and the
+    measured error (``s``, ``s_q``) and resets per period (``rpp_ref``); inf where a run diverged."""
     specs = []
-    for start, delta in points:
-        law = _law(start, delta, timing.switch_time)
+    for start, p in points:
+        law = family(p)
         for seed in seeds:
-            lp = loop.with_(reset=law, seed=seed)
-            for ref in refs:
-                specs.append((lp, ref, timing.duration(start, periods), timing.window_start(start)))
+            loops: dict[float, Loop] = {}
+            for v in variants:
+                sw = v.timing.switch_time
+                if sw not in loops:
+                    loops[sw] = loop.with_(reset=_switched(start, law, sw), seed=seed)
+                specs.append((loops[sw], v.signal, v.timing.duration(start, periods), v.timing.window_start(start)))
     if not specs:
         return []
     m = run_scenarios(specs)
-    n = len(seeds) * len(refs)
+    n = len(seeds) * len(variants)
+    owner = np.tile([v.index for v in variants], len(seeds))
+    amps = np.asarray(amplitudes, dtype=float)
+
+    def worst(x: NDArray[np.float64], bad: NDArray[np.bool_], scale: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.array(
+            [math.inf if np.any(bad[owner == j]) else float(np.max(x[owner == j])) / scale[j] for j in range(amps.size)]
+        )
+
     out = []
     for i in range(len(points)):
         sl = slice(i * n, (i + 1) * n)
-        diverged = bool(np.any(~np.isnan(m["diverged_at"][sl])))
+        bad = ~np.isnan(m["diverged_at"][sl])
+        diverged = bool(np.any(bad))
         out.append(
             {
                 "rpp": math.inf if diverged else float(np.max(m["resets_window"][sl])) / periods,
                 "max_abs_e": math.inf if diverged else float(np.max(m["max_abs_e"][sl])),
                 "max_abs_e_q": math.inf if diverged else float(np.max(m["max_abs_e_q"][sl])),
+                "s": worst(m["max_abs_e"][sl], bad, amps),
+                "s_q": worst(m["max_abs_e_q"][sl], bad, amps),
+                "rpp_ref": worst(m["resets_window"][sl], bad, np.full(amps.size, float(periods))),
             }
         )
     return out
@@ -306,28 +341,23 @@ def _seeds(seeds: Sequence[int] | None, loop: Loop) -> tuple[int, ...]:
 
 
 class _Search:
-    """Steps 2-4 of :func:`tune_delta` for one search window."""
+    """Steps 2-4 of :func:`tune_delta` for one search window, on the laws ``family(p)``."""
 
-    def __init__(
-        self,
-        loop: Loop,
-        refs: Sequence[Signal],
-        timing: _Timing,
-        starts: tuple[str, ...],
-        seeds: tuple[int, ...],
-        budget: float,
-        rtol: float,
-        guard: float,
-        n_refine: int,
-    ) -> None:
-        self.loop, self.refs, self.timing, self.starts, self.seeds = loop, refs, timing, starts, seeds
-        self.budget, self.rtol, self.guard, self.n_refine = budget, rtol, guard, n_refine
-        self.trials = _Trials(starts)
-        self.verify_log: dict[tuple[str, float], dict[str, float]] = {}
+    def __init__(self, setup: _Setup, family: Callable[[float], Law]) -> None:
+        self.setup, self.family, self.starts = setup, family, setup.starts
+        self.budget, self.rtol, self.guard, self.n_refine = setup.budget, setup.rtol, setup.guard, setup.n_refine
+        self.trials = _Trials(setup.starts)
+        self.verify_log: dict[tuple[str, float], dict[str, Any]] = {}
         self.escalate = False
 
-    def simulate(self, points: Sequence[tuple[str, float]], periods: float) -> list[dict[str, float]]:
-        return _simulate(self.loop, self.refs, self.timing, points, self.seeds, periods)
+    def simulate(self, points: Sequence[tuple[str, float]], periods: float) -> list[dict[str, Any]]:
+        return self.setup.simulate(points, periods, self.family)
+
+    def evaluate(self, points: Sequence[tuple[str, float]]) -> None:
+        """Simulates the points missing from the verification log over the verification window."""
+        missing = [p for p in dict.fromkeys(points) if p not in self.verify_log]
+        for p, r in zip(missing, self.simulate(missing, self.setup.vperiods), strict=True):
+            self.verify_log[p] = r
 
     def test(self, points: list[tuple[str, float]], periods: float) -> None:
         for (s, d), r in zip(points, self.simulate(points, periods), strict=True):
@@ -379,6 +409,168 @@ class _Search:
                 self.escalate = True
                 return False
         return False
+
+
+@dataclass(frozen=True)
+class _Baseline:
+    """Per reference, over the switched starts' verification window (worst seed and phase): the linear loop's
+    peak ``|r - y_q|`` (m) and S_sigma (dB, true error) of the linear and the zero-crossing loop."""
+
+    e_linear: NDArray[np.float64]
+    s_db_linear: NDArray[np.float64]
+    s_db_zero_crossing: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class _Setup:
+    """The validated inputs of a simulation search: the loop, the reference variants with their timing, starts,
+    seeds, the reset budget and the search options."""
+
+    loop: Loop
+    references: tuple[Signal, ...]
+    timings: tuple[_Timing, ...]
+    variants: tuple[_Variant, ...]
+    amplitudes: tuple[float, ...]
+    starts: tuple[str, ...]
+    seeds: tuple[int, ...]
+    phases: tuple[float, ...]
+    budget: float
+    n_grid: int
+    n_refine: int
+    max_iter: int
+    rtol: float
+    guard: float
+    periods: float
+    vperiods: float
+
+    def simulate(
+        self, points: Sequence[tuple[str, float]], periods: float, family: Callable[[float], Law]
+    ) -> list[dict[str, Any]]:
+        """:func:`_simulate` of the points on this setup."""
+        return _simulate(self.loop, self.variants, points, self.seeds, periods, family, self.amplitudes)
+
+    def lemma2(self, noise_sigmas: float) -> list[DeltaRule]:
+        """The closed-form Lemma 2 band of each reference for this loop."""
+        pairs = zip(self.references, self.timings, strict=True)
+        return [_loop_rule(self.loop, r, t.period, noise_sigmas) for r, t in pairs]
+
+    def baseline(self) -> _Baseline:
+        """Step 1: the linear and zero-crossing loops, over the verification window of the switched starts."""
+        specs = [
+            (
+                self.loop.with_(reset=law, seed=seed),
+                v.signal,
+                v.timing.duration("after_linear", self.vperiods),
+                v.timing.window_start("after_linear"),
+            )
+            for law in (NoReset(), ZeroCrossing())
+            for seed in self.seeds
+            for v in self.variants
+        ]
+        m = run_scenarios(specs)
+        n_var = len(self.seeds) * len(self.variants)
+        owner = np.tile([v.index for v in self.variants], len(self.seeds))
+        lin = {k: m[k][:n_var] for k in ("max_abs_e", "max_abs_e_q")}
+        zc = m["max_abs_e"][n_var : 2 * n_var]
+        refs = range(len(self.references))
+        amps = self.amplitudes
+        return _Baseline(
+            e_linear=np.array([float(np.max(lin["max_abs_e_q"][owner == j])) for j in refs]),
+            s_db_linear=np.array([_db(float(np.max(lin["max_abs_e"][owner == j])) / amps[j]) for j in refs]),
+            s_db_zero_crossing=np.array([_db(float(np.max(zc[owner == j])) / amps[j]) for j in refs]),
+        )
+
+    def band_bracket(self, base: _Baseline, lemmas: Sequence[DeltaRule]) -> tuple[float, float]:
+        """``(0.5 min, 2.5 max)`` of the Lemma 2 bands and the linear loops' peak measured errors (m)."""
+        rule = [r.delta for r in lemmas]
+        return 0.5 * min(min(rule), float(np.min(base.e_linear))), 2.5 * max(max(rule), float(np.max(base.e_linear)))
+
+    def threshold_search(self, family: Callable[[float], Law], lo: float, hi: float) -> tuple[_Search, bool, bool]:
+        """Steps 2-4 on ``family``: ``(search, verified, escalated)``."""
+        search = _Search(self, family)
+        verified, escalated = search.run(lo, hi, self.n_grid, self.periods, self.vperiods, self.max_iter), False
+        if not verified and search.escalate:
+            # the short window passed values that reset later: search again on the verification window
+            search = _Search(self, family)
+            verified, escalated = search.run(lo, hi, self.n_grid, self.vperiods, self.vperiods, self.max_iter), True
+        return search, verified, escalated
+
+
+def _prepare(
+    loop: Loop,
+    references: Sequence[Signal],
+    *,
+    seeds: Sequence[int] | None,
+    starts: Sequence[str],
+    resets_per_period: float,
+    phases: Sequence[float],
+    periods: float,
+    verify_periods: float | None,
+    settle: float | None,
+    switch_time: float | None,
+    period: float | Sequence[float | None] | None,
+    n_grid: int,
+    n_refine: int,
+    rtol: float,
+    guard: float,
+    max_iter: int,
+) -> _Setup:
+    """Validates the search options and builds the reference variants (each reference delayed by each phase)."""
+    st = _starts(starts)
+    budget = finite("resets_per_period", resets_per_period)
+    if budget < 0:
+        raise invalid("resets_per_period", resets_per_period, "must be >= 0")
+    n_grid, n_refine, max_iter = _int("n_grid", n_grid, 3), _int("n_refine", n_refine, 1), _int("max_iter", max_iter, 1)
+    rtol = positive("rtol", rtol)
+    guard = finite("guard", guard)
+    if guard < 0:
+        raise invalid("guard", guard, "must be >= 0")
+    periods = positive("periods", periods)
+    vperiods = 2 * periods if verify_periods is None else positive("verify_periods", verify_periods)
+    if isinstance(period, Sequence):
+        if len(period) != len(references):
+            raise invalid("period", period, f"give one period (s) or None per reference ({len(references)})")
+        per = list(period)
+    else:
+        per = [period] * len(references)
+    timings = tuple(_timing(r, p, settle, switch_time) for r, p in zip(references, per, strict=True))
+    seed_t = _seeds(seeds, loop)
+    phase_t = tuple(dict.fromkeys(finite("phases", p) for p in phases))
+    if not phase_t:
+        raise invalid("phases", phases, "must not be empty")
+    variants = tuple(
+        _Variant(_shifted(r, p, t.period), t, j)
+        for j, (r, t) in enumerate(zip(references, timings, strict=True))
+        for p in phase_t
+    )
+    return _Setup(
+        loop=loop,
+        references=tuple(references),
+        timings=timings,
+        variants=variants,
+        amplitudes=tuple(_amplitude(r) for r in references),
+        starts=st,
+        seeds=seed_t,
+        phases=phase_t,
+        budget=budget,
+        n_grid=n_grid,
+        n_refine=n_refine,
+        max_iter=max_iter,
+        rtol=rtol,
+        guard=guard,
+        periods=periods,
+        vperiods=vperiods,
+    )
+
+
+def _bounds(bounds: Any, what: str) -> tuple[float, float]:
+    try:
+        lo, hi = (finite("bounds", b) for b in bounds)
+    except (TypeError, ValueError) as exc:
+        raise invalid("bounds", bounds, f"must be a pair (lo, hi) of {what}") from exc
+    if not 0 <= lo < hi:
+        raise invalid("bounds", bounds, "must satisfy 0 <= lo < hi")
+    return lo, hi
 
 
 def tune_delta(
@@ -481,65 +673,16 @@ def tune_delta(
     """
     if not isinstance(loop, Loop):
         raise invalid("loop", loop, "must be a resetband.Loop")
-    ref = _reference(reference)
-    st = _starts(starts)
-    budget = finite("resets_per_period", resets_per_period)
-    if budget < 0:
-        raise invalid("resets_per_period", resets_per_period, "must be >= 0")
-    n_grid, n_refine, max_iter = _int("n_grid", n_grid, 3), _int("n_refine", n_refine, 1), _int("max_iter", max_iter, 1)
-    rtol = positive("rtol", rtol)
-    guard = finite("guard", guard)
-    if guard < 0:
-        raise invalid("guard", guard, "must be >= 0")
-    periods = positive("periods", periods)
-    vperiods = 2 * periods if verify_periods is None else positive("verify_periods", verify_periods)
-    timing = _timing(ref, period, settle, switch_time)
-    seed_t = _seeds(seeds, loop)
-    phase_t = tuple(dict.fromkeys(finite("phases", p) for p in phases))
-    if not phase_t:
-        raise invalid("phases", phases, "must not be empty")
-    refs = [_shifted(ref, p, timing.period) for p in phase_t]
-    amp = _amplitude(ref)
+    setup = _prepare(loop, [_reference(reference)], seeds=seeds, starts=starts, resets_per_period=resets_per_period,
+                     phases=phases, periods=periods, verify_periods=verify_periods, settle=settle,
+                     switch_time=switch_time, period=period, n_grid=n_grid, n_refine=n_refine, rtol=rtol, guard=guard,
+                     max_iter=max_iter)  # fmt: skip
     check_loop(loop.plant, loop.controller, loop.fs, loop.delay, "tune_delta")
-    lemma = _loop_rule(loop, ref, timing.period, noise_sigmas)
-
-    # 1. the linear and zero-crossing loops, over the verification window of the switched starts
-    n_var = len(seed_t) * len(refs)
-    specs = [
-        (
-            loop.with_(reset=law, seed=seed),
-            r,
-            timing.duration("after_linear", vperiods),
-            timing.window_start("after_linear"),
-        )
-        for law in (NoReset(), ZeroCrossing())
-        for seed in seed_t
-        for r in refs
-    ]
-    m = run_scenarios(specs)
-    lin, zc = slice(0, n_var), slice(n_var, 2 * n_var)
-    e_linear = float(np.max(m["max_abs_e_q"][lin]))
-    s_db_linear = _db(float(np.max(m["max_abs_e"][lin])) / amp)
-    s_db_zc = _db(float(np.max(m["max_abs_e"][zc])) / amp)
-
-    if bounds is None:
-        lo, hi = 0.5 * min(lemma.delta, e_linear), 2.5 * max(lemma.delta, e_linear)
-    else:
-        try:
-            lo, hi = (finite("bounds", b) for b in bounds)
-        except (TypeError, ValueError) as exc:
-            raise invalid("bounds", bounds, "must be a pair (lo, hi) of bands in m") from exc
-        if not 0 <= lo < hi:
-            raise invalid("bounds", bounds, "must satisfy 0 <= lo < hi")
-
-    search = _Search(loop, refs, timing, st, seed_t, budget, rtol, guard, n_refine)
-    verified, escalated = search.run(lo, hi, n_grid, periods, vperiods, max_iter), False
-    if not verified and search.escalate:
-        # the short window passed bands that reset later: search again on the verification window
-        search = _Search(loop, refs, timing, st, seed_t, budget, rtol, guard, n_refine)
-        verified, escalated = search.run(lo, hi, n_grid, vperiods, vperiods, max_iter), True
-    trials, verify_log = search.trials, search.verify_log
-
+    (lemma,) = setup.lemma2(noise_sigmas)
+    base = setup.baseline()
+    lo, hi = setup.band_bracket(base, [lemma]) if bounds is None else _bounds(bounds, "bands in m")
+    search, verified, escalated = setup.threshold_search(ResetBand, lo, hi)
+    st, budget, trials, verify_log = setup.starts, setup.budget, search.trials, search.verify_log
     thr = {s: trials.threshold(s, budget) for s in st}
     by_start = {s: t for s, (t, _) in thr.items()}
     rec = max(by_start.values())
@@ -557,41 +700,359 @@ def tune_delta(
 
     # S_sigma at the recommended band and at the Lemma 2 band, over the verification window
     points = [(s, lemma.delta) for s in st] + ([(s, rec) for s in st] if math.isfinite(rec) else [])
-    missing = [p for p in dict.fromkeys(points) if p not in verify_log]
-    for p, r in zip(missing, _simulate(loop, refs, timing, missing, seed_t, vperiods), strict=True):
-        verify_log[p] = r
+    search.evaluate(points)
+    amp = setup.amplitudes[0]
     s_db = {s: _db(verify_log[(s, rec)]["max_abs_e"] / amp) if math.isfinite(rec) else math.nan for s in st}
     s_db_l = {s: _db(verify_log[(s, lemma.delta)]["max_abs_e"] / amp) for s in st}
     rpp_l = {s: verify_log[(s, lemma.delta)]["rpp"] for s in st}
 
     arrays = {s: trials.arrays(s) for s in st}
     islands = {s: d[(r <= budget) & (d < by_start[s])] for s, (d, r) in arrays.items()}
+    timing = setup.timings[0]
     return TuneResult(
         delta=rec,
         delta_by_start=by_start,
         verified=verified,
         lemma2=lemma,
-        e_linear=e_linear,
+        e_linear=float(np.max(base.e_linear)),
         starts=st,
-        seeds=seed_t,
-        phases=phase_t,
+        seeds=setup.seeds,
+        phases=setup.phases,
         resets_per_period=budget,
         trials=arrays,
         islands=islands,
         s_db=s_db,
         s_db_lemma2=s_db_l,
         resets_per_period_lemma2=rpp_l,
-        s_db_zero_crossing=s_db_zc,
-        s_db_linear=s_db_linear,
+        s_db_zero_crossing=float(base.s_db_zero_crossing[0]),
+        s_db_linear=float(base.s_db_linear[0]),
         amplitude=amp,
         window_start={s: timing.window_start(s) for s in st},
-        duration={s: timing.duration(s, vperiods) for s in st},
+        duration={s: timing.duration(s, setup.vperiods) for s in st},
         switch_time=timing.switch_time,
-        periods=vperiods if escalated else periods,
-        verify_periods=vperiods,
-        rtol=rtol,
+        periods=setup.vperiods if escalated else setup.periods,
+        verify_periods=setup.vperiods,
+        rtol=setup.rtol,
         escalated=escalated,
     )
+
+
+# --- any one-parameter law ----------------------------------------------------------------------------------------
+#: The objectives of :func:`tune_law`.
+OBJECTIVES = ("s_sigma", "no_resets")
+
+
+@dataclass(frozen=True, eq=False)
+class TuneLawResult:
+    """The tuned parameter of a one-parameter reset-law family, with its figures per start and per reference.
+
+    ``value`` is the parameter and ``law`` the tuned law (None if nothing passed); ``value_by_start`` the value
+    each start condition alone would choose (``"no_resets"``: its threshold; ``"s_sigma"``: its minimizer).
+    ``trials[start] = (values, figure)`` lists every simulated parameter with the start's worst figure over seeds,
+    phases and references on the search window: resets per period (``"no_resets"``) or S_sigma in dB
+    (``"s_sigma"``, true error). At the tuned law, over the verification window and worst over seeds and phases,
+    ``s_db``, ``s_q_db`` (S_sigma in dB of ``r - y`` and ``r - y_q``) and ``resets_per_period`` are arrays of shape
+    ``(len(starts), len(references))``; ``s_db_linear`` and ``s_db_zero_crossing`` give per reference the linear
+    (NoReset) and zero-crossing loops over the switched starts' verification window.
+    """
+
+    value: float
+    law: Law | None
+    family: str
+    parameter: str
+    objective: str
+    verified: bool
+    value_by_start: dict[str, float]
+    bounds: tuple[float, float]
+    references: tuple[Signal, ...]
+    amplitudes: tuple[float, ...]
+    starts: tuple[str, ...]
+    seeds: tuple[int, ...]
+    phases: tuple[float, ...]
+    trials: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]
+    s_db: NDArray[np.float64]
+    s_q_db: NDArray[np.float64]
+    resets_per_period: NDArray[np.float64]
+    s_db_linear: NDArray[np.float64]
+    s_db_zero_crossing: NDArray[np.float64]
+    budget: float
+    periods: float
+    verify_periods: float
+    escalated: bool = False
+
+    @property
+    def worst_db(self) -> float:
+        """The worst S_sigma (dB, true error) at the tuned law over starts and references."""
+        return float(np.max(self.s_db)) if self.s_db.size else math.nan
+
+    @property
+    def at_bound(self) -> bool:
+        """The tuned value is an end of ``bounds``: the optimum may lie outside them."""
+        return self.value in self.bounds
+
+    def __float__(self) -> float:
+        return self.value
+
+    def __str__(self) -> str:
+        what = "smallest value without steady-state resets" if self.objective == "no_resets" else "min worst S_sigma"
+        n_ref = len(self.references)
+        lines = [
+            f"Tuned {self.family} law ({what}): {self.parameter} = {self.value:.5g} "
+            f"({'verified' if self.verified else 'NOT verified'} over {self.verify_periods:g} periods; bounds "
+            f"{self.bounds[0]:.4g} to {self.bounds[1]:.4g}{', at a bound' if self.at_bound else ''})",
+            f"  {'start':<22} {'value':>11}  " + "  ".join(f"{f'reference {j + 1}':>18}" for j in range(n_ref)),
+        ]
+        for i, s in enumerate(self.starts):
+            db, rpp = self.s_db[i], self.resets_per_period[i]
+            cells = "  ".join(f"{db[j]:>7.1f} dB {rpp[j]:>5.3g} r/p" for j in range(n_ref))
+            lines.append(f"  {s:<22} {self.value_by_start[s]:>11.5g}  {cells}")
+        lines.append(
+            "  linear: " + ", ".join(f"{v:.1f} dB" for v in self.s_db_linear)
+            + "; zero crossing: " + ", ".join(f"{v:.1f} dB" for v in self.s_db_zero_crossing)
+        )  # fmt: skip
+        return "\n".join(lines)
+
+    def plot(self) -> Figure:
+        """The search's figure (resets per period or S_sigma in dB) against the parameter for each start, the
+        tuned value marked."""
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots()
+        for s in self.starts:
+            p, f = self.trials[s]
+            ax.plot(p, np.where(np.isfinite(f), f, np.nan), ".", label=s)
+        if math.isfinite(self.value):
+            ax.axvline(self.value, color="k", label="tuned")
+        ax.set_xlabel(self.parameter)
+        ax.set_ylabel("resets per period" if self.objective == "no_resets" else "worst S_sigma (dB)")
+        ax.legend()
+        return fig
+
+
+def _references(references: Any) -> list[Signal]:
+    """One reference or a sequence of them (a list of numbers is one sampled reference)."""
+    signals = Sine | MultiSine | Sampled
+    if isinstance(references, Sequence) and references and all(isinstance(r, signals) for r in references):
+        return list(references)
+    return [_reference(references)]
+
+
+def _grid(lo: float, hi: float, n: int, scale: str) -> NDArray[np.float64]:
+    return np.geomspace(lo, hi, n) if scale == "log" else np.linspace(lo, hi, n)
+
+
+def _minimize(setup: _Setup, family: Callable[[float], Law], lo: float, hi: float, scale: str) -> _Trials:
+    """The worst S_sigma (over seeds, phases, references) per start on a grid over ``[lo, hi]``, refined around the
+    minimum of the worst over starts until its neighbours are within ``rtol``: one core call per round."""
+    trials = _Trials(setup.starts)
+
+    def test(values: Sequence[float]) -> None:
+        points = [(s, float(p)) for p in values for s in setup.starts]
+        for (s, p), r in zip(points, setup.simulate(points, setup.periods, family), strict=True):
+            trials.add(s, p, float(np.max(r["s"])))
+
+    test(_grid(lo, hi, setup.n_grid, scale))
+    for _ in range(setup.max_iter):
+        p, worst = _worst(trials, setup.starts)
+        i = int(np.argmin(worst))
+        a, b = p[max(i - 1, 0)], p[min(i + 1, p.size - 1)]
+        if b - a <= setup.rtol * max(abs(p[i]), 1e-300):
+            break
+        new = _grid(a, b, setup.n_refine + 2, scale if a > 0 else "linear")[1:-1]
+        new = new[~_covered(p, new, 0.5 * setup.rtol * abs(p[i]))]
+        if new.size == 0:
+            break
+        test(new)
+    return trials
+
+
+def _worst(trials: _Trials, starts: Sequence[str]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Tested values and the worst figure over ``starts`` at each (every start tests every value)."""
+    p = trials.arrays(starts[0])[0]
+    return p, np.max([trials.arrays(s)[1] for s in starts], axis=0)
+
+
+def tune_law(
+    loop: Loop,
+    references: Signal | Sequence[Signal] | ArrayLike,
+    family: str | Callable[[float], Law] | Family,
+    bounds: tuple[float, float] | None = None,
+    *,
+    objective: str = "s_sigma",
+    starts: Sequence[str] = STARTS,
+    seeds: Sequence[int] | None = None,
+    resets_per_period: float = 0.0,
+    phases: Sequence[float] = (0.0,),
+    periods: float = 50,
+    verify_periods: float | None = None,
+    settle: float | None = None,
+    switch_time: float | None = None,
+    period: float | Sequence[float | None] | None = None,
+    n_grid: int = 25,
+    n_refine: int = 8,
+    rtol: float = 0.005,
+    guard: float = 0.2,
+    noise_sigmas: float = 3.0,
+    max_iter: int = 60,
+) -> TuneLawResult:
+    """The parameter ``p`` of a one-parameter reset-law family ``p -> law`` tuned by simulation, over start
+    conditions, noise seeds, reference phases and every reference at once.
+
+    ``objective="s_sigma"`` minimizes the worst ``S_sigma = max |e| / |R|`` (eq. (Ssigma), true error ``r - y``)
+    over every start, seed, phase and reference on the search window: a grid of ``n_grid`` values over ``bounds``,
+    then ``n_refine`` values between the neighbours of the current minimum, until they are within ``rtol``
+    (relative) of it (a grid search: a narrower minimum between grid points can be missed). ``"no_resets"`` finds
+    the smallest ``p`` with at most ``resets_per_period`` steady-state resets for every variant (the largest, for a
+    family whose resets fall as ``p`` falls, such as ``"lowpass"``), by :func:`tune_delta`'s threshold search,
+    refinement, guard meshes and verification; with ``family="band"`` it is :func:`tune_delta` itself (the same
+    value, per-start thresholds and trials). The start conditions, windows and timing (per reference, from its
+    period) are :func:`tune_delta`'s; the loop's own reset law is replaced, its quantizer, noise and disturbance
+    kept. Each round of either search is one batched call into the core over every candidate x start x variant.
+
+    Parameters
+    ----------
+    loop
+        The loop (plant, controller, quantizer, noise, disturbance).
+    references
+        A :class:`Sine`, :class:`MultiSine` or samples, or a sequence of :class:`Sine`/:class:`MultiSine`/
+        :class:`Sampled` references, all met by one parameter; ``|R|`` of each is a sine's amplitude, else its peak.
+    family
+        A name of :data:`resetband.families.FAMILIES` (``"band"``, ``"hysteresis"``, ``"tau"``, ``"lowpass"``,
+        ``"adaptive"``: see :mod:`resetband.families`), a callable ``p -> law`` (e.g.
+        ``lambda tau: rb.TimeRegularized(rb.ZeroCrossing(), tau)``) or a :class:`~resetband.families.Family`.
+    bounds
+        ``(lo, hi)`` of the initial grid, ``0 <= lo < hi`` in the parameter's unit (None: the family's default
+        bracket; a callable has none). ``"no_resets"`` widens it upwards (at most 4 doublings) while its top resets.
+    objective
+        ``"s_sigma"`` or ``"no_resets"`` (:data:`OBJECTIVES`).
+    starts, seeds, resets_per_period, phases, periods, verify_periods
+        As in :func:`tune_delta` (``resets_per_period`` for ``"no_resets"`` only).
+    settle, switch_time, n_grid, n_refine, rtol, guard, max_iter
+        As in :func:`tune_delta` (``guard`` for ``"no_resets"`` only).
+    period
+        The references' period (s), one value or one per reference; required for samples.
+    noise_sigmas
+        The Lemma 2 value of the band families' default bracket adds ``noise_sigmas * noise_std``.
+
+    Returns
+    -------
+    TuneLawResult
+        ``.value``, ``.law``, the figures per start and per reference, ``.plot()``. Warns :class:`TuningWarning`
+        (``value = nan``, ``law = None``) when ``"no_resets"`` ends without a verified value, and
+        :class:`~resetband.bands.NoResetWarning` when the controller has nothing to reset. Raises
+        :class:`~resetband.errors.UnstableLoopError` when the sampled base linear loop is unstable.
+
+    Examples
+    --------
+    >>> import resetband as rb
+    >>> ex = rb.examples.mass()
+    >>> res = rb.tune_law(ex.loop(), rb.Sine(5e-3, 50.0), "tau", (0.0, 0.02), starts=("cold",), periods=5, n_grid=5)
+    >>> res.law
+    TimeRegularized(law=ZeroCrossing(), tau=...)
+    """
+    from .families import family as _family
+
+    if not isinstance(loop, Loop):
+        raise invalid("loop", loop, "must be a resetband.Loop")
+    if objective not in OBJECTIVES:
+        raise invalid("objective", objective, f"must be one of {OBJECTIVES}")
+    refs = _references(references)
+    setup = _prepare(loop, refs, seeds=seeds, starts=starts, resets_per_period=resets_per_period, phases=phases,
+                     periods=periods, verify_periods=verify_periods, settle=settle, switch_time=switch_time,
+                     period=period, n_grid=n_grid, n_refine=n_refine, rtol=rtol, guard=guard,
+                     max_iter=max_iter)  # fmt: skip
+    check_loop(loop.plant, loop.controller, loop.fs, loop.delay, "tune_law")
+    base = setup.baseline()
+    omegas = [c.omega for r in refs if not isinstance(r, Sampled) for c in r.components]
+    q = loop.quantizer.q if loop.quantizer is not None else 0.0
+    bracket = setup.band_bracket(base, setup.lemma2(noise_sigmas))
+    fam = _family(family, band_bracket=bracket, periods=[t.period for t in setup.timings],
+                  omegas=omegas or [2 * math.pi / t.period for t in setup.timings], fs=loop.fs, q=q)  # fmt: skip
+    if bounds is None:
+        if fam.default_bounds is None:
+            raise invalid("bounds", bounds, f"the {fam.name} family has no default bracket: give (lo, hi)")
+        lo, hi = fam.default_bounds
+    else:
+        lo, hi = _bounds(bounds, fam.parameter)
+    if fam.scale == "log" and lo <= 0:
+        raise invalid("bounds", (lo, hi), f"the {fam.name} family searches a log grid: lo must be > 0")
+    st = setup.starts
+    escalated = False
+    if objective == "no_resets":
+        if not fam.increasing and lo <= 0:
+            raise invalid("bounds", (lo, hi), f"the {fam.name} family's resets fall with p: lo must be > 0")
+        # a family whose resets fall as p falls is searched in u = 1 / p (its resets fall as u grows)
+        to_p: Callable[[float], float] = (lambda u: u) if fam.increasing else (lambda u: 1.0 / u)
+        search, verified, escalated = setup.threshold_search(
+            (lambda u: fam(to_p(u))), *((lo, hi) if fam.increasing else (1.0 / hi, 1.0 / lo))
+        )
+        thr = {s: search.trials.threshold(s, setup.budget)[0] for s in st}
+        rec = max(thr.values())
+        if not verified:
+            warnings.warn(
+                f"tune_law found no verified {fam.name} law with at most {setup.budget:g} resets per period in "
+                f"{lo:.4g} to {hi:.4g}: widen bounds, raise max_iter or the resets_per_period budget",
+                TuningWarning,
+                stacklevel=2,
+            )
+        u = rec if math.isfinite(rec) else math.nan
+        if math.isfinite(u):
+            search.evaluate([(s, u) for s in st])
+        at = {s: search.verify_log[(s, u)] for s in st} if math.isfinite(u) else {}
+        by_start = {s: to_p(t) if math.isfinite(t) else math.nan for s, t in thr.items()}
+        trials = {}
+        for s in st:
+            d, r = search.trials.arrays(s)
+            pv = np.array([to_p(x) for x in d])
+            order = np.argsort(pv, kind="stable")
+            trials[s] = (pv[order], r[order])
+        value = to_p(u) if math.isfinite(u) else math.nan
+    else:
+        tr = _minimize(setup, fam, lo, hi, fam.scale)
+        p, worst = _worst(tr, st)
+        value = float(p[int(np.argmin(worst))])
+        by_start = {s: float(p[int(np.argmin(tr.arrays(s)[1]))]) for s in st}
+        points = [(s, value) for s in st]
+        at = dict(zip(st, setup.simulate(points, setup.vperiods, fam), strict=True))
+        verified = all(np.all(np.isfinite(r["s"])) for r in at.values())
+        trials = {s: (tr.arrays(s)[0], _db_array(tr.arrays(s)[1])) for s in st}
+    n_ref = len(refs)
+    empty = np.full((len(st), n_ref), np.nan)
+
+    def table(key: str) -> NDArray[np.float64]:
+        return np.array([at[s][key] for s in st]) if at else empty
+
+    return TuneLawResult(
+        value=value,
+        law=fam(value) if math.isfinite(value) else None,
+        family=fam.name,
+        parameter=fam.parameter,
+        objective=objective,
+        verified=verified,
+        value_by_start=by_start,
+        bounds=(lo, hi),
+        references=tuple(refs),
+        amplitudes=setup.amplitudes,
+        starts=st,
+        seeds=setup.seeds,
+        phases=setup.phases,
+        trials=trials,
+        s_db=_db_array(table("s")),
+        s_q_db=_db_array(table("s_q")),
+        resets_per_period=table("rpp_ref"),
+        s_db_linear=base.s_db_linear,
+        s_db_zero_crossing=base.s_db_zero_crossing,
+        budget=setup.budget,
+        periods=setup.vperiods if escalated else setup.periods,
+        verify_periods=setup.vperiods,
+        escalated=escalated,
+    )
+
+
+def _db_array(s: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``20 log10`` elementwise (inf stays inf, NaN stays NaN)."""
+    with np.errstate(divide="ignore"):
+        return 20 * np.log10(np.asarray(s, dtype=float))
 
 
 # --- S_sigma versus delta and the linear range ------------------------------------------------------------------
