@@ -414,11 +414,13 @@ class _Search:
 @dataclass(frozen=True)
 class _Baseline:
     """Per reference, over the switched starts' verification window (worst seed and phase): the linear loop's
-    peak ``|r - y_q|`` (m) and S_sigma (dB, true error) of the linear and the zero-crossing loop."""
+    peak ``|r - y_q|`` (m), S_sigma (dB, true error) of the linear and the zero-crossing loop, and the
+    zero-crossing loop's resets per period."""
 
     e_linear: NDArray[np.float64]
     s_db_linear: NDArray[np.float64]
     s_db_zero_crossing: NDArray[np.float64]
+    resets_per_period_zero_crossing: NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
@@ -472,12 +474,15 @@ class _Setup:
         owner = np.tile([v.index for v in self.variants], len(self.seeds))
         lin = {k: m[k][:n_var] for k in ("max_abs_e", "max_abs_e_q")}
         zc = m["max_abs_e"][n_var : 2 * n_var]
+        zc_resets = m["resets_window"][n_var : 2 * n_var]
         refs = range(len(self.references))
         amps = self.amplitudes
         return _Baseline(
             e_linear=np.array([float(np.max(lin["max_abs_e_q"][owner == j])) for j in refs]),
             s_db_linear=np.array([_db(float(np.max(lin["max_abs_e"][owner == j])) / amps[j]) for j in refs]),
             s_db_zero_crossing=np.array([_db(float(np.max(zc[owner == j])) / amps[j]) for j in refs]),
+            resets_per_period_zero_crossing=np.array([float(np.max(zc_resets[owner == j])) for j in refs])
+            / self.vperiods,
         )
 
     def band_bracket(self, base: _Baseline, lemmas: Sequence[DeltaRule]) -> tuple[float, float]:
@@ -753,7 +758,8 @@ class TuneLawResult:
     (``"s_sigma"``, true error). At the tuned law, over the verification window and worst over seeds and phases,
     ``s_db``, ``s_q_db`` (S_sigma in dB of ``r - y`` and ``r - y_q``) and ``resets_per_period`` are arrays of shape
     ``(len(starts), len(references))``; ``s_db_linear`` and ``s_db_zero_crossing`` give per reference the linear
-    (NoReset) and zero-crossing loops over the switched starts' verification window.
+    (NoReset) and zero-crossing loops over the switched starts' verification window, and
+    ``resets_per_period_zero_crossing`` the zero-crossing loop's resets per period there.
     """
 
     value: float
@@ -775,6 +781,7 @@ class TuneLawResult:
     resets_per_period: NDArray[np.float64]
     s_db_linear: NDArray[np.float64]
     s_db_zero_crossing: NDArray[np.float64]
+    resets_per_period_zero_crossing: NDArray[np.float64]
     budget: float
     periods: float
     verify_periods: float
@@ -1042,6 +1049,7 @@ def tune_law(
         resets_per_period=table("rpp_ref"),
         s_db_linear=base.s_db_linear,
         s_db_zero_crossing=base.s_db_zero_crossing,
+        resets_per_period_zero_crossing=base.resets_per_period_zero_crossing,
         budget=setup.budget,
         periods=setup.vperiods if escalated else setup.periods,
         verify_periods=setup.vperiods,
