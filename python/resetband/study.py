@@ -431,12 +431,17 @@ def double_sine_section(st: Study) -> None:
     )
 
 
+def _switch_duration(quick: bool) -> float:
+    """Length (s) of the stage's band-switch runs."""
+    return 4.5 if quick else 6.0
+
+
 def stage_section(st: Study) -> None:
     """The precision stage at 7.9 Hz, q = 10 nm and 80 nm, band switched on mid-run, with and without noise."""
     st.heading("The stage experiment in simulation")
     w = TWO_PI * 7.9
     setups = {"10 nm": (10e-9, 80e-9, 60e-9, 2.75), "80 nm": (80e-9, 150e-9, 100e-9, 3.5)}
-    duration = 4.5 if st.quick else 6.0
+    duration = _switch_duration(st.quick)
     runs: dict[str, SimulationResult] = {}
     out: dict[str, Any] = {}
     for name, (q, good, bad, t_on) in setups.items():
@@ -756,7 +761,7 @@ def experiment_section(st: Study) -> None:
     ex = st.example
     w = TWO_PI * 7.9
     period = TWO_PI / w
-    duration = 6.0
+    duration = _switch_duration(st.quick)
     noises, dists, seeds = _experiment_grid(st.quick)
     setups = {"10 nm": (10e-9, [80e-9], 2.75), "80 nm": (80e-9, [150e-9, 100e-9], 3.5)}
     shapes = {s: floor_vibration(ex, int(duration * ex.fs) + 1, 1000 + s) for s in seeds}
