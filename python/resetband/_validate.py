@@ -10,11 +10,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import InvalidParameterError
 
-__all__ = ["finite", "finite_array", "in_range", "invalid", "positive"]
+__all__ = ["finite", "finite_array", "in_range", "invalid", "positive", "positive_in"]
 
 
 def _show(value: Any) -> str:
-    text = repr(value)
+    try:
+        text = repr(value)
+    except ValueError:  # an integer beyond Python's 4300-digit str limit
+        return f"<an integer of {value.bit_length()} bits>" if isinstance(value, int) else f"<{type(value).__name__}>"
     return text if len(text) <= 80 else text[:77] + "..."
 
 
@@ -26,7 +29,10 @@ def invalid(name: str, value: Any, allowed: str) -> InvalidParameterError:
 def _real(name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise invalid(name, value, "must be a real number")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an integer beyond the float range
+        raise invalid(name, value, "must be a finite number") from None
 
 
 def finite(name: str, value: Any) -> float:
@@ -50,6 +56,15 @@ def in_range(name: str, value: Any, lo: float, hi: float) -> float:
     v = finite(name, value)
     if not lo <= v <= hi:
         raise invalid(name, value, f"must be in [{lo:g}, {hi:g}]")
+    return v
+
+
+def positive_in(name: str, value: Any, lo: float, hi: float, unit: str = "") -> float:
+    """``value`` as a float in ``[lo, hi]`` with ``0 < lo``: the range that keeps the products of a formula
+    finite (``unit`` is appended to the message)."""
+    v = finite(name, value)
+    if not lo <= v <= hi:
+        raise invalid(name, value, f"must be a number in [{lo:g}, {hi:g}]{f' {unit}' if unit else ''}")
     return v
 
 

@@ -37,9 +37,10 @@ Schema (SI units; frequencies in rad/s unless the key ends in ``_hz``; [plant], 
     amplitude = 5e-3                 # m
     frequency_hz = 6.4               # or omega (rad/s); phase (rad) optional
     # ... or components = [{amplitude = ..., frequency_hz = ...}, ...]  (a multi-sine)
-    # ... or csv = "ref.csv" (relative to this file: one column of samples at fs, or two columns t, r whose
+    # ... or csv = "ref.csv" (inside this file's folder: one column of samples at fs, or two columns t, r whose
     #        first row is taken as t = 0; resample = true interpolates t, r onto the 1/fs grid; period (s)
-    #        defaults to the whole record, which is repeated for long runs)
+    #        defaults to the whole record, which is repeated for long runs; a file elsewhere is given
+    #        explicitly: resetband tune CONFIG --csv FILE)
     # ... or samples = [...] (one per 1/fs, with an optional period)
 
     [disturbance]                    # optional, at the plant input (N): amplitude + frequency_hz or components
@@ -50,7 +51,10 @@ Schema (SI units; frequencies in rad/s unless the key ends in ``_hz``; [plant], 
     resets_per_period = 0            # budget of steady-state resets of the simulated search
 
 Every error is a :class:`ConfigError` naming the file, the section and the key, e.g.
-``examples/bad.toml: [encoder] bits = -3: must be an integer in [0, 62]``.
+``examples/bad.toml: [encoder] bits = -3: must be an integer in [0, 62]``. Files are read only if they are
+regular files (no devices or pipes) of at most 64 MiB (config) or 256 MiB (CSV); a UTF-8 byte-order mark is
+skipped; the plant order is at most 8 and the controller order at most 16 (the core's limits), checked before
+any matrix is built.
 """
 
 from __future__ import annotations
@@ -60,6 +64,7 @@ import difflib
 import inspect
 import json
 import math
+import os
 import re
 import tomllib
 import warnings
@@ -73,11 +78,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import elements, tuning
+from ._files import CONFIG_MAX_BYTES, CSV_MAX_BYTES, RefusedFileError, read_regular
 from .errors import InvalidParameterError
-from .loop import Loop, TustinWarpingWarning
+from .loop import MAX_CONTROLLER_ORDER, MAX_PLANT_ORDER, Loop, TustinWarpingWarning
 from .quantizer import Quantizer
 from .signals import MultiSine, Sampled, Signal, Sine, peak
 from .systems import ResetSystem, StateSpace, as_reset_system, series, ss, tf
+from .units import markdown_text
 
 __all__ = [
     "BLOCK_TYPES",
@@ -126,6 +133,8 @@ _HINTS = {
     "reference": "amplitude and frequency_hz (or omega), components, or csv",
 }
 _MISSING = object()
+#: Most blocks of a ``type = "chain"`` controller.
+MAX_CHAIN_BLOCKS = 64
 
 
 class ConfigError(InvalidParameterError):
@@ -175,6 +184,14 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
+def _is_finite(value: int | float) -> bool:
+    """Whether a TOML number is a finite float (an integer of 400 digits is not)."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 def _constructor_message(exc: InvalidParameterError) -> str:
     """A constructor's ``invalid NAME = VALUE: allowed`` as ``NAME = VALUE: allowed``."""
     text = str(exc)
@@ -182,10 +199,11 @@ def _constructor_message(exc: InvalidParameterError) -> str:
 
 
 class _Reader:
-    """The file being read: its name for messages and the folder that relative paths start from."""
+    """The file being read: its name for messages, the folder that relative paths start from (and that a CSV
+    must lie in), and the CSV file given explicitly, which may lie anywhere."""
 
-    def __init__(self, source: str | None, base_dir: Path) -> None:
-        self.source, self.base_dir = source, base_dir
+    def __init__(self, source: str | None, base_dir: Path, csv: Path | None = None) -> None:
+        self.source, self.base_dir, self.csv = source, base_dir, csv
 
     def error(self, message: str, section: str | None = None, key: str | None = None) -> ConfigError:
         where = f"[{section}] " if section else ""
@@ -267,8 +285,8 @@ class _Table:
         units = f" ({unit})" if unit else ""
         if not _is_number(value):
             raise self.bad(key, f"must be a number{units}, got {_kind(value)}")
-        if not math.isfinite(value):
-            raise self.bad(key, f"must be a finite number{units}")
+        if not _is_finite(value):
+            raise self.bad(key, f"must be a finite number{units} (at most {np.finfo(float).max:.3g} in magnitude)")
         if lo is not None and (value <= lo if strict else value < lo):
             raise self.bad(key, f"must be a number {'>' if strict else '>='} {lo:g}{units}")
         return value
@@ -321,6 +339,8 @@ class _Table:
                 raise self.bad(key, f"must be a number or an array of numbers, found {_kind(leaf)} {_show(leaf)}")
         try:
             arr = np.array(value, dtype=float)
+        except OverflowError:
+            raise self.bad(key, "all entries must be finite numbers") from None
         except ValueError as exc:
             raise self.bad(key, "must be a rectangular array of numbers (rows of equal length)") from exc
         if not np.all(np.isfinite(arr)):
@@ -355,6 +375,7 @@ def _plant(t: _Table) -> tuple[StateSpace, dict[str, Any]]:
                       f"{given_ss[0]}", given_ss[0])  # fmt: skip
     if given_tf or not given_ss:
         num, den = t.array("num", what="numerator, descending powers of s"), t.array("den", what="denominator")
+        _check_order(t, "den", den.ndim == 1 and _degree(den), MAX_PLANT_ORDER, "plant")
         if num.ndim <= 1 and den.ndim <= 1 and np.any(num) and np.any(den) and _degree(num) >= _degree(den):
             raise t.bad(
                 "num",
@@ -367,14 +388,23 @@ def _plant(t: _Table) -> tuple[StateSpace, dict[str, Any]]:
             raise t.bad("num", "the plant must not be zero")
         spec: dict[str, Any] = {"num": num.reshape(-1).tolist(), "den": den.reshape(-1).tolist()}
     else:
+        abcd = _abcd(t, "a state space")
+        _check_order(t, "A", abcd[0].shape[0] if abcd[0].ndim == 2 else 0, MAX_PLANT_ORDER, "plant")
         with t.constructing():
-            plant = ss(*_abcd(t, "a state space"))
+            plant = ss(*abcd)
         if plant.D != 0:
             raise t.bad("D", "the plant must be strictly proper for the loop (D = 0)")
         spec = {"A": plant.A.tolist(), "B": plant.B.tolist(), "C": plant.C.tolist(), "D": plant.D}
     if plant.order == 0:
         raise t.error("the plant needs at least one state (a static gain cannot be sampled in the loop)")
     return plant, spec
+
+
+def _check_order(t: _Table, key: str, order: int, limit: int, what: str) -> None:
+    """Refuses ``order`` (read off the coefficients or matrix of ``key``) above the core's ``limit``, before the
+    state-space matrices are built."""
+    if order > limit:
+        raise t.error(f"{key}: the {what} has order {order}; the loop takes a {what} of order at most {limit}", key)
 
 
 def _hz(name: str) -> str | None:
@@ -433,11 +463,13 @@ def _linear_block(t: _Table, kind: str) -> tuple[ResetSystem, dict[str, Any]]:
     if kind == "tf":
         t.check_keys(("type", "num", "den"))
         num, den = t.array("num", what="numerator, descending powers of s"), t.array("den", what="denominator")
+        _check_order(t, "den", den.ndim == 1 and _degree(den), MAX_CONTROLLER_ORDER, "controller")
         with t.constructing():
             block = as_reset_system(tf(t.data["num"], t.data["den"]))
         return block, {"type": "tf", "num": num.reshape(-1).tolist(), "den": den.reshape(-1).tolist()}
     t.check_keys(("type", "A", "B", "C", "D", "A_rho"))
     abcd = _abcd(t, "an ss block")
+    _check_order(t, "A", abcd[0].shape[0] if abcd[0].ndim == 2 else 0, MAX_CONTROLLER_ORDER, "controller")
     with t.constructing():
         base = ss(*abcd)
         rho = t.array("A_rho", np.ones(base.order))
@@ -461,7 +493,19 @@ def _controller(t: _Table) -> tuple[ResetSystem, dict[str, Any]]:
     t.check_keys(("type", "blocks"))
     if not t.has("blocks"):
         raise t.missing(["blocks"], 'the chain\'s blocks in signal order: blocks = [{type = "fore", ...}, ...]')
-    parts = [_block(b, BLOCK_TYPES, "block") for b in t.tables("blocks", f"blocks of types {', '.join(BLOCK_TYPES)}")]
+    tables = t.tables("blocks", f"blocks of types {', '.join(BLOCK_TYPES)}")
+    if len(tables) > MAX_CHAIN_BLOCKS:
+        raise t.error(f"blocks: {len(tables)} blocks; a chain takes at most {MAX_CHAIN_BLOCKS}", "blocks")
+    parts, order = [], 0
+    for b in tables:
+        parts.append(_block(b, BLOCK_TYPES, "block"))
+        order += parts[-1][0].order
+        if order > MAX_CONTROLLER_ORDER:
+            raise t.error(
+                f"blocks: the chain's order reaches {order} at {b.section}; the loop takes a controller of order at "
+                f"most {MAX_CONTROLLER_ORDER}",
+                "blocks",
+            )
     with t.constructing():
         chain = series(*(p[0] for p in parts))
     return chain, {"type": "chain", "blocks": [p[1] for p in parts]}
@@ -478,7 +522,7 @@ def _encoder(t: _Table) -> tuple[Quantizer, dict[str, Any]]:
         value = t.data["saturation"]
         if not (isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value)):
             raise t.bad("saturation", "must be [lo, hi], two numbers (m)")
-        if not all(math.isfinite(v) for v in value) or not value[0] < value[1]:
+        if not all(_is_finite(v) for v in value) or not value[0] < value[1]:
             raise t.bad("saturation", "must be [lo, hi] with finite lo < hi (m)")
         saturation = (float(value[0]), float(value[1]))
     if t.has("resolution"):
@@ -532,31 +576,51 @@ def _components(t: _Table, unit: str) -> tuple[MultiSine, list[dict[str, Any]]]:
 _SPLIT = re.compile(r"[,;\s]+")
 
 
+def _field(text: str) -> str:
+    """One CSV field for an error message, cut to 16 characters: a message never shows more of the file."""
+    return repr(text if len(text) <= 16 else text[:16] + "...")
+
+
+def _number_or_none(text: str) -> float | None:
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
 def _read_csv(t: _Table, path: Path) -> tuple[NDArray[np.float64], list[int]]:
     """The numeric rows of a CSV file (an optional header line, ``#`` comments) and their line numbers."""
     rows: list[list[float]] = []
     lines: list[int] = []
     header_seen = False
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_regular(path, CSV_MAX_BYTES).decode("utf-8-sig")
     except FileNotFoundError as exc:
         raise t.bad("csv", f"file not found (looked for {path})") from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise t.bad("csv", f"cannot read {path}: {exc}") from exc
+    except RefusedFileError as exc:
+        raise t.bad("csv", f"{path} {exc}") from None
+    except OSError as exc:
+        raise t.bad("csv", f"cannot read {path}: {exc.strerror or type(exc).__name__}") from None
+    except UnicodeDecodeError as exc:
+        raise t.bad("csv", f"{path.name} is not UTF-8 text (byte {exc.start}: {exc.reason})") from None
     for lineno, line in enumerate(text.splitlines(), 1):
         stripped = line.strip()
         if not stripped or stripped.startswith("#"):
             continue
         fields = [f for f in _SPLIT.split(stripped) if f]
-        try:
-            values = [float(f) for f in fields]
-        except ValueError:
+        parsed = [_number_or_none(f) for f in fields]
+        if None in parsed:
             if not rows and not header_seen:
                 header_seen = True
                 continue
-            raise t.bad("csv", f"line {lineno} of {path.name} is not a row of numbers: {stripped[:40]!r}") from None
-        if not all(math.isfinite(v) for v in values):
-            raise t.bad("csv", f"line {lineno} of {path.name} has a non-finite value: {stripped[:40]!r}")
+            i = parsed.index(None)
+            where = f"line {lineno} of {path.name}"
+            raise t.bad("csv", f"{where} is not a row of numbers: field {i + 1} is {_field(fields[i])}")
+        values: list[float] = parsed  # type: ignore[assignment]
+        bad = [i for i, v in enumerate(values) if not math.isfinite(v)]
+        if bad:
+            where = f"line {lineno} of {path.name}"
+            raise t.bad("csv", f"{where} has a non-finite value: field {bad[0] + 1} is {_field(fields[bad[0]])}")
         if rows and len(values) != len(rows[0]):
             raise t.bad(
                 "csv", f"line {lineno} of {path.name} has {len(values)} columns, the first data row {len(rows[0])}"
@@ -570,11 +634,30 @@ def _read_csv(t: _Table, path: Path) -> tuple[NDArray[np.float64], list[int]]:
     return np.array(rows, dtype=float), lines
 
 
-def _csv_samples(t: _Table, fs: float) -> tuple[NDArray[np.float64], dict[str, Any]]:
+def _csv_path(t: _Table) -> Path:
+    """The ``csv`` file: the one given explicitly (``--csv``), else the config's, which must resolve (symlinks
+    followed) inside the config file's folder."""
     name = t.string("csv")
+    if "\0" in name:
+        raise t.bad("csv", "the path must not contain a NUL byte")
+    trusted = t.reader.csv
+    if trusted is not None:
+        return trusted
     path = Path(name)
     if not path.is_absolute():
         path = t.reader.base_dir / path
+    folder = Path(os.path.realpath(t.reader.base_dir))
+    if not Path(os.path.realpath(path)).is_relative_to(folder):
+        raise t.bad(
+            "csv",
+            f"must be a file inside the config file's folder {folder}; a file elsewhere is given explicitly "
+            "(resetband tune CONFIG --csv FILE, or load_config(..., csv=FILE))",
+        )
+    return path
+
+
+def _csv_samples(t: _Table, fs: float) -> tuple[NDArray[np.float64], dict[str, Any]]:
+    path = _csv_path(t)
     resample = t.boolean("resample", False)
     data, lines = _read_csv(t, path)
     spec: dict[str, Any] = {"csv": str(path.resolve())}
@@ -786,8 +869,9 @@ class TuneConfig:
         """The config in canonical form (a copy of ``spec``; TOML- and JSON-serializable)."""
         return copy.deepcopy(self.spec)
 
-    def summary(self) -> str:
-        """A few lines describing the loop, the encoder, the reference and the tuning settings."""
+    def summary(self, markdown: bool = False) -> str:
+        """A few lines describing the loop, the encoder, the reference and the tuning settings; ``markdown``: with
+        the user's text (name, description) escaped for a markdown report (:func:`~resetband.units.markdown_text`)."""
         lp = self.loop
         q = lp.quantizer
         ref = self.reference
@@ -799,8 +883,9 @@ class TuneConfig:
             )
         else:
             r = f"{ref.values.size} samples at fs, period {self.period:.6g} s"
+        title = f"{self.name or self.source or 'config'}{f': {self.description}' if self.description else ''}"
         lines = [
-            f"{self.name or self.source or 'config'}{f': {self.description}' if self.description else ''}",
+            markdown_text(title) if markdown else title,
             f"  plant: order {lp.plant.order}; controller: order {lp.controller.order}, "
             f"{int(np.count_nonzero(lp.controller.resetting))} resetting state(s); fs = {lp.fs:g} Hz",
             f"  encoder: q = {q.q:.6g} m ({q.mode})" if q is not None else "  encoder: none",
@@ -813,7 +898,13 @@ class TuneConfig:
         return "\n".join(lines)
 
 
-def parse_config(data: Mapping[str, Any], base_dir: str | Path = ".", *, source: str | None = None) -> TuneConfig:
+def parse_config(
+    data: Mapping[str, Any],
+    base_dir: str | Path = ".",
+    *,
+    source: str | None = None,
+    csv: str | os.PathLike[str] | None = None,
+) -> TuneConfig:
     """A :class:`TuneConfig` from a parsed TOML document (see the module docstring for the schema).
 
     Parameters
@@ -821,19 +912,34 @@ def parse_config(data: Mapping[str, Any], base_dir: str | Path = ".", *, source:
     data
         The document, as ``tomllib.load`` gives it.
     base_dir
-        The folder that relative paths (``[reference] csv``) start from.
+        The folder that relative paths (``[reference] csv``) start from, and that a ``csv`` named in ``data``
+        must lie in.
     source
         The file's name, which prefixes every error message.
+    csv
+        A CSV file given explicitly (``resetband tune --csv``), read wherever it lies: it becomes
+        ``[reference] csv`` (the section may then be omitted).
 
     Raises
     ------
     ConfigError
         With one message naming the section and the key and what is allowed.
     """
-    reader = _Reader(source, Path(base_dir))
+    reader = _Reader(source, Path(base_dir), None if csv is None else Path(csv))
     if not isinstance(data, Mapping):
         raise reader.error(f"the config must be a TOML table, got {type(data).__name__}")
     doc = dict(data)
+    if csv is not None:
+        ref = doc.get("reference", {})
+        doc["reference"] = {**ref, "csv": os.fspath(csv)} if isinstance(ref, Mapping) else ref
+    try:
+        return _parse(reader, doc)
+    except RecursionError:
+        raise reader.error("the document is nested too deeply") from None
+
+
+def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
+    source = reader.source
     for key, value in doc.items():
         if key in SECTIONS or key in _TOP_KEYS:
             continue
@@ -905,7 +1011,7 @@ def parse_config(data: Mapping[str, Any], base_dir: str | Path = ".", *, source:
         raise reader.error(_constructor_message(exc)) from exc
     for w in caught:
         where = "[controller] " if issubclass(w.category, TustinWarpingWarning) else ""
-        warnings.warn(f"{f'{source}: ' if source else ''}{where}{w.message}", w.category, stacklevel=2)
+        warnings.warn(f"{f'{source}: ' if source else ''}{where}{w.message}", w.category, stacklevel=3)
     return TuneConfig(
         loop=loop,
         reference=reference,
@@ -922,23 +1028,32 @@ def parse_config(data: Mapping[str, Any], base_dir: str | Path = ".", *, source:
     )
 
 
-def load_config(path: str | Path) -> TuneConfig:
+def load_config(path: str | Path, *, csv: str | os.PathLike[str] | None = None) -> TuneConfig:
     """Reads and validates a ``resetband tune`` config file (TOML; see the module docstring for the schema).
 
-    Relative paths in the file start from the file's folder. Raises :class:`ConfigError` (a
-    :class:`~resetband.InvalidParameterError`) with one message naming the file, the section and the key.
+    Relative paths in the file start from the file's folder, and a ``[reference] csv`` must lie in it; ``csv``
+    gives a CSV file explicitly, wherever it lies (see :func:`parse_config`). The file must be a regular file
+    (not a device or a pipe) of at most 64 MiB, UTF-8 (a byte-order mark is skipped). Raises
+    :class:`ConfigError` (a :class:`~resetband.InvalidParameterError`) with one message naming the file, the
+    section and the key.
     """
-    p = Path(path)
-    source = str(path)
+    source = os.fspath(path)
+    if "\0" in source:
+        raise ConfigError(f"{source!r}: the path must not contain a NUL byte", source)
     try:
-        with p.open("rb") as f:
-            data = tomllib.load(f)
+        data = tomllib.loads(read_regular(source, CONFIG_MAX_BYTES).decode("utf-8-sig"))
     except FileNotFoundError as exc:
         raise ConfigError(f"{source}: no such config file", source) from exc
+    except RefusedFileError as exc:
+        raise ConfigError(f"{source}: the config file {exc}", source) from None
     except OSError as exc:
         raise ConfigError(f"{source}: cannot read the config file: {exc.strerror or exc}", source) from exc
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{source}: the config file is not UTF-8 text: {exc.reason}", source) from exc
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source}: TOML syntax error: {exc}", source) from exc
-    return parse_config(data, p.parent, source=source)
+    except RecursionError:
+        raise ConfigError(f"{source}: TOML syntax error: arrays or tables nested too deeply", source) from None
+    except ValueError as exc:  # an integer of more than 4300 digits
+        raise ConfigError(f"{source}: TOML syntax error: {exc}", source) from None
+    return parse_config(data, Path(source).parent, source=source, csv=csv)

@@ -550,8 +550,21 @@ def pseudo_sensitivity(
     return PseudoSensitivity(omega=w, harmonics=orders, S=s, peak=_peak(s, orders, int(points)), label=label)
 
 
+#: Samples of the periodic wave evaluated at once by :func:`pseudo_sensitivity` (rows x points per period).
+PEAK_BLOCK = 1 << 22
+
+
 def _peak(s: NDArray[np.complex128], orders: NDArray[np.int64], points: int) -> NDArray[np.float64]:
-    """``max_theta |sum_k Im(s_k e^(j n_k theta))|`` per row: grid search, then Newton steps on the derivative."""
+    """``max_theta |sum_k Im(s_k e^(j n_k theta))|`` per row, in blocks of rows of about :data:`PEAK_BLOCK`
+    samples so that the memory stays bounded for many frequencies."""
+    rows = max(1, PEAK_BLOCK // points)
+    if s.shape[0] <= rows:
+        return _peak_rows(s, orders, points)
+    return np.concatenate([_peak_rows(s[i : i + rows], orders, points) for i in range(0, s.shape[0], rows)])
+
+
+def _peak_rows(s: NDArray[np.complex128], orders: NDArray[np.int64], points: int) -> NDArray[np.float64]:
+    """:func:`_peak` of a block of rows: grid search, then Newton steps on the derivative."""
     theta = 2 * np.pi * np.arange(points) / points
     wave = np.einsum("wk,tk->wt", s, np.exp(1j * np.outer(theta, orders))).imag
     best = np.take_along_axis(theta[None, :], np.argmax(np.abs(wave), axis=1)[:, None], axis=1)[:, 0]

@@ -2,20 +2,43 @@
 
 Each constructor returns a :class:`~resetband.systems.ResetSystem` (base linear system + ``A_rho``) of eq. (1);
 linear blocks have ``A_rho = I``. Chains are built with :func:`~resetband.systems.series`.
+
+Frequencies lie in [1e-12, 1e12] rad/s, damping ratios in [1e-6, 1e6] and gains within 1e100 in magnitude: the
+ranges in which every product of the formulas below (``wr^2``, ``wf^2 / wr^2``, ``K wi``) stays finite.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._validate import finite, in_range, invalid, positive
+from ._validate import in_range, invalid, positive_in
 from .systems import ResetSystem, series
 
 __all__ = ["cglp", "cglp2", "cglp_pid", "clegg", "fore", "lead", "lead2", "pi", "pi_ci", "sore"]
 
+#: Allowed frequencies (rad/s), damping ratios and gain magnitudes of the elements.
+FREQUENCY_RANGE = (1e-12, 1e12)
+DAMPING_RANGE = (1e-6, 1e6)
+MAX_GAIN = 1e100
+
 
 def _gamma(gamma: float) -> float:
     return in_range("gamma", gamma, -1.0, 1.0)
+
+
+def _frequency(name: str, value: float) -> float:
+    return positive_in(name, value, *FREQUENCY_RANGE, "rad/s")
+
+
+def _damping(name: str, value: float) -> float:
+    return positive_in(name, value, *DAMPING_RANGE)
+
+
+def _gain(name: str, value: float) -> float:
+    k = in_range(name, value, -MAX_GAIN, MAX_GAIN)
+    if k == 0:
+        raise invalid(name, value, "the gain must be non-zero")
+    return k
 
 
 def clegg(gamma: float = 0.0) -> ResetSystem:
@@ -26,27 +49,27 @@ def clegg(gamma: float = 0.0) -> ResetSystem:
 def fore(wr: float, gamma: float = 0.0) -> ResetSystem:
     """First-order reset element ``wr / (s + wr)`` (FORE; GFORE for gamma != 0):
     ``A = -wr, B = wr, C = 1, D = 0``, ``A_rho = gamma``."""
-    w = positive("wr", wr)
+    w = _frequency("wr", wr)
     return ResetSystem([[-w]], [w], [1.0], 0.0, [_gamma(gamma)])
 
 
 def sore(wr: float, beta: float, gamma: float = 0.0) -> ResetSystem:
     """Second-order reset element ``wr^2 / (s^2 + 2 beta wr s + wr^2)`` (SORE; GSORE for gamma != 0):
     ``A = [[0, 1], [-wr^2, -2 beta wr]], B = [0, wr^2], C = [1, 0]``, ``A_rho = gamma I``."""
-    w, b = positive("wr", wr), positive("beta", beta)
+    w, b = _frequency("wr", wr), _damping("beta", beta)
     g = _gamma(gamma)
     return ResetSystem([[0.0, 1.0], [-(w**2), -2 * b * w]], [0.0, w**2], [1.0, 0.0], 0.0, [g, g])
 
 
 def lead(wd: float, wt: float) -> ResetSystem:
     """Linear first-order lead ``(s/wd + 1) / (s/wt + 1)`` (a lag if wt < wd)."""
-    d, t = positive("wd", wd), positive("wt", wt)
+    d, t = _frequency("wd", wd), _frequency("wt", wt)
     return ResetSystem([[-t]], [1.0], [t - t * t / d], t / d, [1.0])
 
 
 def lead2(wr: float, wf: float, beta: float = 1.0) -> ResetSystem:
     """Linear second-order lead ``(s^2/wr^2 + 2 beta s/wr + 1) / (s/wf + 1)^2`` (the lead of a second-order CgLp)."""
-    r, f, b = positive("wr", wr), positive("wf", wf), positive("beta", beta)
+    r, f, b = _frequency("wr", wr), _frequency("wf", wf), _damping("beta", beta)
     # numerator (f^2/r^2) s^2 + (2 b f^2 / r) s + f^2 over s^2 + 2 f s + f^2, controllable canonical form
     n2, n1, n0 = f * f / (r * r), 2 * b * f * f / r, f * f
     a = np.array([[-2 * f, -f * f], [1.0, 0.0]])
@@ -56,25 +79,21 @@ def lead2(wr: float, wf: float, beta: float = 1.0) -> ResetSystem:
 
 def pi(K: float, wi: float) -> ResetSystem:
     """Linear PI ``K (1 + wi / s)``."""
-    k, w = finite("K", K), positive("wi", wi)
-    if k == 0:
-        raise invalid("K", K, "the gain must be non-zero")
+    k, w = _gain("K", K), _frequency("wi", wi)
     return ResetSystem([[0.0]], [1.0], [k * w], k, [1.0])
 
 
 def pi_ci(K: float, wi: float, p_reset: float) -> ResetSystem:
     """PI+CI: ``K (e + wi ((1 - p_reset) int e + p_reset CI(e)))``: the integral action split into a linear
     integrator and a Clegg integrator by the reset fraction ``p_reset`` in [0, 1] (Baños and Vidal)."""
-    k, w, p = finite("K", K), positive("wi", wi), in_range("p_reset", p_reset, 0.0, 1.0)
-    if k == 0:
-        raise invalid("K", K, "the gain must be non-zero")
+    k, w, p = _gain("K", K), _frequency("wi", wi), in_range("p_reset", p_reset, 0.0, 1.0)
     return ResetSystem(np.zeros((2, 2)), [1.0, 1.0], [k * w * (1 - p), k * w * p], k, [1.0, 0.0])
 
 
 def cglp(wra: float, wr: float, wf: float, gamma: float) -> ResetSystem:
     """First-order CgLp: GFORE(wra, gamma) followed by the lead ``(s/wr + 1)/(s/wf + 1)``, in the paper's
     matrices ``A = [[-wra, 0], [wf, -wf]], B = [wra, 0], C = [wf/wr, 1 - wf/wr], D = 0``, ``A_rho = diag(gamma, 1)``."""
-    a, r, f = positive("wra", wra), positive("wr", wr), positive("wf", wf)
+    a, r, f = _frequency("wra", wra), _frequency("wr", wr), _frequency("wf", wf)
     return ResetSystem([[-a, 0.0], [f, -f]], [a, 0.0], [f / r, 1 - f / r], 0.0, [_gamma(gamma), 1.0])
 
 

@@ -17,11 +17,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from ._validate import finite_array, invalid, positive
+from ._validate import finite, finite_array, invalid, positive
 from .quantizer import Quantizer
 from .reset import Law, Schedule, ZeroCrossing, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
-from .systems import ResetSystem, as_reset_system, as_statespace
+from .systems import ResetSystem, StateSpace, as_reset_system, as_statespace
 
 if TYPE_CHECKING:
     from .plotting import ControlPlot
@@ -68,6 +68,35 @@ MAX_RECORD_BYTES = 2 * 1024**3
 #: Runs longer than this many samples are refused (about 28 hours at 10 kHz).
 MAX_STEPS = 10**9
 _BYTES_PER_SAMPLE = 7 * 8 + 1 + 8
+#: Largest peak of a reference (m): its default divergence bound ``1e6`` times that, and the squares of the RMS
+#: sums over a run, stay finite.
+MAX_AMPLITUDE = 1e100
+#: Largest plant order the core's kernels take (``MAX_PLANT_ORDER`` of ``rb-core/closed_loop.rs``).
+MAX_PLANT_ORDER = 8
+#: Largest controller order the core's kernels take (``MAX_CONTROLLER_ORDER`` of ``rb-core/closed_loop.rs``).
+MAX_CONTROLLER_ORDER = 16
+
+
+def _order(system: Any) -> int | None:
+    """The number of states of ``system``, read off without building its matrices (None: not known here)."""
+    if isinstance(system, StateSpace):
+        return system.order
+    n = getattr(system, "nstates", None)  # a python-control StateSpace
+    if isinstance(n, int | np.integer):
+        return int(n)
+    try:  # a python-control TransferFunction: den[0][0] holds the denominator's coefficients
+        return int(np.trim_zeros(np.asarray(system.den[0][0], dtype=float).reshape(-1), "f").size) - 1
+    except (AttributeError, IndexError, KeyError, TypeError, ValueError):
+        return None
+
+
+def check_orders(plant: Any, controller: Any) -> None:
+    """Refuses a plant of order above :data:`MAX_PLANT_ORDER` or a controller above :data:`MAX_CONTROLLER_ORDER`
+    before any matrix of theirs is built or solved with."""
+    for name, system, limit in (("plant", plant, MAX_PLANT_ORDER), ("controller", controller, MAX_CONTROLLER_ORDER)):
+        n = _order(system)
+        if n is not None and n > limit:
+            raise invalid(name, f"a system of order {n}", f"the loop takes a {name} of order at most {limit}")
 
 
 def steady_state_window(omega: float, periods: float = 2, settle: float | None = None) -> tuple[float, float]:
@@ -76,6 +105,49 @@ def steady_state_window(omega: float, periods: float = 2, settle: float | None =
     period = 2 * math.pi / omega
     start = max(1.0, 20 * period) if settle is None else settle
     return start, start + periods * period
+
+
+def check_s_sigma_window(fs: float, omega: NDArray[np.float64], periods: float, settle: float | None) -> None:
+    """Refuses S_sigma windows (:func:`steady_state_window`) that need more than :data:`MAX_STEPS` samples at
+    ``fs``, naming what makes them too long: ``settle``, ``periods`` (the window alone is too long at the highest
+    omega) or else the lowest ``omega``."""
+    longest = MAX_STEPS / fs
+    limit = f"the longest run {longest:.6g} s ({MAX_STEPS} samples at fs = {fs:g} Hz)"
+    if settle is not None and settle > longest:
+        raise invalid("settle", settle, f"must be at most {limit}")
+    w_max = float(np.max(omega))
+    if periods * 2 * math.pi / w_max > longest:
+        raise invalid("periods", periods, f"{periods:g} periods at {w_max:.6g} rad/s last longer than {limit}")
+    w = float(np.min(omega))  # the window's end falls as omega rises
+    end = steady_state_window(w, periods, settle)[1]
+    if end > longest:
+        raise invalid(
+            "omega",
+            w,
+            f"the S_sigma window at {w:.6g} rad/s (settling, then {periods:g} periods) ends at {end:.6g} s, "
+            f"later than {limit}: raise omega, or lower periods or settle",
+        )
+
+
+def check_reference(loop: Loop, reference: Signal | None, name: str) -> Signal:
+    """``reference`` (not None), refused when its peak exceeds :data:`MAX_AMPLITUDE` or when the loop's sensor
+    cannot quantize signals up to the divergence bound (``|y| / q`` would overflow)."""
+    if reference is None:
+        raise invalid(name, None, "must be a Sine, a MultiSine or an array of samples")
+    p = peak(reference)
+    if not p <= MAX_AMPLITUDE:
+        raise invalid(name, reference, f"its peak |r| = {p:.3g} m must be at most {MAX_AMPLITUDE:g} m")
+    q = loop.quantizer
+    bound = loop.divergence_bound or max(1e6 * p, 1.0)
+    if q is not None and not bound / q.q < np.finfo(np.float64).max:
+        what = "divergence_bound" if loop.divergence_bound else name
+        raise invalid(
+            what,
+            loop.divergence_bound or reference,
+            f"the sensor's step q = {q.q:g} m cannot quantize signals up to the divergence bound {bound:g} m "
+            "(|y| / q overflows)",
+        )
+    return reference
 
 
 def s_sigma_fields(metrics: dict[str, NDArray[np.float64]], amplitude: float, periods: float) -> dict[str, Any]:
@@ -197,6 +269,7 @@ class Loop:
         disturbance: Signal | ArrayLike | None = None,
         divergence_bound: float | None = None,
     ) -> None:
+        check_orders(plant, controller)
         self.plant = as_statespace(plant, "plant")
         if self.plant.D != 0:
             raise invalid("plant", self.plant, "the plant must be strictly proper (D = 0)")
@@ -246,14 +319,15 @@ class Loop:
         return ((p.A, p.B, p.C, p.D), (c.A, c.B, c.C, c.D), c.A_rho, self.fs)
 
     def _steps(self, duration: float) -> int:
-        n = math.ceil(positive("duration", duration) * self.fs - 1e-9)
-        if n > MAX_STEPS:
+        x = positive("duration", duration) * self.fs - 1e-9
+        if not x <= MAX_STEPS:
             raise invalid("duration", duration, f"at most {MAX_STEPS / self.fs:.3g} s ({MAX_STEPS} samples at fs)")
-        return max(n, 1)
+        return max(math.ceil(x), 1)
 
     def _window_step(self, t: float, n_steps: int) -> int:
         """The first sample with ``t_k >= t`` (to within rounding), clipped to the run."""
-        return min(max(math.ceil(t * self.fs - 1e-9), 0), n_steps - 1)
+        x = finite("window_start", t) * self.fs - 1e-9
+        return n_steps - 1 if x >= n_steps - 1 else max(math.ceil(x), 0)
 
     def _wire_scenario(
         self, reference: Signal | None, n_steps: int, window_start: int, loop_index: int = 0, signal_base: int = 0
@@ -289,7 +363,7 @@ class Loop:
         ``t >= window_start`` (default: the S_sigma window of a periodic reference, else the second half).
         Raises :class:`~resetband.DivergenceError` if the loop diverges.
         """
-        ref = as_signal(reference, "reference")
+        ref = check_reference(self, as_signal(reference, "reference"), "reference")
         n = self._steps(duration)
         if record and n * _BYTES_PER_SAMPLE > MAX_RECORD_BYTES:
             raise invalid(
@@ -326,7 +400,13 @@ class Loop:
         if np.any(w <= 0):
             raise invalid("omega", w.tolist(), "frequencies must be > 0 rad/s")
         amp = positive("amplitude", amplitude)
+        if amp > MAX_AMPLITUDE:
+            raise invalid("amplitude", amplitude, f"must be at most {MAX_AMPLITUDE:g} m")
+        check_reference(self, Sine(amp, float(w[0])), "amplitude")
         positive("periods", periods)
+        if settle is not None and finite("settle", settle) < 0:
+            raise invalid("settle", settle, "must be >= 0 s")
+        check_s_sigma_window(self.fs, w, periods, settle)
         specs = []
         for wk in w:
             start, duration = steady_state_window(float(wk), periods, settle)

@@ -15,6 +15,9 @@ __all__ = ["Quantizer"]
 
 Mode = Literal["round", "floor", "ceil", "trunc"]
 _MODES = ("round", "floor", "ceil", "trunc")
+#: Values quantized per core call by :meth:`Quantizer.apply`.
+BLOCK = 1 << 20
+_FLOAT_MAX = float(np.finfo(np.float64).max)
 
 
 @dataclass(frozen=True)
@@ -55,7 +58,24 @@ class Quantizer:
         return cls(r / 2 ** int(bits), mode, saturation)
 
     def apply(self, x: ArrayLike) -> NDArray[np.float64]:
-        """The quantized values of ``x`` (same shape)."""
-        arr = np.asarray(x, dtype=np.float64)
-        flat = finite_array("x", arr.reshape(-1), 1, allow_empty=True)
-        return _core.quantize(flat, self.q, self.mode, self.saturation).reshape(arr.shape)
+        """The quantized values of ``x`` (same shape, float64), computed in blocks of :data:`BLOCK` values so
+        that the memory beyond the result stays small. ``|x| / q`` must not overflow (unless saturated)."""
+        if np.iscomplexobj(x):
+            raise invalid("x", x, "must be an array of real numbers (got complex values)")
+        try:
+            arr = np.asarray(x)
+            flat = arr.reshape(-1)
+            out = np.empty(flat.shape, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise invalid("x", x, "must be an array of real numbers") from exc
+        if flat.dtype.kind not in "biuf":
+            flat = finite_array("x", flat, 1, allow_empty=True)
+        for i in range(0, flat.size, BLOCK):
+            block = finite_array("x", flat[i : i + BLOCK], 1)
+            out[i : i + BLOCK] = q = _core.quantize(block, self.q, self.mode, self.saturation)
+            if not np.all(np.isfinite(q)):
+                bad = float(block[int(np.argmin(np.isfinite(q)))])
+                raise invalid(
+                    "x", bad, f"|x| / q overflows for q = {self.q:g} m: |x| must be below {self.q * _FLOAT_MAX:.3g} m"
+                )
+        return out.reshape(arr.shape)

@@ -16,7 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import finite, invalid
+from ._validate import finite, in_range, invalid
+
+#: Latest switching time of a :class:`Schedule` (s, about 32 years).
+MAX_SWITCH_TIME = 1e9
 
 __all__ = ["Law", "NoReset", "ResetBand", "Schedule", "ZeroCrossing", "as_schedule"]
 
@@ -64,7 +67,7 @@ class Schedule:
     segments: tuple[tuple[float, Law], ...]
 
     def __init__(self, segments: Sequence[tuple[float, Law]]) -> None:
-        segs = tuple((finite("reset switching time", t), law) for t, law in segments)
+        segs = tuple((in_range("reset switching time", t, 0.0, MAX_SWITCH_TIME), law) for t, law in segments)
         if not segs or segs[0][0] != 0.0:
             raise invalid("reset", segments, "a schedule's first law must start at t = 0")
         if any(b[0] <= a[0] for a, b in itertools.pairwise(segs)):
@@ -76,7 +79,7 @@ class Schedule:
 
     def wire(self, fs: float) -> list[tuple[int, str, float]]:
         """``[(start_step, kind, delta)]`` for the core, switching at ``round(t fs)``."""
-        steps = [round(t * fs) for t, _ in self.segments]
+        steps = [round(min(t * fs, 2.0**62)) for t, _ in self.segments]  # a switch after any run stays representable
         if len(set(steps)) != len(steps):
             raise invalid("reset", self.segments, f"switching times must be at least one sample (1/{fs:g} s) apart")
         return [(k, *law.wire()) for k, (_, law) in zip(steps, self.segments, strict=True)]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import math
 import time
@@ -22,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from . import describing, plotting, stability, tuning
+from ._files import prepare_out, write_atomic
 from .examples import Example, mass, stage
 from .loop import Loop, SimulationResult, SSigmaResult, steady_state_window
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
@@ -70,28 +72,37 @@ class Study:
 
     def figure(self, name: str, plot: plotting.ControlPlot, caption: str) -> None:
         """Saves ``plot`` as ``name.png`` and adds it to the report with ``caption``."""
-        path = self.out / f"{name}.png"
-        plot.figure.savefig(path, dpi=120, bbox_inches="tight")
+        fig = plot.figure
+        write_atomic(self.out, f"{name}.png", lambda f: fig.savefig(f, format="png", dpi=120, bbox_inches="tight"))
         import matplotlib.pyplot as plt
 
         plt.close(plot.figure)
-        self.files.append(path.name)
-        self.report += [f"![{name}]({path.name})", "", f"*{caption}* Data: `{name}.csv`.", ""]
+        self.files.append(f"{name}.png")
+        self.report += [f"![{name}]({name}.png)", "", f"*{caption}* Data: `{name}.csv`.", ""]
 
     def table(self, name: str, columns: dict[str, Iterable[Any]]) -> None:
         """Writes the columns (equal lengths) as ``name.csv``."""
-        path = self.out / f"{name}.csv"
         keys = list(columns)
         rows = zip(*(list(columns[k]) for k in keys), strict=True)
-        with path.open("w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(keys)
-            for row in rows:
-                w.writerow([f"{v:.10g}" if isinstance(v, float | np.floating) else v for v in row])
-        self.files.append(path.name)
+
+        text = io.StringIO(newline="")
+        w = csv.writer(text)
+        w.writerow(keys)
+        for row in rows:
+            w.writerow([f"{v:.10g}" if isinstance(v, float | np.floating) else v for v in row])
+        data = text.getvalue().encode()
+        write_atomic(self.out, f"{name}.csv", lambda f: f.write(data))
+        self.files.append(f"{name}.csv")
 
     def text(self, *lines: str) -> None:
         self.report += [*lines, ""]
+
+    def finish(self) -> None:
+        """Writes ``results.json`` and ``report.md``."""
+        data = json.dumps(self.results, indent=2, default=jsonable).encode()
+        write_atomic(self.out, "results.json", lambda f: f.write(data))
+        report = "\n".join(self.report).encode()
+        write_atomic(self.out, "report.md", lambda f: f.write(report))
 
 
 def _omega_grid(ex: Example, quick: bool) -> np.ndarray:
@@ -506,9 +517,17 @@ DISAGREEMENTS = {
 
 
 def run_study(
-    example: str = "mass", out: str | Path = "resetband-study", quick: bool = False, progress: bool | None = None
+    example: str = "mass",
+    out: str | Path = "resetband-study",
+    quick: bool = False,
+    progress: bool | None = None,
+    force: bool = False,
 ) -> Study:
-    """Runs the study of ``example`` ("mass" or "stage") and writes its files to ``out``; returns the study."""
+    """Runs the study of ``example`` ("mass" or "stage") and writes its files to ``out``; returns the study.
+
+    ``out`` must be a new or empty folder, or one resetband wrote before (``force``: any folder); it is checked
+    before the computation (:func:`resetband._files.prepare_out`) and ``Study.out`` is its real path. Files are
+    replaced through a rename, never written through a symlink."""
     from tqdm.auto import tqdm
 
     t0 = time.perf_counter()
@@ -517,12 +536,11 @@ def run_study(
         from ._validate import invalid
 
         raise invalid("example", example, "must be 'mass' or 'stage'")
+    folder = prepare_out(out, force)
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     ex = makers[example]()
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
     st = Study(ex, folder, quick)
     st.text(f"# resetband study: the {ex.name} example", "", ex.description + ".")
     steps = ["loop", "tuning", "S_sigma", "time responses"] + (["stage experiment"] if example == "stage" else [])
@@ -549,8 +567,7 @@ def run_study(
     elapsed = time.perf_counter() - t0
     st.results["wall_time_s"] = elapsed
     st.text(f"The study took {elapsed:.1f} s{' (reduced grid)' if quick else ''}.")
-    (folder / "results.json").write_text(json.dumps(st.results, indent=2, default=jsonable))
-    (folder / "report.md").write_text("\n".join(st.report))
+    st.finish()
     return st
 
 
@@ -568,6 +585,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--example", choices=["mass", "stage"], default="mass", help="built-in set-up (default: mass)")
     parser.add_argument("--out", default="resetband-study", help="output folder (default: ./resetband-study)")
     parser.add_argument("--quick", action="store_true", help="reduced grids (a smoke run in a few seconds)")
+    parser.add_argument("--force", action="store_true", help="write into a non-empty folder not written by resetband")
 
 
 def main(argv: list[str] | None = None) -> int:

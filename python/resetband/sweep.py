@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._validate import finite, invalid, positive
-from .loop import Loop, SSigmaDecibels, SSigmaResult, steady_state_window
+from .loop import Loop, SSigmaDecibels, SSigmaResult, check_reference, check_s_sigma_window, steady_state_window
 from .quantizer import Quantizer
 from .reset import Law, NoReset, ResetBand, Schedule, ZeroCrossing, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
@@ -332,6 +332,17 @@ def _axis(name: str, value: Any) -> tuple[bool, list[Any], NDArray[Any]]:
     return is_dim, values, coord if is_dim else coord.reshape(())
 
 
+def _unique(name: str, values: list[Any]) -> tuple[list[Any], NDArray[np.intp]]:
+    """``(distinct values, index of each value among them)`` of an axis: numbers are the same when equal, objects
+    (laws, systems) when identical; a repeated value is simulated once and its results copied."""
+    keys = [id(v) if name in _OBJECT_AXES else v for v in values]
+    first: dict[Any, int] = {}
+    for k in keys:
+        first.setdefault(k, len(first))
+    distinct = [values[keys.index(k)] for k in first]
+    return distinct, np.array([first[k] for k in keys], dtype=np.intp)
+
+
 def _law_of(name: str, value: Any) -> Schedule:
     if name == "delta":
         return as_schedule(ResetBand(value))
@@ -395,12 +406,14 @@ class _Plan:
         (a sampled reference: its second half); with ``duration`` the run ends there and the window is its last
         ``periods`` periods (or starts at ``settle``).
         """
+        check_reference(lp, ref, "reference" if sine_key is None else "amplitude")
         omega = None if isinstance(ref, Sampled) else min(c.omega for c in ref.components)
         if duration is None:
             if omega is None:
                 end = ref.values.size / lp.fs  # type: ignore[union-attr]
                 start = end / 2 if settle is None else settle
             else:
+                check_s_sigma_window(lp.fs, np.array([omega]), periods, settle)
                 start, end = steady_state_window(omega, periods, settle)
         else:
             end = duration
@@ -594,6 +607,9 @@ def sweep(
         if is_dim and not values:
             raise invalid(name, values, "an axis needs at least one value")
 
+    repeats = {name: _unique(name, v) for name, (is_dim, v, _) in axes.items() if is_dim}
+    axes = {name: (d, repeats[name][0] if name in repeats else v, c) for name, (d, v, c) in axes.items()}
+
     def values(name: str, default: Any) -> list[Any]:
         return axes[name][1] if name in axes else [default]
 
@@ -644,11 +660,14 @@ def sweep(
             if is_dim:
                 dims.append(name)
     # A grid's shape, in the order the scenarios were built (omega, amplitude, law, q, noise, seed, plant, ctrl).
-    shape = tuple(axes[d][2].shape[0] for d in dims)
+    shape = tuple(len(axes[d][1]) for d in dims)
     build_time = time.perf_counter() - t_start
     group = np.zeros(len(plan.scenarios), dtype=np.int64)
     metrics, info = _execute(plan, n_steps, structure, group, executor, chunk_size, progress)
     data = _fields(metrics, amp, window_periods, shape)
+    for i, d in enumerate(dims):  # repeated axis values: copy the one run
+        if repeats[d][1].size != shape[i]:
+            data = {k: np.take(v, repeats[d][1], axis=i) for k, v in data.items()}
     info.update(fs=lp.fs, periods=periods, build_time=build_time, elapsed=time.perf_counter() - t_start)
     return SweepResult(tuple(dims), coords, data, info)
 
@@ -704,7 +723,11 @@ def sweep_scenarios(
                     raise invalid(f"scenarios[{i}] key", k, f"must be one of {SCENARIO_KEYS}")
                 keys[k] = None
         get = sc.get
-        lp0 = get("loop") or base
+        lp0 = get("loop")
+        if lp0 is None:
+            lp0 = base
+        elif not isinstance(lp0, Loop):
+            raise invalid(f"scenarios[{i}] loop", lp0, "must be a resetband.Loop (or absent: the base loop)")
         plant, controller = get("plant"), get("controller")
         hit = loops.get((id(lp0), id(plant), id(controller)))
         if hit is None:
@@ -740,8 +763,10 @@ def sweep_scenarios(
         nz = get("noise_std")
         if nz is None:
             nz = lp.noise_std
-        elif not (isinstance(nz, int | float | np.integer | np.floating) and 0 <= nz < math.inf):
-            raise invalid("noise_std", nz, "must be a finite number >= 0")
+        elif isinstance(nz, bool) or not (
+            isinstance(nz, int | float | np.integer | np.floating) and 0 <= nz < math.inf
+        ):
+            raise invalid(f"scenarios[{i}] noise_std", nz, "must be a finite number >= 0 (m)")
         sd = get("seed")
         if sd is None:
             sd = lp.seed

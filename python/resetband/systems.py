@@ -157,11 +157,15 @@ def series(*blocks: Any) -> ResetSystem:
         n1, n2 = out.order, nxt.order
         a = np.zeros((n1 + n2, n1 + n2))
         a[:n1, :n1] = out.A
-        a[n1:, :n1] = np.outer(nxt.B, out.C)
+        with np.errstate(over="ignore"):
+            a[n1:, :n1] = np.outer(nxt.B, out.C)
+            b = np.concatenate([out.B, nxt.B * out.D])
+            c = np.concatenate([nxt.D * out.C, nxt.C])
+            d = nxt.D * out.D
         a[n1:, n1:] = nxt.A
-        b = np.concatenate([out.B, nxt.B * out.D])
-        c = np.concatenate([nxt.D * out.C, nxt.C])
-        out = ResetSystem(a, b, c, nxt.D * out.D, np.concatenate([out.A_rho, nxt.A_rho]))
+        if not all(np.all(np.isfinite(x)) for x in (a, b, c, d)):
+            raise invalid("blocks", f"{len(blocks)} blocks", "the products of the blocks' gains overflow (> 1.8e308)")
+        out = ResetSystem(a, b, c, d, np.concatenate([out.A_rho, nxt.A_rho]))
     return out
 
 
@@ -183,7 +187,10 @@ def tf(num: ArrayLike, den: ArrayLike) -> StateSpace:
         raise invalid(
             "num", num, f"the transfer function must be proper: deg(num) = {n.size - 1} > deg(den) = {d.size - 1}"
         )
-    n, d = n / d[0], d / d[0]
+    with np.errstate(over="ignore"):
+        n, d = n / d[0], d / d[0]
+    if not (np.all(np.isfinite(n)) and np.all(np.isfinite(d))):
+        raise invalid("den", den, "its leading coefficient is too small: num / den[0] or den / den[0] overflows")
     order = d.size - 1
     n = np.concatenate([np.zeros(d.size - n.size), n])
     a = np.zeros((order, order))

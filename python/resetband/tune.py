@@ -1,15 +1,15 @@
-"""``resetband tune CONFIG.toml [--out DIR]``: the reset band for a user's own loop.
+"""``resetband tune CONFIG.toml [--out DIR] [--csv FILE] [--force]``: the reset band for a user's own loop.
 
 Reads the loop from a TOML file (:mod:`resetband.config`), prints the closed-form band of Lemma 2 with its
 terms, the simulation-verified band per start condition and the margin between them, and writes the study's
 figures for that loop (open loop, S_sigma against frequency, S_sigma against delta, the steady state with the
-recommended band) with their CSV data, ``results.json`` and ``report.md`` to ``DIR``.
+recommended band) with their CSV data, ``results.json`` and ``report.md`` to ``DIR`` (new, empty or written by
+resetband before; ``--force`` for any other folder), checked before the computation.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
@@ -18,12 +18,13 @@ from typing import Any
 import numpy as np
 
 from . import describing, plotting, tuning
+from ._files import prepare_out
 from .config import load_config
 from .examples import Example
 from .loop import SSigmaResult, steady_state_window
 from .reset import NoReset, ResetBand, ZeroCrossing
-from .study import Study, jsonable
-from .units import format_length
+from .study import Study
+from .units import format_length, markdown_text
 
 __all__ = ["add_arguments", "run", "tune_config"]
 
@@ -33,6 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("config", help="TOML file describing the loop (see examples/mass.toml)")
     parser.add_argument("--out", default="resetband-tune", help="output folder (default: ./resetband-tune)")
     parser.add_argument("--quick", action="store_true", help="reduced grids")
+    parser.add_argument("--csv", help="CSV file of the reference samples ([reference] csv), read wherever it lies")
+    parser.add_argument("--force", action="store_true", help="write into a non-empty folder not written by resetband")
 
 
 def _omega_grid(omega_ref: float, omega_c: float, fs: float, n: int) -> np.ndarray:
@@ -40,13 +43,21 @@ def _omega_grid(omega_ref: float, omega_c: float, fs: float, n: int) -> np.ndarr
     return np.geomspace(min(omega_ref / 10, hi / 100), hi, n)
 
 
-def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: bool = False) -> Study:
-    """Tunes the reset band of the loop in ``path`` and writes the report to ``out``; returns the study."""
+def tune_config(
+    path: str | Path,
+    out: str | Path = "resetband-tune",
+    quick: bool = False,
+    *,
+    csv: str | Path | None = None,
+    force: bool = False,
+) -> Study:
+    """Tunes the reset band of the loop in ``path`` (with the reference samples of ``csv``, if given: see
+    :func:`~resetband.config.load_config`) and writes the report to ``out`` (see
+    :func:`~resetband.study.run_study` for the folder rules); returns the study."""
     t0 = time.perf_counter()
-    cfg = load_config(path)
+    cfg = load_config(path, csv=csv)
     lp = cfg.loop
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = prepare_out(out, force)
     plant, ctrl = lp.plant, lp.controller
     omega_c = describing.crossover(plant, ctrl, "df")
     amp = cfg.amplitude
@@ -69,7 +80,8 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
         "s_db_zero_crossing": tuned.s_db_zero_crossing,
         "s_db_linear": tuned.s_db_linear,
     }
-    st.text(f"# resetband tune: {ex.name}", "", cfg.summary(), "", "```", str(rule), "```", "")
+    title = f"# resetband tune: {markdown_text(ex.name)}"
+    st.text(title, "", cfg.summary(markdown=True), "", "```", str(rule), "```", "")
     starts = ", ".join(f"{s}: {format_length(v)}" for s, v in tuned.delta_by_start.items())
     st.text(
         "## The reset band",
@@ -118,14 +130,13 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
     st.results["time_responses"] = {k: r.metrics for k, r in runs.items()}
     st.results["wall_time_s"] = time.perf_counter() - t0
     st.text(f"The tuning took {st.results['wall_time_s']:.1f} s.")
-    (folder / "results.json").write_text(json.dumps(st.results, indent=2, default=jsonable))
-    (folder / "report.md").write_text("\n".join(st.report))
+    st.finish()
     return st
 
 
 def run(args: argparse.Namespace) -> int:
     """``resetband tune``: prints the band and writes the report."""
-    st = tune_config(args.config, args.out, quick=args.quick)
+    st = tune_config(args.config, args.out, quick=args.quick, csv=args.csv, force=args.force)
     r: dict[str, Any] = st.results
     print(st.report[2])
     print()
@@ -138,5 +149,5 @@ def run(args: argparse.Namespace) -> int:
         f"  verified (all starts)          {format_length(v['delta_m']):>11}  = {v['margin_over_lemma2']:.2f} x Lemma 2"
     )
     print(f"recommended delta (k = {v['safety_factor']:g}): {format_length(v['recommended_m'])}")
-    print(f"wrote {len(st.files) + 2} files to {args.out}/ in {r['wall_time_s']:.1f} s; see {args.out}/report.md")
+    print(f"wrote {len(st.files) + 2} files to {st.out}/ in {r['wall_time_s']:.1f} s; see {st.out / 'report.md'}")
     return 0

@@ -27,9 +27,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validate import finite, finite_array, invalid, positive
+from ._validate import finite, finite_array, in_range, invalid, positive
 from .describing import loop_bls, process_sensitivity_bls, sensitivity_bls
-from .loop import Loop, SSigmaDecibels, s_sigma_fields
+from .loop import MAX_STEPS, Loop, SSigmaDecibels, s_sigma_fields
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal, peak
 from .sweep import run_scenarios
@@ -722,10 +722,47 @@ def _covered(tested: NDArray[np.float64], points: NDArray[np.float64], tol: floa
     return np.min(np.abs(tested[None, :] - points[:, None]), axis=1) <= tol
 
 
-def _int(name: str, value: Any, lo: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < lo:
-        raise invalid(name, value, f"must be an integer >= {lo}")
+def _int(name: str, value: Any, lo: int, hi: int | None = None) -> int:
+    top = math.inf if hi is None else hi
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or not lo <= value <= top:
+        allowed = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise invalid(name, value, f"must be an integer {allowed}")
     return int(value)
+
+
+#: Limits of :func:`tune_delta`'s mesh parameters: each tested band is a batch of simulations, and these keep a
+#: search to minutes and its memory small (``guard / rtol`` is the number of bands of one guard mesh).
+TUNE_LIMITS = {"n_grid": 1000, "n_refine": 100, "max_iter": 1000, "rtol": (1e-5, 0.5), "guard": 10.0, "mesh": 1000}
+#: A ``bounds`` pair of :func:`tune_delta` may reach this many times the default bracket's top.
+MAX_BOUNDS_FACTOR = 1e3
+
+
+def _tune_checks(loop: Loop, timing: _Timing, periods: float, vperiods: float, rtol: float, guard: float) -> None:
+    """Refuses a guard mesh of more than ``TUNE_LIMITS["mesh"]`` bands and runs longer than the core takes,
+    naming the parameter that makes them so."""
+    if guard / rtol > TUNE_LIMITS["mesh"]:
+        raise invalid(
+            "guard",
+            guard,
+            f"guard / rtol = {guard / rtol:.3g} bands per guard mesh (rtol = {rtol:g}); at most {TUNE_LIMITS['mesh']}: "
+            "lower guard or raise rtol",
+        )
+    parts = {
+        "settle": timing.settle,
+        "switch_time": timing.switch_time,
+        "periods": periods * timing.period,
+        "verify_periods": vperiods * timing.period,
+    }
+    run = timing.switch_time + timing.settle + max(periods, vperiods) * timing.period
+    if run * loop.fs > MAX_STEPS:
+        name = max(parts, key=lambda k: parts[k])
+        value = {"periods": periods, "verify_periods": vperiods}.get(name, parts[name])
+        raise invalid(
+            name,
+            value,
+            f"the longest run of the search lasts {run:.6g} s, more than {MAX_STEPS / loop.fs:.6g} s ({MAX_STEPS} "
+            f"samples at fs = {loop.fs:g} Hz)",
+        )
 
 
 def _seeds(seeds: Sequence[int] | None, loop: Loop) -> tuple[int, ...]:
@@ -910,14 +947,15 @@ def tune_delta(
     budget = finite("resets_per_period", resets_per_period)
     if budget < 0:
         raise invalid("resets_per_period", resets_per_period, "must be >= 0")
-    n_grid, n_refine, max_iter = _int("n_grid", n_grid, 3), _int("n_refine", n_refine, 1), _int("max_iter", max_iter, 1)
-    rtol = positive("rtol", rtol)
-    guard = finite("guard", guard)
-    if guard < 0:
-        raise invalid("guard", guard, "must be >= 0")
-    periods = positive("periods", periods)
-    vperiods = 2 * periods if verify_periods is None else positive("verify_periods", verify_periods)
+    lim = TUNE_LIMITS
+    n_grid, n_refine = _int("n_grid", n_grid, 3, lim["n_grid"]), _int("n_refine", n_refine, 1, lim["n_refine"])
+    max_iter = _int("max_iter", max_iter, 1, lim["max_iter"])
+    rtol = in_range("rtol", rtol, *lim["rtol"])
+    guard = in_range("guard", guard, 0.0, lim["guard"])
+    periods = in_range("periods", periods, 1.0, math.inf)
+    vperiods = 2 * periods if verify_periods is None else in_range("verify_periods", verify_periods, 1.0, math.inf)
     timing = _timing(ref, period, settle, switch_time)
+    _tune_checks(loop, timing, periods, vperiods, rtol, guard)
     seed_t = _seeds(seeds, loop)
     phase_t = tuple(dict.fromkeys(finite("phases", p) for p in phases))
     if not phase_t:
@@ -954,6 +992,14 @@ def tune_delta(
             raise invalid("bounds", bounds, "must be a pair (lo, hi) of bands in m") from exc
         if not 0 <= lo < hi:
             raise invalid("bounds", bounds, "must satisfy 0 <= lo < hi")
+        top = MAX_BOUNDS_FACTOR * 2.5 * max(lemma.delta, e_linear)
+        if hi > top:
+            raise invalid(
+                "bounds",
+                bounds,
+                f"hi must be at most {top:.3g} m ({MAX_BOUNDS_FACTOR:g} x the default bracket's top 2.5 max(Lemma 2 "
+                f"{lemma.delta:.3g} m, e_linear {e_linear:.3g} m)): a wider bracket cannot be resolved to rtol",
+            )
 
     search = _Search(loop, refs, timing, st, seed_t, budget, rtol, guard, n_refine)
     verified, escalated = search.run(lo, hi, n_grid, periods, vperiods, max_iter), False
@@ -968,6 +1014,10 @@ def tune_delta(
     rec = max(by_start.values())
     if not verified:
         top = max(float(trials.arrays(s)[0][-1]) for s in st)
+        if bounds is not None:
+            raise invalid(
+                "bounds", bounds, f"no band up to {_length(top)} passed verification: widen bounds or raise max_iter"
+            )
         warnings.warn(
             f"tune_delta found no verified reset-free band up to {_length(top)} (thresholds "
             f"{', '.join(f'{s}: {_length(t)}' for s, t in by_start.items())}): widen bounds, raise max_iter or the "
