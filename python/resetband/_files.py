@@ -41,18 +41,19 @@ def read_regular(path: str | os.PathLike[str], limit: int) -> bytes:
     opened; ``ValueError`` for a path with a NUL byte.
     """
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    with os.fdopen(fd, "rb") as f:
-        mode = os.fstat(fd).st_mode
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
         if stat.S_ISDIR(mode):
             raise RefusedFileError("is a folder, not a file")
-        if not stat.S_ISREG(mode):
-            if stat.S_ISFIFO(mode):
-                kind = "a pipe (FIFO)"
-            elif stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
-                kind = "a device"
-            else:
-                kind = "a socket or another special file"
-            raise RefusedFileError(f"is {kind}, not a regular file: refused")
+        if stat.S_ISFIFO(mode):
+            kind = "a pipe (FIFO)"
+        elif stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+            kind = "a device"
+        else:
+            kind = "a socket or another special file"
+        raise RefusedFileError(f"is {kind}, not a regular file: refused")
+    with os.fdopen(fd, "rb") as f:
         size = os.fstat(fd).st_size
         if size > limit:
             raise RefusedFileError(f"is {size} bytes, more than the limit of {limit} bytes")
@@ -95,7 +96,8 @@ def prepare_out(out: str | os.PathLike[str], force: bool = False) -> Path:
             raise invalid("out", raw, f"cannot create the folder {folder}: {exc.strerror or exc}") from None
     else:
         try:
-            empty = next(os.scandir(folder), None) is None
+            with os.scandir(folder) as entries:
+                empty = next(entries, None) is None
         except OSError as exc:
             raise invalid("out", raw, f"cannot list the folder {folder}: {exc.strerror or exc}") from None
         if not (empty or force or _written_by_resetband(folder)):
