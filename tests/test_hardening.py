@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import re
 import signal
 import threading
 import time
@@ -189,3 +190,162 @@ def test_arbitrary_floats_give_a_result_or_a_clean_error(q, delta, fs, omega, ga
         pass
     except TustinWarpingWarning:
         pass
+
+
+# --- issue 18: every bad value named, nothing silent ------------------------------------------------------------
+def _scenarios(**extra: object) -> rb.SweepResult:
+    return rb.sweep_scenarios(MASS.loop(), [{"omega": 50.0, "amplitude": 1e-3, **extra}])
+
+
+@pytest.mark.parametrize(
+    ("build", "name", "allowed"),
+    [
+        (lambda: rb.sore(1e160, 0.7), "wr", r"in \[1e-12, 1e\+12\] rad/s"),
+        (lambda: rb.lead2(1e-200, 100.0), "wr", r"in \[1e-12, 1e\+12\] rad/s"),
+        (lambda: rb.fore(10**400), "wr", "must be a finite number"),
+        (lambda: rb.sore(100.0, 1e300), "beta", r"in \[1e-06, 1e\+06\]"),
+        (lambda: rb.pi(1e300, 1e300), "K", r"in \[-1e\+100, 1e\+100\]"),
+        (lambda: rb.pi_ci(1e300, 1e300, 0.5), "K", r"in \[-1e\+100, 1e\+100\]"),
+        (lambda: rb.lead(1e-300, 1e300), "wd", r"in \[1e-12, 1e\+12\] rad/s"),
+        (lambda: rb.cglp(1.0, 1e-300, 1e300, 0.5), "wr", r"in \[1e-12, 1e\+12\] rad/s"),
+        (lambda: rb.tf([1e10], [1e-300, 1.0]), "den", "leading coefficient is too small"),
+        (lambda: rb.series(*[rb.pi(1e100, 1.0)] * 4), "blocks", "gains overflow"),
+        (lambda: MASS.loop().simulate(rb.Sine(1e-3, 50.0), 1e305), "duration", "at most 1e\\+05 s"),
+        (lambda: MASS.loop().simulate(rb.Sine(1e-3, 50.0), 0.1, window_start=np.nan), "window_start", "finite"),
+        (lambda: MASS.loop().s_sigma([50.0], 1e-3, periods=1e308), "periods", "longer than the longest run"),
+        (lambda: MASS.loop().s_sigma([50.0], 1e-3, settle=1e300), "settle", "at most the longest run"),
+        (
+            lambda: rb.Schedule([(0.0, rb.ZeroCrossing()), (1e300, rb.ResetBand(1e-5))]),
+            "reset switching time",
+            r"in \[0, 1e\+09\]",
+        ),
+        (lambda: MASS.loop().simulate(None, 0.1), "reference", "must be a Sine, a MultiSine or an array"),
+        (lambda: MASS.loop().s_sigma([1e-3, 50.0], 1e-3), "omega", "later than the longest run 100000 s"),
+        (lambda: rb.sweep(MASS.loop(), omega=[1e-3], amplitude=1e-3), "omega", "later than the longest run"),
+        (lambda: MASS.loop().simulate(rb.Sine(1.8e302, 50.0), 0.1), "reference", r"at most 1e\+100 m"),
+        (lambda: MASS.loop().simulate(rb.Sine(1e200, 50.0), 0.1), "reference", r"at most 1e\+100 m"),
+        (lambda: MASS.loop().s_sigma([50.0], 1e200), "amplitude", r"at most 1e\+100 m"),
+        (lambda: rb.sweep(MASS.loop(), omega=50.0, amplitude=1e200), "amplitude", r"at most 1e\+100 m"),
+        (lambda: rb.Quantizer(1e-10).apply([1e300]), "x", "overflows for q = 1e-10 m"),
+        (
+            lambda: rb.Loop(MASS.plant, MASS.controller, 1e4, quantizer=rb.Quantizer(1e-306)).simulate(
+                rb.Sine(1e-3, 50.0), 0.1
+            ),
+            "reference",
+            "cannot quantize signals up to the divergence bound",
+        ),
+        (lambda: _scenarios(noise_std=True), "scenarios[0] noise_std", "must be a finite number >= 0"),
+        (lambda: _scenarios(loop=0), "scenarios[0] loop", "must be a resetband.Loop"),
+        (lambda: rb.Loop(rb.ss(-np.eye(9), np.ones(9), np.ones(9)), MASS.controller, 1e4), "plant", "at most 8"),
+        (lambda: rb.Loop(MASS.plant, rb.series(*[rb.fore(100.0)] * 17), 1e4), "controller", "at most 16"),
+    ],
+)
+def test_overflowing_or_absurd_values_name_the_parameter_and_its_range(build, name: str, allowed: str) -> None:
+    with pytest.raises(rb.InvalidParameterError, match=rf"^invalid {re.escape(name)} = .*: .*{allowed}"):
+        build()
+
+
+def test_a_window_start_after_the_run_is_the_last_sample() -> None:
+    res = MASS.loop().simulate(rb.Sine(1e-3, 50.0), 0.01, window_start=1e308)
+    assert res.window_start == pytest.approx(0.0099)
+
+
+def test_amplitude_1e100_gives_finite_metrics() -> None:
+    m = MASS.loop().simulate(rb.Sine(1e100, 50.0), 0.1).metrics
+    assert all(np.isfinite(v) for v in m.values())
+
+
+def test_a_saturated_quantizer_clamps_values_whose_levels_overflow() -> None:
+    out = rb.Quantizer(1e-10, saturation=(-1.0, 1.0)).apply([1e300, -1e300, 0.3])
+    np.testing.assert_array_equal(out, [1.0, -1.0, 0.3])
+
+
+def test_repeated_sweep_axis_values_are_simulated_once() -> None:
+    res = rb.sweep(MASS.loop(), omega=[50.0, 63.0, 50.0], amplitude=5e-3, delta=[2e-5, 2e-5])
+    assert res.attrs["n_scenarios"] == 2
+    assert res.shape == (3, 2)
+    np.testing.assert_array_equal(res["s"][0], res["s"][2])
+    np.testing.assert_array_equal(res["s"][:, 0], res["s"][:, 1])
+    alone = MASS.loop(reset=rb.ResetBand(2e-5)).s_sigma([50.0, 63.0], 5e-3)
+    np.testing.assert_array_equal(res["s"][:2, 0], alone.s)
+
+
+def test_the_order_limit_is_checked_before_the_plant_is_converted(monkeypatch: pytest.MonkeyPatch) -> None:
+    import control
+
+    def never(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the order-3000 plant was converted to a state space")
+
+    monkeypatch.setattr(rb.loop, "as_statespace", never)
+    big = control.tf([1.0], np.poly(-np.linspace(1.0, 2.0, 3000)))
+    with pytest.raises(rb.InvalidParameterError, match=r"invalid plant = 'a system of order 3000': .* at most 8"):
+        rb.Loop(big, MASS.controller, 1e4)
+
+
+def test_the_largest_orders_the_limits_allow_simulate() -> None:
+    plant = rb.ss(-np.eye(8) * 10.0, np.ones(8), np.ones(8) / 8)
+    ctrl = rb.series(*[rb.lead(10.0, 10.5)] * 15, rb.pi(1.0, 1.0))
+    assert ctrl.order == 16
+    res = rb.Loop(plant, ctrl, 1e3).simulate(rb.Sine(1e-3, 5.0), 0.1)
+    assert np.all(np.isfinite(res.y))
+
+
+# --- tune_delta mesh parameters ---------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("kwargs", "name", "allowed"),
+    [
+        ({"guard": 1e6}, "guard", r"in \[0, 10\]"),
+        ({"guard": 6.0}, "guard", "at most 1000: lower guard or raise rtol"),
+        ({"n_grid": 10**6}, "n_grid", r"integer in \[3, 1000\]"),
+        ({"n_refine": 10**6}, "n_refine", r"integer in \[1, 100\]"),
+        ({"rtol": 1e-6}, "rtol", r"in \[1e-05, 0.5\]"),
+        ({"periods": 1e-9}, "periods", r"in \[1, inf\]"),
+        ({"verify_periods": 0.5}, "verify_periods", r"in \[1, inf\]"),
+        ({"periods": 1e7, "verify_periods": 2.0}, "periods", "more than 100000 s"),
+        ({"bounds": (0.0, 1e300)}, "bounds", "hi must be at most"),
+    ],
+)
+def test_tune_delta_mesh_parameters_are_capped(kwargs: dict[str, object], name: str, allowed: str) -> None:
+    t0 = time.perf_counter()
+    with pytest.raises(rb.InvalidParameterError, match=rf"^invalid {name} = .*{allowed}"):
+        rb.tune_delta(MASS.loop(), rb.Sine(5e-3, 50.0), **{"periods": 2, **kwargs})  # type: ignore[arg-type]
+    assert time.perf_counter() - t0 < 10
+
+
+# --- bounded memory -----------------------------------------------------------------------------------------------
+def _peak_bytes(work) -> int:  # type: ignore[no-untyped-def]
+    """Peak of numpy's and Python's traced allocations while ``work()`` runs, above what was allocated before."""
+    import gc
+    import tracemalloc
+
+    gc.collect()
+    tracemalloc.start()
+    try:
+        base = tracemalloc.get_traced_memory()[0]
+        work()
+        return tracemalloc.get_traced_memory()[1] - base
+    finally:
+        tracemalloc.stop()
+
+
+def test_pseudo_sensitivity_of_many_frequencies_is_computed_in_blocks() -> None:
+    w = np.geomspace(1.0, 1e4, 10_000)
+    peak = _peak_bytes(lambda: rb.pseudo_sensitivity(MASS.plant, MASS.controller, w))
+    assert peak < 250e6  # the unblocked wave alone is 10_000 x 2048 complex = 328 MB
+
+
+def test_pseudo_sensitivity_in_blocks_equals_one_block(monkeypatch: pytest.MonkeyPatch) -> None:
+    w = np.geomspace(1.0, 1e4, 301)
+    whole = rb.pseudo_sensitivity(MASS.plant, MASS.controller, w).peak
+    monkeypatch.setattr(rb.describing, "PEAK_BLOCK", 2048 * 7)  # blocks of 7 rows
+    np.testing.assert_allclose(rb.pseudo_sensitivity(MASS.plant, MASS.controller, w).peak, whole, rtol=1e-14)
+
+
+def test_quantizer_apply_on_float32_stays_within_its_output_and_a_block() -> None:
+    x = np.random.default_rng(3).normal(scale=1e-3, size=10_000_000).astype(np.float32)
+    quant = rb.Quantizer(1e-6)
+    out: list[np.ndarray] = []
+    peak = _peak_bytes(lambda: out.append(quant.apply(x)))
+    assert peak < 3 * x.nbytes  # the float64 result is 2 x x.nbytes; before: 6 x plus the core's copy
+    sample = x[::1000].astype(np.float64)
+    np.testing.assert_array_equal(out[0][::1000], 1e-6 * np.rint(sample / 1e-6))
