@@ -10,6 +10,7 @@ import signal
 import threading
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -349,3 +350,196 @@ def test_quantizer_apply_on_float32_stays_within_its_output_and_a_block() -> Non
     assert peak < 3 * x.nbytes  # the float64 result is 2 x x.nbytes; before: 6 x plus the core's copy
     sample = x[::1000].astype(np.float64)
     np.testing.assert_array_equal(out[0][::1000], 1e-6 * np.rint(sample / 1e-6))
+
+
+# --- fuzz at the new boundaries ----------------------------------------------------------------------------------
+wild_numbers = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(min_value=-(10**400), max_value=10**400),
+    st.sampled_from([0.0, -0.0, 1e-300, 1e-200, 1e-12, 1.0, 1e12, 1e100, -1e100, 1e160, 1e300, 1.8e308]),
+)
+ELEMENTS = {
+    rb.clegg: 1,
+    rb.fore: 2,
+    rb.sore: 3,
+    rb.lead: 2,
+    rb.lead2: 3,
+    rb.pi: 2,
+    rb.pi_ci: 3,
+    rb.cglp: 4,
+    rb.cglp2: 6,
+    rb.cglp_pid: 8,
+}
+plausible_or_wild = st.one_of(wild_numbers, st.floats(min_value=1e-3, max_value=1e3))
+LONGEST_FUZZ_RUN = 20_000  # samples: MAX_STEPS while fuzzing, so that every accepted run is short
+
+
+def result_or_named_error(call, prefix: str = "invalid "):  # type: ignore[no-untyped-def]
+    """``call()``, or None when it raised an InvalidParameterError whose message starts with ``prefix`` (the
+    parameter's name); any other exception fails the test."""
+    try:
+        return call()
+    except rb.InvalidParameterError as exc:
+        if not str(exc).startswith(prefix) or "\n" in str(exc):
+            raise AssertionError(f"an error that does not name the parameter on one line: {exc!r}") from exc
+        return None
+
+
+@settings(max_examples=500, deadline=None)
+@given(data=st.data(), element=st.sampled_from(list(ELEMENTS)))
+def test_fuzz_elements_build_finite_matrices_or_name_a_parameter(data: st.DataObject, element) -> None:  # type: ignore[no-untyped-def]
+    args = data.draw(st.lists(wild_numbers, min_size=ELEMENTS[element], max_size=ELEMENTS[element]))
+    system = result_or_named_error(lambda: element(*args))
+    if system is not None:
+        for m in (system.A, system.B, system.C, np.array([system.D]), system.A_rho):
+            assert np.all(np.isfinite(m))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    amplitude=plausible_or_wild,
+    omega=plausible_or_wild,
+    duration=plausible_or_wild,
+    window_start=st.one_of(st.none(), plausible_or_wild),
+    periods=plausible_or_wild,
+    settle=st.one_of(st.none(), plausible_or_wild),
+)
+def test_fuzz_simulate_and_s_sigma_give_finite_metrics_or_name_a_parameter(
+    amplitude, omega, duration, window_start, periods, settle
+) -> None:  # type: ignore[no-untyped-def]
+    from unittest import mock
+
+    lp = MASS.loop()
+    with mock.patch.object(rb.loop, "MAX_STEPS", LONGEST_FUZZ_RUN):
+        run = result_or_named_error(
+            lambda: lp.simulate(rb.Sine(amplitude, omega), duration, record=False, window_start=window_start)
+        )
+        curve = result_or_named_error(lambda: lp.s_sigma([omega], amplitude, periods=periods, settle=settle))
+    if run is not None:
+        assert all(np.isfinite(v) for v in run.metrics.values())
+    if curve is not None:
+        assert np.all(np.isfinite(curve.s))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    q=wild_numbers,
+    x=st.lists(st.floats(allow_nan=True, allow_infinity=True), max_size=8),
+    mode=st.sampled_from(["round", "floor", "ceil", "trunc"]),
+    saturated=st.booleans(),
+)
+def test_fuzz_quantizer_gives_finite_levels_or_names_a_parameter(q, x: list[float], mode: str, saturated: bool) -> None:  # type: ignore[no-untyped-def]
+    quant = result_or_named_error(lambda: rb.Quantizer(q, mode, (-1.0, 1.0) if saturated else None))  # type: ignore[arg-type]
+    out = None if quant is None else result_or_named_error(lambda: quant.apply(np.array(x, dtype=float)))
+    if out is not None:
+        assert np.all(np.isfinite(out))
+        assert out.shape == (len(x),)
+
+
+@settings(max_examples=500, deadline=None)
+@given(text=st.text())
+def test_fuzz_markdown_text_is_one_line_without_markup(text: str) -> None:
+    from resetband.units import markdown_text
+
+    out = markdown_text(text)
+    assert not any(c in out for c in "\n\r<>")
+    assert not any(ord(c) < 32 for c in out)
+    for i, c in enumerate(out):
+        if c in "[]`":
+            assert out[i - 1] == "\\"
+
+
+toml_leaves = st.one_of(wild_numbers, st.booleans(), st.text(max_size=8))
+toml_values = st.recursive(
+    toml_leaves,
+    lambda children: st.lists(children, max_size=4) | st.dictionaries(st.text(max_size=4), children, max_size=3),
+    max_leaves=12,
+)
+CONFIG_KEYS = [
+    ("sampling", "fs"),
+    ("plant", "num"),
+    ("plant", "den"),
+    ("controller", "K"),
+    ("controller", "wf"),
+    ("controller", "gamma"),
+    ("controller", "type"),
+    ("encoder", "bits"),
+    ("encoder", "range"),
+    ("encoder", "saturation"),
+    ("reference", "amplitude"),
+    ("reference", "frequency_hz"),
+    ("reference", "csv"),
+    ("noise", "seed"),
+    ("tuning", "safety_factor"),
+    ("", "name"),
+]
+
+
+@settings(max_examples=300, deadline=None)
+@given(key=st.sampled_from(CONFIG_KEYS), value=toml_values)
+def test_fuzz_config_values_give_a_config_or_one_config_error(key: tuple[str, str], value: object) -> None:
+    import tomllib
+
+    from resetband.config import TuneConfig, parse_config
+
+    doc = tomllib.loads((Path(__file__).resolve().parents[1] / "examples" / "mass.toml").read_text())
+    section, name = key
+    (doc.setdefault(section, {}) if section else doc)[name] = value
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        cfg = result_or_named_error(lambda: parse_config(doc, Path(__file__).parent, source="fuzz.toml"), "fuzz.toml: ")
+    assert cfg is None or isinstance(cfg, TuneConfig)
+
+
+scenario_values = st.one_of(
+    wild_numbers, st.none(), st.booleans(), st.text(max_size=4), st.lists(st.floats(), max_size=2), st.just(MASS.loop())
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    scenario=st.dictionaries(
+        st.sampled_from(["omega", "amplitude", "delta", "q", "noise_std", "seed", "loop", "duration", "periods"]),
+        scenario_values,
+        max_size=5,
+    )
+)
+def test_fuzz_sweep_scenarios_give_metrics_or_name_a_parameter(scenario: dict[str, object]) -> None:
+    from unittest import mock
+
+    sc = {"omega": 50.0, "amplitude": 1e-3, **scenario}
+    with mock.patch.object(rb.loop, "MAX_STEPS", LONGEST_FUZZ_RUN):
+        res = result_or_named_error(lambda: rb.sweep_scenarios(MASS.loop(), [sc]))
+    assert res is None or res["diverged"][0] or np.isfinite(res["s"][0])
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    guard=wild_numbers,
+    rtol=wild_numbers,
+    n_grid=st.one_of(st.integers(min_value=-5, max_value=10**7), wild_numbers),
+    periods=wild_numbers,
+    bounds=st.one_of(st.none(), st.tuples(wild_numbers, wild_numbers)),
+)
+def test_fuzz_tune_delta_caps_its_mesh_before_simulating(guard, rtol, n_grid, periods, bounds) -> None:  # type: ignore[no-untyped-def]
+    from unittest import mock
+
+    class Reached(Exception):
+        """The arguments passed the checks: the search's first simulation was asked for."""
+
+    def first_simulation(specs: object) -> None:
+        raise Reached
+
+    kwargs = {"guard": guard, "rtol": rtol, "n_grid": n_grid, "periods": periods, "bounds": bounds}
+    with mock.patch.object(rb.tuning, "run_scenarios", first_simulation):
+        try:
+            result_or_named_error(lambda: rb.tune_delta(MASS.loop(), rb.Sine(5e-3, 50.0), **kwargs))  # type: ignore[arg-type]
+            return
+        except Reached:
+            pass
+    limits = rb.tuning.TUNE_LIMITS
+    assert 0 <= guard <= limits["guard"]
+    assert limits["rtol"][0] <= rtol <= limits["rtol"][1]
+    assert guard / rtol <= limits["mesh"]
+    assert 3 <= n_grid <= limits["n_grid"]
+    assert periods >= 1

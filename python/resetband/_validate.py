@@ -18,6 +18,7 @@ def _show(value: Any) -> str:
         text = repr(value)
     except ValueError:  # an integer beyond Python's 4300-digit str limit
         return f"<an integer of {value.bit_length()} bits>" if isinstance(value, int) else f"<{type(value).__name__}>"
+    text = " ".join(text.split())  # one line (numpy prints long arrays over several)
     return text if len(text) <= 80 else text[:77] + "..."
 
 
@@ -76,6 +77,8 @@ def finite_array(
         raise invalid(name, value, "must be an array of real numbers (got complex values)")
     try:
         arr = np.array(value, dtype=np.float64, copy=True)
+    except OverflowError:  # an integer beyond the float range
+        raise invalid(name, value, "all entries must be finite (no NaN or inf)") from None
     except (TypeError, ValueError) as exc:
         raise invalid(name, value, "must be an array of real numbers") from exc
     if ndim is not None:

@@ -159,10 +159,20 @@ def _show(value: Any) -> str:
     elif isinstance(value, list):
         text = "[" + ", ".join(_show(v) for v in value[:20]) + (", ...]" if len(value) > 20 else "]")
     elif isinstance(value, dict):
-        text = "{" + ", ".join(f"{k} = {_show(v)}" for k, v in value.items()) + "}"
+        text = "{" + ", ".join(f"{_key(k)} = {_show(v)}" for k, v in value.items()) + "}"
     else:
         text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _key(key: str) -> str:
+    """A table key as written in TOML: bare, or quoted (escaping line breaks and other control characters)."""
+    return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else json.dumps(key)
+
+
+def _quoted(key: str) -> str:
+    """A key in a message: ``'key'``, or JSON-quoted when it holds characters a bare key cannot."""
+    return f"'{key}'" if _key(key) == key else _key(key)
 
 
 def _kind(value: Any) -> str:
@@ -248,7 +258,7 @@ class _Table:
             if key not in allowed:
                 close = difflib.get_close_matches(key, allowed, n=1)
                 hint = f"; did you mean '{close[0]}'?" if close else ""
-                raise self.error(f"unknown key '{key}' (allowed: {listing or ', '.join(allowed)}){hint}", key)
+                raise self.error(f"unknown key {_quoted(key)} (allowed: {listing or ', '.join(allowed)}){hint}", key)
 
     def missing(self, keys: Iterable[str], what: str = "") -> ConfigError:
         keys = list(keys)
@@ -946,7 +956,7 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
         allowed = f"sections {', '.join(f'[{s}]' for s in SECTIONS)}; top-level keys {', '.join(_TOP_KEYS)}"
         close = difflib.get_close_matches(key, SECTIONS + _TOP_KEYS, n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
-        what = f"section [{key}]" if isinstance(value, dict) else f"top-level key '{key}'"
+        what = f"section [{_key(key)}]" if isinstance(value, dict) else f"top-level key {_quoted(key)}"
         raise reader.error(f"unknown {what} (allowed: {allowed}){hint}", key=key)
     missing = [s for s in _REQUIRED if s not in doc]
     if missing:

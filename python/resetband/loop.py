@@ -327,7 +327,7 @@ class Loop:
     def _window_step(self, t: float, n_steps: int) -> int:
         """The first sample with ``t_k >= t`` (to within rounding), clipped to the run."""
         x = finite("window_start", t) * self.fs - 1e-9
-        return n_steps - 1 if x >= n_steps - 1 else max(math.ceil(x), 0)
+        return n_steps - 1 if x >= n_steps - 1 else 0 if x <= 0 else math.ceil(x)
 
     def _wire_scenario(
         self, reference: Signal | None, n_steps: int, window_start: int, loop_index: int = 0, signal_base: int = 0

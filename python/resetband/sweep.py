@@ -723,6 +723,10 @@ def sweep_scenarios(
                     raise invalid(f"scenarios[{i}] key", k, f"must be one of {SCENARIO_KEYS}")
                 keys[k] = None
         get = sc.get
+        for k in ("omega", "amplitude", "q", "duration", "periods", "settle"):
+            v = get(k)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating)):
+                raise invalid(f"scenarios[{i}] {k}", v, "must be a real number (or absent)")
         lp0 = get("loop")
         if lp0 is None:
             lp0 = base
