@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from . import examples, plotting
 from ._core import __version__
+from .bands import DeltaRule, LimitCycleWarning, NoResetWarning, delta_lemma2, delta_multisine, fourier_components
 from .describing import (
     PseudoSensitivity,
     calibrate_gain,
@@ -25,37 +26,56 @@ from .describing import (
     sensitivity_df,
     sidf,
 )
+from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
-from .errors import DivergenceError, InvalidParameterError, ResetbandError
+from .errors import DivergenceError, DivergenceWarning, InvalidParameterError, ResetbandError, UnstableLoopError
+from .fit import FitResult, fit
+from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
+from .margins import Margins, MultipleCrossoverWarning, margins
+from .observer import Observer, kalman_observer, observer
 from .quantizer import Quantizer
-from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
+from .reset import (
+    AdaptiveBand,
+    HysteresisBand,
+    NoReset,
+    ObserverTrigger,
+    ResetBand,
+    Schedule,
+    Shaped,
+    TimeRegularized,
+    ZeroCrossing,
+)
+from .sampled import SampledStability, sampled_stability
+from .search import TuneResult, delta_sensitivity, linear_range, tune_delta
 from .signals import MultiSine, Sampled, Sine
 from .stability import HBetaResult, hbeta
 from .sweep import SweepResult, sweep, sweep_scenarios
 from .systems import DiscreteStateSpace, ResetSystem, StateSpace, as_statespace, series, ss, tf
-from .tuning import (
-    DeltaRule,
-    LimitCycleWarning,
-    TuneResult,
-    delta_lemma2,
-    delta_multisine,
-    delta_sensitivity,
-    fourier_components,
-    linear_range,
-    tune_delta,
-)
+from .units import UnitsWarning
 
 __all__ = [
+    "AdaptiveBand",
+    "CgLpDesign",
+    "CgLpPIDDesign",
     "DeltaRule",
     "DiscreteStateSpace",
     "DivergenceError",
+    "DivergenceWarning",
+    "FitResult",
+    "FrequencyResponse",
     "HBetaResult",
+    "HysteresisBand",
     "InvalidParameterError",
     "LimitCycleWarning",
     "Loop",
+    "Margins",
     "MultiSine",
+    "MultipleCrossoverWarning",
     "NoReset",
+    "NoResetWarning",
+    "Observer",
+    "ObserverTrigger",
     "PseudoSensitivity",
     "Quantizer",
     "ResetBand",
@@ -63,18 +83,24 @@ __all__ = [
     "ResetbandError",
     "SSigmaResult",
     "Sampled",
+    "SampledStability",
     "Schedule",
+    "Shaped",
     "SimulationResult",
     "Sine",
     "StateSpace",
     "SweepResult",
+    "TimeRegularized",
     "TuneResult",
+    "UnitsWarning",
+    "UnstableLoopError",
     "ZeroCrossing",
     "__version__",
     "as_statespace",
     "calibrate_gain",
     "cglp",
     "cglp2",
+    "cglp_max_phase",
     "cglp_pid",
     "clegg",
     "complementary_sensitivity_bls",
@@ -83,23 +109,31 @@ __all__ = [
     "delta_lemma2",
     "delta_multisine",
     "delta_sensitivity",
+    "design_cglp",
+    "design_cglp_pid",
     "examples",
+    "fit",
     "fore",
     "fourier_components",
+    "frd",
     "hbeta",
     "hosidf",
+    "kalman_observer",
     "lead",
     "lead2",
     "linear_range",
     "loop_bls",
     "loop_df",
+    "margins",
     "numeric_hosidf",
+    "observer",
     "phase_margin",
     "pi",
     "pi_ci",
     "plotting",
     "process_sensitivity_bls",
     "pseudo_sensitivity",
+    "sampled_stability",
     "sensitivity_bls",
     "sensitivity_df",
     "series",

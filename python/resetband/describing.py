@@ -9,6 +9,9 @@ Conventions: for the input ``e(t) = E sin(omega t)`` the steady-state output of 
 eq. (G), ``G_n`` the higher-order SIDFs. With a reset band ``delta`` (reset on *entering* ``|e| <= delta``) the
 resets happen ``psi = asin(delta / E)`` before each zero crossing of ``e``. Results keep the shape of ``omega``
 (a scalar gives a length-1 array, as for :func:`loop_bls`).
+
+A ``plant`` is a model or measured frequency-response data (:func:`resetband.frd`, python-control
+``FrequencyResponseData``), evaluated by :func:`resetband.frd.plant_response`; data is never extrapolated.
 """
 
 from __future__ import annotations
@@ -25,8 +28,9 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, finite_array, invalid, positive
+from .frd import measured_range, plant_response
 from .reset import NoReset, ResetBand, ZeroCrossing
-from .systems import ResetSystem, as_reset_system, as_statespace, ss
+from .systems import ResetSystem, as_reset_system, ss
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -62,26 +66,86 @@ def _omega(omega: ArrayLike) -> NDArray[np.float64]:
 
 
 def loop_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
-    """Open loop of the base linear system, ``L_BLS(j omega) = P(j omega) C_BLS(j omega)``."""
+    """Open loop of the base linear system, ``L_BLS(j omega) = P(j omega) C_BLS(j omega)``.
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller (its base linear system is used) or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     w = _omega(omega)
-    p = as_statespace(plant, "plant").frequency_response(w)
+    p = plant_response(plant, w)
     c = as_reset_system(controller).base.frequency_response(w)
     return p * c
 
 
 def sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
-    """``S_BLS = 1 / (1 + P C_BLS)``: the sensitivity with the reset action disabled (the paper's ``|S|_BLS``)."""
+    """``S_BLS = 1 / (1 + P C_BLS)``: the sensitivity with the reset action disabled (the paper's ``|S|_BLS``).
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller (its base linear system is used) or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     return 1.0 / (1.0 + loop_bls(plant, controller, omega))
 
 
 def process_sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
-    """``PS_BLS = P / (1 + P C_BLS)``: error (m) per unit input disturbance (N), the tuning rules' ``e/d``."""
+    """``PS_BLS = P / (1 + P C_BLS)``: error (m) per unit input disturbance (N), the tuning rules' ``e/d``.
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller (its base linear system is used) or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     w = _omega(omega)
-    return as_statespace(plant, "plant").frequency_response(w) * sensitivity_bls(plant, controller, w)
+    return plant_response(plant, w) * sensitivity_bls(plant, controller, w)
 
 
 def complementary_sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
-    """``T_BLS = P C_BLS / (1 + P C_BLS)``: the complementary sensitivity of the base linear loop."""
+    """``T_BLS = P C_BLS / (1 + P C_BLS)``: the complementary sensitivity of the base linear loop.
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller (its base linear system is used) or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     loop = loop_bls(plant, controller, omega)
     return loop / (1.0 + loop)
 
@@ -336,6 +400,7 @@ def numeric_hosidf(
     from . import loop as loop_module
     from .loop import Loop
     from .signals import Sine
+    from .units import UnitsWarning
 
     warping = getattr(loop_module, "TustinWarpingWarning", None)
 
@@ -367,11 +432,13 @@ def numeric_hosidf(
             fs = n * float(wk) / (2 * np.pi)
             phase = np.pi / n - psi
             with warnings.catch_warnings():
-                # this harness picks its own fs; discretization error is what the extrapolation removes
+                # this harness picks its own fs; discretization error is what the extrapolation removes; a band
+                # wider than the input is asked for on purpose (it measures the BLS)
                 if warping is not None:
                     warnings.simplefilter("ignore", warping)
+                warnings.simplefilter("ignore", UnitsWarning)
                 loop = Loop(zero_plant, rs, fs, reset=law)
-            res = loop.simulate(Sine(amp, float(wk), phase), ((settle + 1) * n + 0.5) / fs, record=True)
+                res = loop.simulate(Sine(amp, float(wk), phase), ((settle + 1) * n + 0.5) / fs, record=True)
             spectrum = np.fft.fft(res.u[settle * n : (settle + 1) * n])
             est.append(2j * spectrum[idx] / n * np.exp(-1j * idx * phase) / amp)
         out[i] = (8 * est[2] - 6 * est[1] + est[0]) / 3 if extrapolate else est[0]
@@ -387,22 +454,73 @@ def loop_df(
     """Open loop of the describing function, ``L_DF(j omega) = P(j omega) G(j omega)`` with ``G`` from :func:`sidf`.
 
     With a reset band, ``amplitude`` is the amplitude of the controller's input (the error), not of the reference.
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+    delta, amplitude
+        Optional reset band half-width and amplitude of the controller's input (the error), as in :func:`sidf`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
     """
     w = _omega(omega)
-    return as_statespace(plant, "plant").frequency_response(w) * sidf(controller, w, delta, amplitude)
+    return plant_response(plant, w) * sidf(controller, w, delta, amplitude)
 
 
 def sensitivity_df(
     plant: Any, controller: Any, omega: ArrayLike, delta: float | None = None, amplitude: float | None = None
 ) -> NDArray[np.complex128]:
-    """``S_DF = 1 / (1 + L_DF)``: the first-harmonic sensitivity of the describing-function loop."""
+    """``S_DF = 1 / (1 + L_DF)``: the first-harmonic sensitivity of the describing-function loop (``L_DF`` of
+    :func:`loop_df`).
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+    delta, amplitude
+        Optional reset band half-width and amplitude of the controller's input (the error), as in :func:`sidf`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     return 1.0 / (1.0 + loop_df(plant, controller, omega, delta, amplitude))
 
 
 def complementary_sensitivity_df(
     plant: Any, controller: Any, omega: ArrayLike, delta: float | None = None, amplitude: float | None = None
 ) -> NDArray[np.complex128]:
-    """``T_DF = L_DF / (1 + L_DF)``: the first-harmonic complementary sensitivity."""
+    """``T_DF = L_DF / (1 + L_DF)``: the first-harmonic complementary sensitivity (``L_DF`` of :func:`loop_df`).
+
+    Parameters
+    ----------
+    plant
+        Continuous plant (``StateSpace``, ``tf``/``ss`` model or python-control system).
+    controller
+        Reset controller or linear model.
+    omega
+        Frequencies (rad/s, > 0), any shape.
+    delta, amplitude
+        Optional reset band half-width and amplitude of the controller's input (the error), as in :func:`sidf`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the shape of ``omega`` (a scalar gives a length-1 array).
+    """
     loop = loop_df(plant, controller, omega, delta, amplitude)
     return loop / (1.0 + loop)
 
@@ -416,42 +534,63 @@ def _loop_fn(plant: Any, controller: Any, method: Method) -> Any:
 
 
 def crossover(
-    plant: Any, controller: Any, method: Method = "df", omega_range: tuple[float, float] = (1e-2, 1e6)
+    plant: Any, controller: Any, method: Method = "df", omega_range: tuple[float, float] | None = None
 ) -> float:
-    """Gain crossover frequency (rad/s): where ``|L(j omega)| = 1``, ``L = L_DF`` (default) or ``L_BLS``.
+    """Gain crossover frequency (rad/s), the bandwidth: the lowest ``omega`` where ``|L(j omega)| = 1``,
+    ``L = L_DF`` (default) or ``L_BLS``; NaN if ``|L|`` never crosses 1.
 
-    The highest frequency in ``omega_range`` where ``|L|`` falls through 1 (the bandwidth), located on a grid of
-    200 points per decade and refined by Brent's method on ``log |L|``; NaN if ``|L|`` never falls through 1.
+    Located by :func:`resetband.margins.margins` (dense log grid over ``omega_range``, default
+    :func:`~resetband.margins.default_omega_range`, refined by Brent's method on ``log |L|``). Warns
+    :class:`~resetband.margins.MultipleCrossoverWarning` when the loop crosses 1 more than once.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop (as in :func:`loop_bls`).
+    method
+        ``"df"``: the describing-function loop ``L_DF`` (eq. (G)); ``"bls"``: the base linear loop ``L_BLS``.
+    omega_range
+        ``(low, high)`` search range (rad/s).
+
+    Returns
+    -------
+    float
+        The crossover frequency (rad/s), or NaN.
     """
-    fn = _loop_fn(plant, controller, method)
-    lo, hi = (positive("omega_range", v) for v in omega_range)
-    if not lo < hi:
-        raise invalid("omega_range", omega_range, "must be (low, high) with 0 < low < high")
-    grid = np.geomspace(lo, hi, max(int(200 * math.log10(hi / lo)), 2) + 1)
-    mag = np.log(np.abs(fn(grid)))
-    falls = np.nonzero((mag[:-1] >= 0) & (mag[1:] < 0))[0]
-    if falls.size == 0:
-        return math.nan
-    k = int(falls[-1])
-    if mag[k] == 0:
-        return float(grid[k])
+    from .margins import margins, warn_multiple
 
-    def f(logw: float) -> float:
-        return float(np.log(np.abs(fn(np.array([math.exp(logw)]))[0])))
-
-    root = scipy.optimize.brentq(f, math.log(grid[k]), math.log(grid[k + 1]), xtol=1e-14, rtol=1e-14)
-    return math.exp(root)
+    m = margins(plant, controller, method, omega_range)
+    warn_multiple(m)
+    return m.crossover
 
 
 def phase_margin(plant: Any, controller: Any, method: Method = "df", omega_c: float | None = None) -> float:
-    """Phase margin (deg): ``180 + arg L(j omega_c)`` wrapped into (-180, 180], at the :func:`crossover`
-    ``omega_c`` of ``L_DF`` (default) or ``L_BLS`` unless ``omega_c`` is given."""
-    fn = _loop_fn(plant, controller, method)
-    wc = crossover(plant, controller, method) if omega_c is None else positive("omega_c", omega_c)
-    if math.isnan(wc):
-        return math.nan
-    pm = 180.0 + math.degrees(float(np.angle(fn(np.array([wc]))[0])))
-    return float(180.0 - (180.0 - pm) % 360.0)
+    """Phase margin (deg): ``180 + arg L(j omega_c)`` wrapped into [-180, 180), of ``L_DF`` (default) or ``L_BLS``.
+
+    Without ``omega_c``, the smallest (closest to instability, ``min |PM|``) over every gain crossover, as
+    :attr:`resetband.margins.Margins.phase_margin`; NaN if ``|L|`` never crosses 1.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop (as in :func:`loop_bls`).
+    method
+        ``"df"``: the describing-function loop ``L_DF`` (eq. (G)); ``"bls"``: the base linear loop ``L_BLS``.
+    omega_c
+        Frequency (rad/s) at which to evaluate; default: the smallest margin over every gain crossover.
+
+    Returns
+    -------
+    float
+        The phase margin (deg), NaN without a crossover.
+    """
+    if omega_c is None:
+        from .margins import margins
+
+        return margins(plant, controller, method).phase_margin
+    wc = positive("omega_c", omega_c)
+    arg = math.degrees(float(np.angle(_loop_fn(plant, controller, method)(np.array([wc]))[0])))
+    return float(np.remainder(arg, 360.0)) - 180.0
 
 
 def calibrate_gain(plant: Any, controller: Any, omega_c: float, method: Method = "df") -> float:
@@ -459,6 +598,20 @@ def calibrate_gain(plant: Any, controller: Any, omega_c: float, method: Method =
 
     The SIDF is linear in the output scaling (eq. (G)), so ``K' = 1 / |L_DF(j omega_c)|`` (``method='df'``) or
     ``1 / |L_BLS(j omega_c)|`` (``method='bls'``). ``K' = 1`` means the controller is already designed on that loop.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop (as in :func:`loop_bls`).
+    omega_c
+        The wanted crossover frequency (rad/s).
+    method
+        ``"df"`` (``L_DF``) or ``"bls"`` (``L_BLS``).
+
+    Returns
+    -------
+    float
+        The gain ``K'`` (dimensionless).
     """
     wc = positive("omega_c", omega_c)
     return float(1.0 / np.abs(_loop_fn(plant, controller, method)(np.array([wc]))[0]))
@@ -492,13 +645,34 @@ class PseudoSensitivity:
         return 20 * np.log10(self.peak)
 
     def error(self, index: int, points: int = 1024) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``(t, e(t)/A)`` over one period at ``omega[index]``, reconstructed from the harmonics."""
+        """``(t, e(t)/A)`` over one period at ``omega[index]``, reconstructed from the harmonics.
+
+        Parameters
+        ----------
+        index
+            Position in ``omega``.
+        points
+            Samples over the period.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            Times (s) from 0 and the error per unit reference amplitude.
+        """
         t = np.arange(points) * (2 * np.pi / self.omega[index]) / points
         phasor = np.exp(1j * np.outer(self.omega[index] * t, self.harmonics))
         return t, (phasor * self.S[index]).imag.sum(axis=1)
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> ControlPlot:
-        """The predicted peak in dB against frequency (see :func:`resetband.plotting.s_sigma_plot`)."""
+        """The predicted peak in dB against frequency (see :func:`resetband.plotting.s_sigma_plot`).
+
+        Parameters
+        ----------
+        ax
+            Axes to draw into, or None for a new figure.
+        **kwargs
+            Passed to :func:`resetband.plotting.s_sigma_plot`.
+        """
         from .plotting import s_sigma_plot
 
         return s_sigma_plot([], ax=ax, predicted=self, **kwargs)
@@ -538,15 +712,22 @@ def pseudo_sensitivity(
         raise invalid("n_harmonics", n_harmonics, "must be an integer >= 1")
     if isinstance(points, bool) or not isinstance(points, int | np.integer) or points < 16:
         raise invalid("points", points, "must be an integer >= 16")
-    p = as_statespace(plant, "plant")
     rs = as_reset_system(controller)
     orders = np.arange(1, 2 * int(n_harmonics), 2)
+    measured = measured_range(plant)
+    if measured is not None and orders[-1] * w.max() > measured[1] * (1 + 1e-9):
+        raise invalid(
+            "n_harmonics",
+            n_harmonics,
+            f"harmonic {orders[-1]} of omega = {w.max():g} rad/s lies above the measured plant data (up to "
+            f"{measured[1]:.6g} rad/s); lower n_harmonics or omega",
+        )
     s = np.empty((w.size, orders.size), complex)
-    s1 = 1.0 / (1.0 + p.frequency_response(w) * _describing(rs, w, 1, 0.0))
+    s1 = 1.0 / (1.0 + plant_response(plant, w) * _describing(rs, w, 1, 0.0))
     s[:, 0] = s1
     for k, n in enumerate(orders[1:], start=1):
-        ln = p.frequency_response(n * w) * _describing(rs, w, int(n), 0.0)
-        s[:, k] = -ln * sensitivity_bls(p, rs, n * w) * np.abs(s1) * np.exp(1j * n * np.angle(s1))
+        ln = plant_response(plant, n * w) * _describing(rs, w, int(n), 0.0)
+        s[:, k] = -ln * sensitivity_bls(plant, rs, n * w) * np.abs(s1) * np.exp(1j * n * np.angle(s1))
     return PseudoSensitivity(omega=w, harmonics=orders, S=s, peak=_peak(s, orders, int(points)), label=label)
 
 

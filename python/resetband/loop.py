@@ -22,9 +22,11 @@ from .quantizer import Quantizer
 from .reset import Law, Schedule, ZeroCrossing, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
 from .systems import ResetSystem, StateSpace, as_reset_system, as_statespace
+from .units import check_units
 
 if TYPE_CHECKING:
     from .plotting import ControlPlot
+    from .sampled import SampledStability
 
 __all__ = [
     "Loop",
@@ -45,15 +47,8 @@ def _warn_above_nyquist(controller: ResetSystem, fs: float) -> None:
     """Warns when a pole or zero of the controller's BLS is faster than the Nyquist frequency ``pi fs``."""
     if controller.order == 0:
         return
-    import scipy.linalg as la
-
-    n = controller.order
-    # invariant zeros: finite generalized eigenvalues of ([[A, B], [C, D]], [[I, 0], [0, 0]])
-    m = np.block([[controller.A, controller.B[:, None]], [controller.C[None, :], np.array([[controller.D]])]])
-    zeros = la.eigvals(m, np.diag(np.r_[np.ones(n), 0.0]))
-    poles = np.linalg.eigvals(controller.A)
     nyquist = math.pi * fs
-    fast = [abs(x) for x in np.concatenate([np.ravel(zeros), np.ravel(poles)]) if np.isfinite(x) and abs(x) > nyquist]
+    fast = [abs(x) for x in np.concatenate([controller.zeros(), controller.poles()]) if abs(x) > nyquist]
     if fast:
         warnings.warn(
             f"the controller has a pole or zero at {max(fast):.4g} rad/s, above the Nyquist frequency "
@@ -97,6 +92,29 @@ def check_orders(plant: Any, controller: Any) -> None:
         n = _order(system)
         if n is not None and n > limit:
             raise invalid(name, f"a system of order {n}", f"the loop takes a {name} of order at most {limit}")
+#: Largest computation delay in samples.
+MAX_DELAY = 64
+
+
+def _delay(delay: Any) -> int:
+    if isinstance(delay, bool) or not isinstance(delay, int | np.integer) or not 0 <= delay <= MAX_DELAY:
+        raise invalid("delay", delay, f"must be a whole number of samples in [0, {MAX_DELAY}]")
+    return int(delay)
+
+
+def _u_limit(u_limit: Any) -> tuple[float, float] | None:
+    """``None`` or ``(lo, hi)`` with ``lo < hi``; a magnitude ``U > 0`` is ``(-U, U)``."""
+    if u_limit is None:
+        return None
+    if isinstance(u_limit, tuple | list | np.ndarray):
+        if len(u_limit) != 2:
+            raise invalid("u_limit", u_limit, "must be a magnitude U > 0 or a pair (lo, hi) with lo < hi")
+        lo, hi = finite("u_limit lo", u_limit[0]), finite("u_limit hi", u_limit[1])
+        if not lo < hi:
+            raise invalid("u_limit", u_limit, "a pair (lo, hi) needs lo < hi")
+        return (lo, hi)
+    u = positive("u_limit", u_limit)
+    return (-u, u)
 
 
 def steady_state_window(omega: float, periods: float = 2, settle: float | None = None) -> tuple[float, float]:
@@ -189,7 +207,13 @@ class SimulationResult:
         return self.t[self.reset]
 
     def plot(self, **kwargs: Any) -> ControlPlot:
-        """Error and reset instants over time (see :func:`resetband.plotting.time_response_plot`)."""
+        """Error and reset instants over time (see :func:`resetband.plotting.time_response_plot`).
+
+        Parameters
+        ----------
+        **kwargs
+            Passed to :func:`resetband.plotting.time_response_plot`.
+        """
         from .plotting import time_response_plot
 
         return time_response_plot(self, **kwargs)
@@ -226,7 +250,13 @@ class SSigmaResult(SSigmaDecibels):
     diverged: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, bool))
 
     def plot(self, **kwargs: Any) -> ControlPlot:
-        """S_sigma in dB against frequency (see :func:`resetband.plotting.s_sigma_plot`)."""
+        """S_sigma in dB against frequency (see :func:`resetband.plotting.s_sigma_plot`).
+
+        Parameters
+        ----------
+        **kwargs
+            Passed to :func:`resetband.plotting.s_sigma_plot`.
+        """
         from .plotting import s_sigma_plot
 
         return s_sigma_plot([self], **kwargs)
@@ -255,6 +285,12 @@ class Loop:
         Input disturbance added to ``u`` at the plant input (a signal or samples).
     divergence_bound
         |y| above this means the loop diverged (default ``max(1e6 * peak |r|, 1 m)``).
+    delay
+        Computation/transport delay in whole samples (0 to :data:`MAX_DELAY`): ``u[k]``, computed from ``e[k]``,
+        is applied to the plant over ``[t_(k+delay), t_(k+delay+1))``, zeros before.
+    u_limit
+        Actuator saturation: a magnitude ``U`` (the plant receives ``clip(u, -U, U)``) or a pair ``(lo, hi)``.
+        The controller is not told (no anti-windup): its states integrate as if ``u`` were applied.
     """
 
     def __init__(
@@ -268,6 +304,8 @@ class Loop:
         seed: int = 0,
         disturbance: Signal | ArrayLike | None = None,
         divergence_bound: float | None = None,
+        delay: int = 0,
+        u_limit: float | tuple[float, float] | None = None,
     ) -> None:
         check_orders(plant, controller)
         self.plant = as_statespace(plant, "plant")
@@ -288,15 +326,29 @@ class Loop:
         self.seed = int(seed)
         self.disturbance = as_signal(disturbance, "disturbance")
         self.divergence_bound = None if divergence_bound is None else positive("divergence_bound", divergence_bound)
+        self.delay = _delay(delay)
+        self.u_limit = _u_limit(u_limit)
 
     def __repr__(self) -> str:
         return (
             f"Loop(plant={self.plant!r}, controller={self.controller!r}, fs={self.fs:g}, "
-            f"quantizer={self.quantizer!r}, reset={self.reset!r}, noise_std={self.noise_std:g})"
+            f"quantizer={self.quantizer!r}, reset={self.reset!r}, noise_std={self.noise_std:g}, "
+            f"delay={self.delay}, u_limit={self.u_limit!r})"
         )
 
     def with_(self, **changes: Any) -> Loop:
-        """A copy with some constructor arguments changed (``loop.with_(reset=ResetBand(2e-5))``)."""
+        """A copy with some constructor arguments changed (``loop.with_(reset=ResetBand(2e-5))``).
+
+        Parameters
+        ----------
+        **changes
+            Constructor arguments of :class:`Loop` to replace (``plant``, ``controller``, ``fs``, ``quantizer``,
+            ``reset``, ``noise_std``, ``seed``, ``disturbance``, ``divergence_bound``).
+
+        Returns
+        -------
+        Loop
+        """
         args = {
             "plant": self.plant,
             "controller": self.controller,
@@ -307,6 +359,8 @@ class Loop:
             "seed": self.seed,
             "disturbance": self.disturbance,
             "divergence_bound": self.divergence_bound,
+            "delay": self.delay,
+            "u_limit": self.u_limit,
         }
         unknown = set(changes) - set(args)
         if unknown:
@@ -340,12 +394,13 @@ class Loop:
             None if q is None else (q.q, q.mode, q.saturation),
             self.noise_std,
             self.seed,
-            self.reset.wire(self.fs),
+            self.reset.wire(self),
             signal_base,
             signal_base + 1,
             n_steps,
             window_start,
             bound,
+            (self.delay, self.u_limit),
         )
         return scenario, signals
 
@@ -361,9 +416,42 @@ class Loop:
 
         ``reference``: a :class:`Sine`, :class:`MultiSine` or samples (one per ``1/fs``). Metrics cover
         ``t >= window_start`` (default: the S_sigma window of a periodic reference, else the second half).
-        Raises :class:`~resetband.DivergenceError` if the loop diverges.
+        Raises :class:`~resetband.DivergenceError` if the loop diverges; warns
+        :class:`~resetband.units.UnitsWarning` when the quantizer step or the noise exceeds a quarter of the
+        reference's peak, or a band exceeds it (:func:`~resetband.units.check_units`).
+
+        Parameters
+        ----------
+        reference
+            A :class:`Sine`, :class:`MultiSine` or samples (one per ``1/fs``, m).
+        duration
+            Length of the run (s); ``ceil(duration fs)`` samples.
+        record
+            Keep the trajectories (False: metrics only, faster and without memory per sample).
+        window_start
+            Metrics cover ``t >= window_start`` (s); default: the last two periods of a periodic reference, else
+            the second half.
+
+        Returns
+        -------
+        SimulationResult
+            The arrays per sample (empty unless ``record``) and the metrics over the window.
+
+        Raises
+        ------
+        DivergenceError
+            If the loop diverges.
+
+        Examples
+        --------
+        >>> import resetband as rb
+        >>> ex = rb.examples.mass()
+        >>> res = ex.loop().simulate(rb.Sine(5e-3, 50.0), 2.0)
+        >>> res.n_resets > 0
+        True
         """
         ref = check_reference(self, as_signal(reference, "reference"), "reference")
+        check_units(peak(ref), None if self.quantizer is None else self.quantizer.q, self.noise_std, self.reset)
         n = self._steps(duration)
         if record and n * _BYTES_PER_SAMPLE > MAX_RECORD_BYTES:
             raise invalid(
@@ -393,8 +481,28 @@ class Loop:
         label: str = "",
     ) -> SSigmaResult:
         """``S_sigma(omega) = max |e(t)| / amplitude`` over the last ``periods`` periods after ``settle`` (default
-        ``max(1 s, 20 periods)``) for a sine reference at each omega (rad/s), run in parallel by the core."""
-        from .sweep import run_scenarios
+        ``max(1 s, 20 periods)``) for a sine reference at each omega (rad/s), run in parallel by the core. A run
+        that diverges gives NaN (``diverged=True``) and one :class:`~resetband.errors.DivergenceWarning`.
+
+        Parameters
+        ----------
+        omega
+            Reference frequencies (rad/s, > 0), 1-D.
+        amplitude
+            Reference amplitude (m).
+        periods
+            Length of the steady-state window in periods.
+        settle
+            Time (s) before the window, default ``max(1 s, 20 periods)``.
+        label
+            Legend label of the result.
+
+        Returns
+        -------
+        SSigmaResult
+            ``s`` (true error), ``s_q`` (measured error), resets per period, per omega.
+        """
+        from .sweep import run_scenarios, warn_diverged
 
         w = finite_array("omega", omega, 1)
         if np.any(w <= 0):
@@ -407,9 +515,17 @@ class Loop:
         if settle is not None and finite("settle", settle) < 0:
             raise invalid("settle", settle, "must be >= 0 s")
         check_s_sigma_window(self.fs, w, periods, settle)
+        check_units(amp, None if self.quantizer is None else self.quantizer.q, self.noise_std, self.reset)
         specs = []
         for wk in w:
             start, duration = steady_state_window(float(wk), periods, settle)
             specs.append((self, Sine(amp, float(wk)), duration, start))
         fields = s_sigma_fields(run_scenarios(specs), amp, periods)
+        warn_diverged(fields["diverged"], lambda i: f"omega = {w[i]:.6g} rad/s")
         return SSigmaResult(omega=w, amplitude=amp, label=label, **fields)
+
+    def sampled_stability(self) -> SampledStability:
+        """The z-plane poles of the sampled BLS loop with its delay (:func:`resetband.sampled.sampled_stability`)."""
+        from .sampled import sampled_stability
+
+        return sampled_stability(self.plant, self.controller, self.fs, self.delay)

@@ -22,13 +22,16 @@ from typing import Any
 
 import numpy as np
 
-from . import describing, plotting, stability, tuning
+from . import bands, describing, plotting, search, stability
 from ._files import prepare_out, write_atomic
+from .design import design_cglp_pid
 from .examples import Example, mass, stage
 from .loop import Loop, SimulationResult, SSigmaResult, steady_state_window
+from .margins import margins
 from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
 from .signals import MultiSine, Sine
 from .units import db as _db
+from .units import format_frequency as _freq
 from .units import format_length as _len
 
 __all__ = ["Study", "main", "run_study"]
@@ -44,6 +47,8 @@ PAPER = {
         "delta_50_rad_s_um": 20.0,
         "error_50_rad_s_ideal_um": 10.0,
         "bump_rad_s": 63.0,
+        "cglp": {"wra": 160.0, "wr": 172.0, "wf": 9420.0, "gamma": 0.5},
+        "pid": {"K": 6.0954e5, "wi": 94.0, "wd": 530.0, "wt": 1680.0},
     },
     "stage": {
         "crossover_hz": 150.0,
@@ -55,6 +60,8 @@ PAPER = {
         "degradation_80nm_db": 2.0,
         "limit_10nm_db": -69.0,
         "limit_80nm_db": -51.5,
+        "cglp": {"wra": 697.6, "wr": 812.1, "wf": 9420.0, "gamma": 0.0},
+        "pid": {"K": 16.41, "wi": 94.25, "wd": 529.2, "wt": 1679.0},
     },
 }
 
@@ -115,14 +122,17 @@ def loop_section(st: Study) -> None:
     """1. The loop: BLS vs SIDF open loop, crossover and phase margin, |S_BLS|, H_beta."""
     ex = st.example
     w = np.geomspace(1.0, 1e5, 400)
-    num = {
-        "crossover_df_hz": describing.crossover(ex.plant, ex.controller, "df") / TWO_PI,
-        "crossover_bls_hz": describing.crossover(ex.plant, ex.controller, "bls") / TWO_PI,
-        "phase_margin_df_deg": describing.phase_margin(ex.plant, ex.controller, "df"),
-        "phase_margin_bls_deg": describing.phase_margin(ex.plant, ex.controller, "bls"),
-        "gain_to_design_crossover_df": describing.calibrate_gain(ex.plant, ex.controller, ex.omega_c, "df"),
-        "gain_to_design_crossover_bls": describing.calibrate_gain(ex.plant, ex.controller, ex.omega_c, "bls"),
-    }
+    loops = {method: margins(ex.plant, ex.controller, method) for method in ("bls", "df")}
+    num: dict[str, Any] = {}
+    for method, m in loops.items():
+        num[f"crossover_{method}_hz"] = m.crossover / TWO_PI  # the lowest crossover, as describing.crossover
+        num[f"phase_margin_{method}_deg"] = m.phase_margin
+        num[f"gain_to_design_crossover_{method}"] = describing.calibrate_gain(
+            ex.plant, ex.controller, ex.omega_c, method
+        )
+        num[f"gain_margin_{method}_db"] = m.gain_margin
+        num[f"peak_sensitivity_{method}"] = m.peak_sensitivity
+        num[f"modulus_margin_{method}"] = m.modulus_margin
     f_s = 6.4 if ex.name == "mass" else 7.9
     num[f"S_bls_at_{f_s}_hz"] = float(np.abs(describing.sensitivity_bls(ex.plant, ex.controller, [TWO_PI * f_s]))[0])
     st.text("## 1. The loop")
@@ -136,25 +146,50 @@ def loop_section(st: Study) -> None:
         "open_loop",
         {
             "omega_rad_s": w,
+            "freq_hz": w / TWO_PI,
             "L_bls_db": 20 * np.log10(np.abs(l_bls)),
-            "L_bls_deg": np.degrees(np.angle(l_bls)),
+            "L_bls_deg": plotting.loop_phase(ex.plant, ex.controller, w, l_bls),
             "L_df_db": 20 * np.log10(np.abs(l_df)),
-            "L_df_deg": np.degrees(np.angle(l_df)),
+            "L_df_deg": plotting.loop_phase(ex.plant, ex.controller, w, l_df),
         },
     )
     st.figure(
         "open_loop",
         plotting.open_loop_plot(ex.plant, ex.controller, w),
         "Open loop L = P C of the base linear system (BLS) and of the sinusoidal-input describing function (SIDF, "
-        "eq. (G)). Reset adds phase at the crossover without the gain cost of a linear lead.",
+        "eq. (G)), every crossing marked (circles: gain crossovers, squares: phase crossovers). Reset adds phase "
+        "at the crossover without the gain cost of a linear lead.",
     )
     st.text(
-        f"{ex.description}. Crossover of the describing-function loop {num['crossover_df_hz']:.1f} Hz with "
-        f"{num['phase_margin_df_deg']:.1f} deg phase margin; of the BLS loop {num['crossover_bls_hz']:.1f} Hz with "
+        f"{ex.description}. Crossover of the describing-function loop {num['crossover_df_hz']:.1f} Hz "
+        f"({TWO_PI * num['crossover_df_hz']:.1f} rad/s) with {num['phase_margin_df_deg']:.1f} deg phase margin; of "
+        f"the BLS loop {num['crossover_bls_hz']:.1f} Hz ({TWO_PI * num['crossover_bls_hz']:.1f} rad/s) with "
         f"{num['phase_margin_bls_deg']:.1f} deg. The gain that would put the crossover exactly at the design "
-        f"{ex.omega_c:g} rad/s is {num['gain_to_design_crossover_df']:.4f} x K on the DF loop and "
+        f"{_freq(ex.omega_c)} is {num['gain_to_design_crossover_df']:.4f} x K on the DF loop and "
         f"{num['gain_to_design_crossover_bls']:.4f} x K on the BLS loop. |S_BLS| at {f_s} Hz = "
         f"{num[f'S_bls_at_{f_s}_hz']:.5f}. H_beta: {'holds' if hb.stable else 'not shown'} ({hb.reason}).",
+    )
+    st.text("Every crossing and margin (resetband.margins):", "", "```", str(loops["bls"]), str(loops["df"]), "```")
+    _design_rule(st)
+
+
+def _design_rule(st: Study) -> None:
+    """The table's K, wi, wd, wt against :func:`~resetband.design_cglp_pid` with the table's CgLp (40 deg)."""
+    ex, paper = st.example, PAPER[st.example.name]
+    d = design_cglp_pid(ex.plant, ex.omega_c, 40.0, cglp=paper["cglp"])
+    rows = [f"| {k} | {d.params[k]:.5g} | {v:.5g} | {100 * (d.params[k] / v - 1):+.2f} % |"
+            for k, v in paper["pid"].items()]  # fmt: skip
+    st.results["loop"]["design_rule"] = {"params": d.params, "crossovers_df_rad_s": d.crossovers,
+                                         "phase_margins_df_deg": d.phase_margins}  # fmt: skip
+    st.text(
+        f"The design rule (`design_cglp_pid`, TU Delft CgLp-PID rule on the describing-function loop) with the "
+        f"table's CgLp for a crossover at {ex.omega_c:g} rad/s and 40 deg gives a DF crossover at "
+        f"{d.crossovers[0] / TWO_PI:.1f} Hz with {d.phase_margins[0]:.1f} deg (the tabled controller: "
+        f"{st.results['loop']['crossover_df_hz']:.1f} Hz):",
+        "",
+        "| parameter | design rule | table | difference |",
+        "|---|---|---|---|",
+        *rows,
     )
 
 
@@ -207,7 +242,7 @@ def s_sigma_section(st: Study, delta: float) -> None:
         "largest_quantization_bump_rad_s": float(w[k]),
     }
     st.text(
-        f"Quantization-induced resets raise S_sigma by up to {bump[k]:.1f} dB (at {w[k]:.3g} rad/s) above the "
+        f"Quantization-induced resets raise S_sigma by up to {bump[k]:.1f} dB (at {_freq(w[k], 3)}) above the "
         "quantized linear loop, "
         f"with {curves['quantized, zero crossing'].resets_per_period[k]:.0f} resets per period instead of "
         f"{curves['ideal, zero crossing'].resets_per_period[k]:.0f}. With the band of {_len(delta, 3)} the "
@@ -290,8 +325,8 @@ def tuning_section(st: Study) -> dict[str, Any]:
     periods = 20 if st.quick else 50
     table_at = len(st.report)
     for name, w in cases.items():
-        rule = tuning.delta_lemma2(ex.plant, ex.controller, amp, w, q)
-        tuned = tuning.tune_delta(ex.loop(), Sine(amp, w), periods=periods)
+        rule = bands.delta_lemma2(ex.plant, ex.controller, amp, w, q)
+        tuned = search.tune_delta(ex.loop(), Sine(amp, w), periods=periods)
         by = tuned.delta_by_start
         out[name] = {
             "omega_rad_s": w,
@@ -307,7 +342,7 @@ def tuning_section(st: Study) -> dict[str, Any]:
         }
         starts = " / ".join(_len(by[s], 3) for s in tuned.starts)
         lines.append(
-            f"| {_len(amp, 3)} at {name} | {_len(rule.delta, 3)} | {starts} | {_len(tuned.delta, 3)} | "
+            f"| {_len(amp, 3)} at {_freq(w, 3)} | {_len(rule.delta, 3)} | {starts} | {_len(tuned.delta, 3)} | "
             f"{max(tuned.s_db.values()):.1f} dB | {max(tuned.s_db_lemma2.values()):.1f} dB | "
             f"{tuned.s_db_zero_crossing:.1f} dB | {tuned.s_db_linear:.1f} dB |"
         )
@@ -315,7 +350,7 @@ def tuning_section(st: Study) -> dict[str, Any]:
     w0 = cases[first]
     d_max = 2.5 * out[first]["verified_delta_m"]
     deltas = np.linspace(0.0, d_max, 11 if st.quick else 41)
-    sens = tuning.delta_sensitivity(ex.loop(), Sine(amp, w0), deltas)
+    sens = search.delta_sensitivity(ex.loop(), Sine(amp, w0), deltas)
     st.table(
         "s_sigma_vs_delta",
         {"delta_m": deltas, "s_db": sens.s_db, "s_q_db": sens.s_q_db, "resets_per_period": sens.resets_per_period},
@@ -340,8 +375,8 @@ def double_sine_section(st: Study) -> None:
     """The paper's double sine: 5 mm at 5 Hz plus 5/3 mm at 25 Hz, with the band of the multi-sine rule."""
     ex = st.example
     ref = MultiSine([Sine(5e-3, TWO_PI * 5), Sine(5e-3 / 3, TWO_PI * 25)])
-    rule = tuning.delta_multisine(ex.plant, ex.controller, ref, ex.quantizer.q)
-    tuned = tuning.tune_delta(ex.loop(), ref, periods=20)
+    rule = bands.delta_multisine(ex.plant, ex.controller, ref, ex.quantizer.q)
+    tuned = search.tune_delta(ex.loop(), ref, periods=20)
     duration = 1.2 if st.quick else 2.2
     marginal = ex.loop(reset=ResetBand(rule.delta)).simulate(ref, duration, window_start=duration - 0.2)
     res = ex.loop(reset=ResetBand(tuned.delta)).simulate(ref, duration, window_start=duration - 0.2)
@@ -456,7 +491,11 @@ def key_numbers(st: Study) -> None:
     ex, r = st.example, st.results
     paper = PAPER[ex.name]
     rows: list[tuple[str, str, str]] = [
-        ("DF-loop crossover", f"{r['loop']['crossover_df_hz']:.1f} Hz", f"{paper['crossover_hz']:g} Hz"),
+        (
+            "DF-loop crossover",
+            f"{r['loop']['crossover_df_hz']:.1f} Hz ({TWO_PI * r['loop']['crossover_df_hz']:.0f} rad/s)",
+            f"{paper['crossover_hz']:g} Hz",
+        ),
     ]
     if ex.name == "mass":
         t = r["tuning"]
@@ -469,7 +508,7 @@ def key_numbers(st: Study) -> None:
             (
                 "largest reset-induced degradation (quantized ZC vs linear)",
                 f"{r['s_sigma']['largest_quantization_bump_db']:.1f} dB at "
-                f"{r['s_sigma']['largest_quantization_bump_rad_s']:.3g} rad/s",
+                f"{_freq(r['s_sigma']['largest_quantization_bump_rad_s'], 3)}",
                 "bump around 63 rad/s",
             ),
         ]

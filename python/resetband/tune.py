@@ -1,10 +1,15 @@
 """``resetband tune CONFIG.toml [--out DIR] [--csv FILE] [--force]``: the reset band for a user's own loop.
 
-Reads the loop from a TOML file (:mod:`resetband.config`), prints the closed-form band of Lemma 2 with its
-terms, the simulation-verified band per start condition and the margin between them, and writes the study's
+Reads the loop from a TOML file (:mod:`resetband.config`), checks that its sampled base linear loop is stable
+(else one line naming the unstable pole, exit status 2), prints every crossover of the BLS and describing-function
+loops with its margins (:func:`resetband.margins.margins`), the closed-form band of Lemma 2 with its terms, the
+simulation-verified band per start condition and the margin between them, and writes the study's
 figures for that loop (open loop, S_sigma against frequency, S_sigma against delta, the steady state with the
 recommended band) with their CSV data, ``results.json`` and ``report.md`` to ``DIR`` (new, empty or written by
 resetband before; ``--force`` for any other folder), checked before the computation.
+
+With a measured plant (``[plant] frd``) the closed-form analysis (crossover, Lemma 2, open loop) runs on the data
+and the simulations on the fitted model; the report puts the two side by side with the fit's error.
 """
 
 from __future__ import annotations
@@ -17,14 +22,16 @@ from typing import Any
 
 import numpy as np
 
-from . import describing, plotting, tuning
+from . import bands, describing, plotting, search
 from ._files import prepare_out
-from .config import load_config
+from .config import TuneConfig, load_config
 from .examples import Example
 from .loop import SSigmaResult, steady_state_window
+from .margins import Margins, margins
 from .reset import NoReset, ResetBand, ZeroCrossing
+from .sampled import require_stable_bls
 from .study import Study
-from .units import format_length, markdown_text
+from .units import format_frequency, format_length, markdown_text
 
 __all__ = ["add_arguments", "run", "tune_config"]
 
@@ -58,15 +65,18 @@ def tune_config(
     cfg = load_config(path, csv=csv)
     lp = cfg.loop
     folder = prepare_out(out, force)
-    plant, ctrl = lp.plant, lp.controller
-    omega_c = describing.crossover(plant, ctrl, "df")
+    plant, ctrl = cfg.plant, lp.controller
+    require_stable_bls(lp.plant, ctrl, lp.fs, lp.delay, "resetband tune")
+    loops = {"bls": margins(plant, ctrl, "bls"), "df": margins(plant, ctrl, "df")}
+    omega_c = loops["df"].crossover
     amp = cfg.amplitude
-    ex = Example(cfg.name or Path(path).stem, plant, ctrl, lp.fs, lp.quantizer, amp, omega_c, cfg.description)
+    ex = Example(cfg.name or Path(path).stem, lp.plant, ctrl, lp.fs, lp.quantizer, amp, omega_c, cfg.description)
     st = Study(ex, folder, quick)
     rule = cfg.lemma2()
     tuned = cfg.tune(**({"periods": 20} if quick else {}))
     robust = tuned.delta * cfg.safety_factor
     st.results["config"] = cfg.to_dict()
+    st.results["margins"] = {k: margins_dict(m) for k, m in loops.items()}
     st.results["lemma2"] = {"delta_m": rule.delta, "terms_m": rule.terms, "ratio_delta_over_E": rule.ratio}
     st.results["verified"] = {
         "delta_m": tuned.delta,
@@ -82,6 +92,17 @@ def tune_config(
     }
     title = f"# resetband tune: {markdown_text(ex.name)}"
     st.text(title, "", cfg.summary(markdown=True), "", "```", str(rule), "```", "")
+    if cfg.design is not None:
+        d = cfg.design
+        st.results["design"] = {"params": d.params, "budget_deg": d.budget, "crossovers_rad_s": d.crossovers,
+                                "phase_margins_deg": d.phase_margins}  # fmt: skip
+        st.text("## The designed controller", "", "```", str(d), "```")
+    st.text("## Loop margins", "", "```", str(loops["bls"]), str(loops["df"]), "```")
+    if loops["bls"].crossovers.size > 1 or loops["df"].crossovers.size > 1:
+        st.text(
+            f"The open loop crosses 0 dB more than once; the bandwidth is the lowest crossover, "
+            f"{format_frequency(omega_c)} on the describing-function loop."
+        )
     starts = ", ".join(f"{s}: {format_length(v)}" for s, v in tuned.delta_by_start.items())
     st.text(
         "## The reset band",
@@ -94,11 +115,18 @@ def tune_config(
         f"{tuned.s_db_linear:.1f} dB).",
     )
 
-    w = np.geomspace(1.0, 1e5, 300)
-    st.figure("open_loop", plotting.open_loop_plot(plant, ctrl, w), "Open loop of the BLS and of the SIDF.")
+    if cfg.fit is not None:
+        _measured(st, cfg, rule)
+    top = max((float(m.crossovers.max()) for m in loops.values() if m.crossovers.size), default=1e3)
+    w = np.geomspace(min(1.0, omega_c / 1e3), max(1e5, 100 * top), 300) if cfg.frd is None else cfg.frd.omega
+    st.figure("open_loop", plotting.open_loop_plot(plant, ctrl, w),
+              "Open loop of the BLS and of the SIDF, every crossing marked (circles: gain crossovers, squares: "
+              "phase crossovers).")  # fmt: skip
     l_bls, l_df = describing.loop_bls(plant, ctrl, w), describing.loop_df(plant, ctrl, w)
-    st.table("open_loop", {"omega_rad_s": w, "L_bls_db": 20 * np.log10(np.abs(l_bls)),
-                           "L_df_db": 20 * np.log10(np.abs(l_df))})  # fmt: skip
+    st.table("open_loop", {"omega_rad_s": w, "freq_hz": w / (2 * math.pi), "L_bls_db": 20 * np.log10(np.abs(l_bls)),
+                           "L_bls_deg": plotting.loop_phase(plant, ctrl, w, l_bls),
+                           "L_df_db": 20 * np.log10(np.abs(l_df)),
+                           "L_df_deg": plotting.loop_phase(plant, ctrl, w, l_df)})  # fmt: skip
 
     omega_ref = 2 * math.pi / cfg.period
     grid = _omega_grid(omega_ref, omega_c, lp.fs, 8 if quick else 30)
@@ -112,7 +140,7 @@ def tune_config(
     st.table("s_sigma", {"omega_rad_s": grid, **{c.label: c.s_db for c in curves}})
 
     deltas = np.linspace(0.0, 2.5 * tuned.delta, 11 if quick else 31)
-    sens = tuning.delta_sensitivity(lp, cfg.simulation_reference(cfg.tune_duration()), deltas, period=cfg.period)
+    sens = search.delta_sensitivity(lp, cfg.simulation_reference(cfg.tune_duration()), deltas, period=cfg.period)
     st.figure("s_sigma_vs_delta", plotting.delta_sensitivity_plot(sens, {"Lemma 2": rule.delta, "recommended": robust}),
               "S_sigma against the band at the configured reference.")  # fmt: skip
     st.table("s_sigma_vs_delta", {"delta_m": deltas, "s_db": sens.s_db, "resets_per_period": sens.resets_per_period})
@@ -134,11 +162,82 @@ def tune_config(
     return st
 
 
+def _measured(st: Study, cfg: TuneConfig, rule: bands.DeltaRule) -> None:
+    """The measured plant beside its fit: crossover, phase margin and Lemma 2 on each, the fit error, a figure."""
+    assert cfg.fit is not None
+    fit, ctrl = cfg.fit, cfg.loop.controller
+    on_fit = cfg.lemma2(cfg.loop.plant)
+    side = {}
+    for name, p, r in (("data", cfg.plant, rule), ("fit", cfg.loop.plant, on_fit)):
+        side[name] = {
+            "crossover_df_hz": describing.crossover(p, ctrl, "df") / (2 * math.pi),
+            "phase_margin_df_deg": describing.phase_margin(p, ctrl, "df"),
+            "lemma2_delta_m": r.delta,
+        }
+    st.results["measured_plant"] = {
+        "on_data": side["data"],
+        "on_fit": side["fit"],
+        "fit": {
+            "order": fit.system.order,
+            "integrators": fit.integrators,
+            "relative_degree": fit.relative_degree,
+            "poles": fit.poles,
+            "zeros": fit.zeros,
+            "max_error_db": fit.max_error_db,
+            "rms_error_db": fit.rms_error_db,
+            "max_error_deg": fit.max_error_deg,
+            "rms_error_deg": fit.rms_error_deg,
+        },
+    }
+    rows = [
+        ("crossover (DF)", *(f"{side[k]['crossover_df_hz']:.4g} Hz" for k in side)),
+        ("phase margin (DF)", *(f"{side[k]['phase_margin_df_deg']:.4g} deg" for k in side)),
+        ("Lemma 2 delta", *(format_length(side[k]["lemma2_delta_m"]) for k in side)),
+    ]
+    st.text(
+        "## Measured plant and its fit",
+        "",
+        f"The closed-form analysis uses the measured data; the simulations use a fit of order {fit.system.order} "
+        f"({fit.integrators} integrator(s), relative degree {fit.relative_degree}; vector fitting) with an error of "
+        f"{fit.max_error_db:.3g} dB / {fit.max_error_deg:.3g} deg at most (rms {fit.rms_error_db:.3g} dB / "
+        f"{fit.rms_error_deg:.3g} deg) over the fitted points.",
+        "",
+        "| | measured data | fitted model |",
+        "|---|---|---|",
+        *(f"| {a} | {b} | {c} |" for a, b, c in rows),
+    )
+    st.figure("fit", fit.plot(), "Measured frequency response and the fitted model, with the fit error.")
+    st.table("fit", {"omega_rad_s": fit.omega, "data_db": fit.data.magnitude_db, "data_deg": fit.data.phase_deg,
+                     "error_db": fit.error_db, "error_deg": fit.error_deg})  # fmt: skip
+
+
+def margins_dict(m: Margins) -> dict[str, Any]:
+    """The numbers of a :class:`~resetband.margins.Margins` result for ``results.json`` (rad/s, Hz, deg, dB)."""
+    two_pi = 2 * math.pi
+    return {
+        "crossovers_rad_s": m.crossovers,
+        "crossovers_hz": m.crossovers / two_pi,
+        "phase_margins_deg": m.phase_margins,
+        "phase_crossovers_rad_s": m.phase_crossovers,
+        "phase_crossovers_hz": m.phase_crossovers / two_pi,
+        "gain_margins_db": m.gain_margins,
+        "phase_margin_deg": m.phase_margin,
+        "gain_margin_db": m.gain_margin,
+        "peak_sensitivity": m.peak_sensitivity,
+        "peak_sensitivity_rad_s": m.peak_sensitivity_omega,
+        "modulus_margin": m.modulus_margin,
+        "text": str(m),
+    }
+
+
 def run(args: argparse.Namespace) -> int:
-    """``resetband tune``: prints the band and writes the report."""
+    """``resetband tune``: prints the margins and the band and writes the report."""
     st = tune_config(args.config, args.out, quick=args.quick, csv=args.csv, force=args.force)
     r: dict[str, Any] = st.results
     print(st.report[2])
+    print()
+    for m in r["margins"].values():
+        print(m["text"])
     print()
     print("\n".join(st.report[st.report.index("```") + 1 : st.report.index("```", st.report.index("```") + 1)]))
     v = r["verified"]
@@ -149,5 +248,12 @@ def run(args: argparse.Namespace) -> int:
         f"  verified (all starts)          {format_length(v['delta_m']):>11}  = {v['margin_over_lemma2']:.2f} x Lemma 2"
     )
     print(f"recommended delta (k = {v['safety_factor']:g}): {format_length(v['recommended_m'])}")
+    if "measured_plant" in r:
+        m = r["measured_plant"]
+        print(
+            f"measured plant: Lemma 2 delta {format_length(m['on_data']['lemma2_delta_m'])} on the data, "
+            f"{format_length(m['on_fit']['lemma2_delta_m'])} on the fit (order {m['fit']['order']}, error max "
+            f"{m['fit']['max_error_db']:.3g} dB / {m['fit']['max_error_deg']:.3g} deg); simulated on the fit"
+        )
     print(f"wrote {len(st.files) + 2} files to {st.out}/ in {r['wall_time_s']:.1f} s; see {st.out / 'report.md'}")
     return 0

@@ -145,6 +145,11 @@ proptest! {
             n_steps,
             window_start: window,
             bound,
+            delay: 0,
+            u_limit: None,
+            shaping: None,
+            observer: None,
+            band_signal: Signal::Zero,
         };
         let single = simulate(&s, true, &AtomicBool::new(false));
         count(if single.is_ok() { 1 } else { 2 });
