@@ -4,6 +4,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 __version__: str
+MAX_PLANT_ORDER: int
+MAX_CONTROLLER_ORDER: int
 
 _Discretized = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]
 
@@ -39,4 +41,4 @@ def simulate(
 def sweep(
     loops: list[_LoopWire], signals: list[_Signal], scenarios: list[_ScenarioWire]
 ) -> dict[str, NDArray[np.float64]]: ...
-def _panic(message: str) -> None: ...
+def _panic(message: str, detached: bool = True) -> None: ...

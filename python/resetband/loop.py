@@ -67,9 +67,9 @@ _BYTES_PER_SAMPLE = 7 * 8 + 1 + 8
 #: sums over a run, stay finite.
 MAX_AMPLITUDE = 1e100
 #: Largest plant order the core's kernels take (``MAX_PLANT_ORDER`` of ``rb-core/closed_loop.rs``).
-MAX_PLANT_ORDER = 8
+MAX_PLANT_ORDER: int = _core.MAX_PLANT_ORDER
 #: Largest controller order the core's kernels take (``MAX_CONTROLLER_ORDER`` of ``rb-core/closed_loop.rs``).
-MAX_CONTROLLER_ORDER = 16
+MAX_CONTROLLER_ORDER: int = _core.MAX_CONTROLLER_ORDER
 
 
 def _order(system: Any) -> int | None:

@@ -293,9 +293,12 @@ impl Recorder for Trajectory {
 }
 
 impl Trajectory {
-    fn with_capacity(n: usize) -> Self {
-        let f = || Vec::with_capacity(n);
-        Trajectory { r: f(), y: f(), y_q: f(), e: f(), e_q: f(), u: f(), reset: Vec::with_capacity(n) }
+    /// Room for `n` samples, or [`Error::OutOfMemory`] naming the trajectory and its total size.
+    fn try_with_capacity(n: usize) -> Result<Self> {
+        let bytes = n.saturating_mul(6 * std::mem::size_of::<f64>() + std::mem::size_of::<bool>());
+        let what = || format!("a trajectory of {n} samples, {bytes} bytes in all");
+        let f = || crate::error::try_vec(n, what());
+        Ok(Trajectory { r: f()?, y: f()?, y_q: f()?, e: f()?, e_q: f()?, u: f()?, reset: crate::error::try_vec(n, what())? })
     }
 }
 
@@ -591,7 +594,7 @@ pub fn simulate(s: &Scenario, record: bool, stop: &AtomicBool) -> Result<(Metric
     s.validate()?;
     let key = s.kernel_key();
     let (metrics, traj) = if record {
-        let mut traj = Trajectory::with_capacity(s.n_steps);
+        let mut traj = Trajectory::try_with_capacity(s.n_steps)?;
         let m = by_size!(key, single, [Trajectory], (s, &mut traj, stop))?;
         (m, Some(traj))
     } else {

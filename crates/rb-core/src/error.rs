@@ -38,6 +38,14 @@ pub enum Error {
     /// The computation was cancelled from outside (Ctrl-C in Python).
     #[error("interrupted")]
     Interrupted,
+    /// An allocation failed (maps to `MemoryError`): what was being allocated and its size.
+    #[error("out of memory allocating {what} ({bytes} bytes)")]
+    OutOfMemory {
+        /// What the memory was for (`trajectory of 30000000 samples`, `reference samples`, ...).
+        what: String,
+        /// Bytes requested.
+        bytes: usize,
+    },
 }
 
 impl Error {
@@ -45,6 +53,15 @@ impl Error {
     pub fn invalid(name: impl Into<String>, value: impl std::fmt::Display, allowed: impl Into<String>) -> Self {
         Error::InvalidParameter { name: name.into(), value: value.to_string(), allowed: allowed.into() }
     }
+}
+
+/// A vector with room for `n` elements, or [`Error::OutOfMemory`] naming `what` if the allocation fails (a failed
+/// `Vec::with_capacity` aborts the process).
+pub fn try_vec<T>(n: usize, what: impl std::fmt::Display) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n)
+        .map_err(|_| Error::OutOfMemory { what: what.to_string(), bytes: n.saturating_mul(std::mem::size_of::<T>()) })?;
+    Ok(v)
 }
 
 /// Result alias of the core.

@@ -1,5 +1,6 @@
 //! Many independent scenarios at once: grouped by kernel key, sorted by length, packed [`LANES`] to a batch
-//! for the SIMD kernel, and the batches spread over every core with rayon. Each scenario's result depends on
+//! for the SIMD kernel, and the batches spread over every core by a private rayon pool (at most one thread
+//! per core whatever `RAYON_NUM_THREADS` asks; serial if the pool cannot be built). Each scenario's result depends on
 //! its own inputs and seed only, never on the thread count or on which scenarios share its batch.
 
 use crate::closed_loop::{LANES, Metrics, Scenario, simulate_batch};
@@ -14,6 +15,73 @@ static POOL_OWNER: OnceLock<u32> = OnceLock::new();
 
 fn forked() -> bool {
     *POOL_OWNER.get_or_init(std::process::id) != std::process::id()
+}
+
+/// The worker count of the sweeps' pool and, when the request was not honoured as given, why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PoolSize {
+    /// Worker threads, in `1..=available` (1: the sweeps run on the calling thread).
+    pub threads: usize,
+    /// A sentence for the user when the request was clamped or unreadable (None: as requested).
+    pub warning: Option<String>,
+}
+
+/// The pool size for a requested thread count (`RAYON_NUM_THREADS`'s text, None if unset) on a machine with
+/// `available` cores: the request clamped to `1..=available`, the available parallelism if unset, 0 or
+/// unreadable. A clamped or unreadable request gets a warning.
+pub fn pool_size(requested: Option<&str>, available: usize) -> PoolSize {
+    let available = available.max(1);
+    let Some(text) = requested.map(str::trim).filter(|t| !t.is_empty()) else {
+        return PoolSize { threads: available, warning: None };
+    };
+    match text.parse::<u128>() {
+        Ok(0) => PoolSize { threads: available, warning: None },
+        Ok(n) if n <= available as u128 => PoolSize { threads: n as usize, warning: None },
+        Ok(n) => PoolSize {
+            threads: available,
+            warning: Some(format!(
+                "RAYON_NUM_THREADS = {n} asks for more threads than the {available} this machine runs in parallel: \
+                 resetband's sweeps use {available}"
+            )),
+        },
+        Err(_) => PoolSize {
+            threads: available,
+            warning: Some(format!(
+                "RAYON_NUM_THREADS = {text:?} is not a whole number of threads: resetband's sweeps use {available}"
+            )),
+        },
+    }
+}
+
+/// The sweeps' own pool (never rayon's global one, whose size a huge `RAYON_NUM_THREADS` would set) with the
+/// warning of its size; no pool (the sweeps run serially) if it has one thread or could not be built.
+struct Pool {
+    pool: Option<rayon::ThreadPool>,
+    warning: Option<String>,
+}
+
+fn pool() -> &'static Pool {
+    static POOL: OnceLock<Pool> = OnceLock::new();
+    POOL.get_or_init(|| {
+        let available = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+        let size = pool_size(std::env::var("RAYON_NUM_THREADS").ok().as_deref(), available);
+        let built = (size.threads > 1)
+            .then(|| rayon::ThreadPoolBuilder::new().num_threads(size.threads).build())
+            .transpose();
+        match built {
+            Ok(pool) => Pool { pool, warning: size.warning },
+            Err(e) => Pool {
+                pool: None,
+                warning: Some(format!("the sweeps' thread pool could not be built ({e}): they run on one thread")),
+            },
+        }
+    })
+}
+
+/// Why the sweeps' pool does not have the size asked for (`RAYON_NUM_THREADS` clamped to the available cores,
+/// unreadable, or the pool could not be built); None when it has. Builds the pool if needed.
+pub fn pool_warning() -> Option<&'static str> {
+    pool().warning.as_deref()
 }
 
 /// Runs every scenario and returns their metrics in input order. A diverging scenario is flagged in its
@@ -41,14 +109,35 @@ pub fn sweep(scenarios: &[Scenario], stop: &AtomicBool, done: &AtomicUsize) -> R
         done.fetch_add(batch.len(), Ordering::Relaxed);
         Ok(batch.iter().copied().zip(metrics).collect())
     };
-    let results: Vec<Vec<(usize, Metrics)>> = if forked() {
-        batches.iter().map(run).collect::<Result<_>>()?
-    } else {
-        batches.par_iter().with_max_len(1).map(run).collect::<Result<_>>()?
+    let results: Vec<Vec<(usize, Metrics)>> = match &pool().pool {
+        Some(pool) if !forked() => {
+            pool.install(|| batches.par_iter().with_max_len(1).map(run).collect::<Result<_>>())?
+        }
+        _ => batches.iter().map(run).collect::<Result<_>>()?,
     };
     let mut out = vec![Metrics::default(); scenarios.len()];
     for (i, m) in results.into_iter().flatten() {
         out[i] = m;
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pool_size;
+
+    #[test]
+    fn pool_size_clamps_to_the_available_cores_with_a_warning() {
+        assert_eq!(pool_size(None, 4).threads, 4);
+        assert_eq!(pool_size(Some("3"), 4), super::PoolSize { threads: 3, warning: None });
+        assert_eq!(pool_size(Some("0"), 4).threads, 4);
+        let huge = pool_size(Some("100000"), 2);
+        assert_eq!(huge.threads, 2);
+        assert!(huge.warning.unwrap().contains("RAYON_NUM_THREADS = 100000"));
+        let bad = pool_size(Some("many"), 2);
+        assert_eq!(bad.threads, 2);
+        assert!(bad.warning.unwrap().contains("not a whole number"));
+        assert_eq!(pool_size(Some("99999999999999999999999999999999999999999"), 2).threads, 2);
+        assert_eq!(pool_size(Some("4"), 0).threads, 1);
+    }
 }

@@ -2,7 +2,7 @@
 //! and numpy arrays (see `resetband.loop`); they are converted to core values here, then run detached.
 
 use crate::errors::to_pyerr;
-use crate::run::detached;
+use crate::run::{detached, guarded};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -13,7 +13,7 @@ use rb_core::reset::{Law, Schedule, Source, Trigger};
 use rb_core::signal::{Signal, Sine};
 use rb_core::trigger::{Observer, Shaping};
 use std::sync::Arc;
-use std::sync::atomic::AtomicUsize;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 type Abcd<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>, f64);
 
@@ -77,13 +77,27 @@ fn signal(obj: &Bound<'_, PyAny>) -> PyResult<Signal> {
         "sines" => {
             let arr: PyReadonlyArray2<'_, f64> = data.extract()?;
             let a = arr.as_array();
+            if a.ncols() != 3 {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "a sines signal is a K x 3 array of (amplitude, omega, phase), got {} columns",
+                    a.ncols()
+                )));
+            }
             Ok(Signal::Sines(
                 a.rows().into_iter().map(|r| Sine { amplitude: r[0], omega: r[1], phase: r[2] }).collect(),
             ))
         }
         "samples" => {
             let arr: PyReadonlyArray1<'_, f64> = data.extract()?;
-            Ok(Signal::Samples(Arc::from(arr.as_array().to_vec())))
+            let a = arr.as_array();
+            // `Arc<[f64]>` has no fallible constructor: a fallible allocation of the same size, freed right before
+            // the copy, turns an allocation failure into MemoryError instead of an abort.
+            let probe = rb_core::error::try_vec::<f64>(a.len(), format_args!("a copy of {} signal samples", a.len()));
+            drop(probe.map_err(|e| to_pyerr(obj.py(), &e))?);
+            Ok(Signal::Samples(match a.as_slice() {
+                Some(s) => Arc::from(s),
+                None => Arc::from(a.to_vec()),
+            }))
         }
         other => Err(pyo3::exceptions::PyValueError::new_err(format!("unknown signal kind {other:?}"))),
     }
@@ -265,23 +279,25 @@ pub fn simulate<'py>(
     scenario: ScenarioArgs<'py>,
     record: bool,
 ) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
-    let s = inputs(py, std::slice::from_ref(&r#loop), &signals, vec![scenario])?.remove(0);
-    let long = s.n_steps > 200_000;
-    let (metrics, traj) = detached(py, long, |stop| core_simulate(&s, record, stop))?;
-    let traj = traj
-        .map(|t| -> PyResult<Bound<'py, PyDict>> {
-            let d = PyDict::new(py);
-            d.set_item("r", t.r.into_pyarray(py))?;
-            d.set_item("y", t.y.into_pyarray(py))?;
-            d.set_item("y_q", t.y_q.into_pyarray(py))?;
-            d.set_item("e", t.e.into_pyarray(py))?;
-            d.set_item("e_q", t.e_q.into_pyarray(py))?;
-            d.set_item("u", t.u.into_pyarray(py))?;
-            d.set_item("reset", t.reset.into_pyarray(py))?;
-            Ok(d)
-        })
-        .transpose()?;
-    Ok((metrics_dict(py, &metrics)?, traj))
+    guarded(py, || {
+        let s = inputs(py, std::slice::from_ref(&r#loop), &signals, vec![scenario])?.remove(0);
+        let long = s.n_steps > 200_000;
+        let (metrics, traj) = detached(py, long, |stop| core_simulate(&s, record, stop))?;
+        let traj = traj
+            .map(|t| -> PyResult<Bound<'py, PyDict>> {
+                let d = PyDict::new(py);
+                d.set_item("r", t.r.into_pyarray(py))?;
+                d.set_item("y", t.y.into_pyarray(py))?;
+                d.set_item("y_q", t.y_q.into_pyarray(py))?;
+                d.set_item("e", t.e.into_pyarray(py))?;
+                d.set_item("e_q", t.e_q.into_pyarray(py))?;
+                d.set_item("u", t.u.into_pyarray(py))?;
+                d.set_item("reset", t.reset.into_pyarray(py))?;
+                Ok(d)
+            })
+            .transpose()?;
+        Ok((metrics_dict(py, &metrics)?, traj))
+    })
 }
 
 /// Runs many scenarios in parallel (rayon, SIMD batches) and returns their metrics as arrays.
@@ -302,19 +318,35 @@ pub fn sweep<'py>(
     signals: Vec<Bound<'py, PyAny>>,
     scenarios: Vec<ScenarioArgs<'py>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let scenarios = inputs(py, &loops, &signals, scenarios)?;
-    let done = AtomicUsize::new(0);
-    let metrics = detached(py, true, |stop| rb_core::sweep::sweep(&scenarios, stop, &done))?;
-    let column = |f: &dyn Fn(&Metrics) -> f64| -> Bound<'py, PyArray1<f64>> {
-        metrics.iter().map(f).collect::<Vec<f64>>().into_pyarray(py)
-    };
-    let d = PyDict::new(py);
-    d.set_item("max_abs_e", column(&|m| m.max_abs_e))?;
-    d.set_item("rms_e", column(&|m| m.rms_e))?;
-    d.set_item("max_abs_e_q", column(&|m| m.max_abs_e_q))?;
-    d.set_item("rms_e_q", column(&|m| m.rms_e_q))?;
-    d.set_item("resets_window", column(&|m| m.resets_window as f64))?;
-    d.set_item("resets_total", column(&|m| m.resets_total as f64))?;
-    d.set_item("diverged_at", column(&|m| m.divergence.map_or(f64::NAN, |v| v.time)))?;
-    Ok(d)
+    guarded(py, || {
+        let scenarios = inputs(py, &loops, &signals, scenarios)?;
+        let done = AtomicUsize::new(0);
+        let metrics = detached(py, true, |stop| rb_core::sweep::sweep(&scenarios, stop, &done))?;
+        warn_pool_size(py)?;
+        let column = |f: &dyn Fn(&Metrics) -> f64| -> Bound<'py, PyArray1<f64>> {
+            metrics.iter().map(f).collect::<Vec<f64>>().into_pyarray(py)
+        };
+        let d = PyDict::new(py);
+        d.set_item("max_abs_e", column(&|m| m.max_abs_e))?;
+        d.set_item("rms_e", column(&|m| m.rms_e))?;
+        d.set_item("max_abs_e_q", column(&|m| m.max_abs_e_q))?;
+        d.set_item("rms_e_q", column(&|m| m.rms_e_q))?;
+        d.set_item("resets_window", column(&|m| m.resets_window as f64))?;
+        d.set_item("resets_total", column(&|m| m.resets_total as f64))?;
+        d.set_item("diverged_at", column(&|m| m.divergence.map_or(f64::NAN, |v| v.time)))?;
+        Ok(d)
+    })
+}
+
+/// Warns (`RuntimeWarning`, once per process) when the sweeps' pool does not have the size asked for
+/// (`RAYON_NUM_THREADS` above the available cores or unreadable, or no pool could be built).
+fn warn_pool_size(py: Python<'_>) -> PyResult<()> {
+    static WARNED: AtomicBool = AtomicBool::new(false);
+    match rb_core::sweep::pool_warning() {
+        Some(w) if !WARNED.swap(true, Ordering::Relaxed) => {
+            let message = std::ffi::CString::new(w).unwrap_or_default();
+            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyRuntimeWarning>(), &message, 1)
+        }
+        _ => Ok(()),
+    }
 }

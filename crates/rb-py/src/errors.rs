@@ -1,6 +1,6 @@
 //! Maps `rb_core::Error` and Rust panics to the exception classes of `resetband.errors`.
 
-use pyo3::exceptions::PyKeyboardInterrupt;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError};
 use pyo3::prelude::*;
 
 /// Builds an instance of the Python class `resetband.errors.<class>` with `message`.
@@ -24,6 +24,7 @@ pub fn to_pyerr(py: Python<'_>, err: &rb_core::Error) -> PyErr {
         }
         Error::Divergence { .. } => resetband_error(py, "DivergenceError", message),
         Error::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),
+        Error::OutOfMemory { .. } => PyMemoryError::new_err(message),
     }
 }
 

@@ -12,17 +12,24 @@ mod run;
 
 use pyo3::prelude::*;
 
-/// Test hook: panics inside the core with `message`, to check that a Rust panic surfaces as
-/// `resetband.ResetbandError` and leaves the interpreter running.
+/// Test hook: panics with `message` inside the core (`detached`, the GIL released) or while holding the GIL
+/// (as input conversion does), to check that a Rust panic surfaces as `resetband.ResetbandError` and leaves the
+/// interpreter running.
 #[pyfunction]
-fn _panic(py: Python<'_>, message: String) -> PyResult<()> {
-    run::detached(py, false, |_| -> rb_core::Result<()> { panic!("{message}") })
+#[pyo3(signature = (message, detached = true))]
+fn _panic(py: Python<'_>, message: String, detached: bool) -> PyResult<()> {
+    if detached {
+        return run::detached(py, false, |_| -> rb_core::Result<()> { panic!("{message}") });
+    }
+    run::guarded(py, || -> PyResult<()> { panic!("{message}") })
 }
 
 /// The compiled core of resetband.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("MAX_PLANT_ORDER", rb_core::closed_loop::MAX_PLANT_ORDER)?;
+    m.add("MAX_CONTROLLER_ORDER", rb_core::closed_loop::MAX_CONTROLLER_ORDER)?;
     m.add_function(wrap_pyfunction!(lti::zoh, m)?)?;
     m.add_function(wrap_pyfunction!(lti::tustin, m)?)?;
     m.add_function(wrap_pyfunction!(quantizer::quantize, m)?)?;

@@ -50,9 +50,11 @@ pub fn zoh<'py>(
     d: f64,
     ts: f64,
 ) -> PyResult<Discretized<'py>> {
-    let sys = continuous(&a, &b, &c, d).map_err(|e| crate::errors::to_pyerr(py, &e))?;
-    let out = detached(py, false, |_| sys.zoh(ts))?;
-    Ok(to_numpy(py, &out))
+    crate::run::guarded(py, || {
+        let sys = continuous(&a, &b, &c, d).map_err(|e| crate::errors::to_pyerr(py, &e))?;
+        let out = detached(py, false, |_| sys.zoh(ts))?;
+        Ok(to_numpy(py, &out))
+    })
 }
 
 /// Tustin (bilinear) discretization of (A, B, C, D) with sample period `ts`, as scipy's `cont2discrete(method="bilinear")`.
@@ -72,7 +74,9 @@ pub fn tustin<'py>(
     d: f64,
     ts: f64,
 ) -> PyResult<Discretized<'py>> {
-    let sys = continuous(&a, &b, &c, d).map_err(|e| crate::errors::to_pyerr(py, &e))?;
-    let out = detached(py, false, |_| sys.tustin(ts))?;
-    Ok(to_numpy(py, &out))
+    crate::run::guarded(py, || {
+        let sys = continuous(&a, &b, &c, d).map_err(|e| crate::errors::to_pyerr(py, &e))?;
+        let out = detached(py, false, |_| sys.tustin(ts))?;
+        Ok(to_numpy(py, &out))
+    })
 }

@@ -31,8 +31,16 @@ pub fn quantize<'py>(
     mode: &str,
     saturation: Option<(f64, f64)>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let quant = quantizer(q, mode, saturation).map_err(|e| to_pyerr(py, &e))?;
-    let x = x.as_array().to_vec();
-    let out = detached(py, false, |_| Ok(x.iter().map(|&v| quant.apply(v)).collect::<Vec<f64>>()))?;
-    Ok(out.into_pyarray(py))
+    crate::run::guarded(py, || {
+        let quant = quantizer(q, mode, saturation).map_err(|e| to_pyerr(py, &e))?;
+        let x = x.as_array();
+        let mut out = rb_core::error::try_vec(x.len(), format_args!("{} quantized values", x.len()))
+            .map_err(|e| to_pyerr(py, &e))?;
+        out.extend(x.iter().copied());
+        let out = detached(py, false, |_| {
+            out.iter_mut().for_each(|v| *v = quant.apply(*v));
+            Ok(out)
+        })?;
+        Ok(out.into_pyarray(py))
+    })
 }

@@ -7,6 +7,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
+/// Runs `body`, which holds the GIL (converting inputs and outputs), with panics caught: a panic becomes
+/// `ResetbandError`, never pyo3's `PanicException` (a `BaseException` that `except Exception` does not catch).
+pub fn guarded<T>(py: Python<'_>, body: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    catch_unwind(AssertUnwindSafe(body)).unwrap_or_else(|payload| Err(panic_to_pyerr(py, payload.as_ref())))
+}
+
 /// Runs `work` without the GIL. Work that may take long (`long = true`) runs on a helper thread while this
 /// thread waits for it and checks for Ctrl-C every 20 ms and raises `stop` when one arrives; `work` polls `stop`.
 /// A panic inside `work` becomes `ResetbandError`, a core error its Python class.
