@@ -18,7 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import resetband as rb
-from resetband import _core
+from resetband import _core, search
 from resetband.loop import TustinWarpingWarning
 
 MASS = rb.examples.mass()
@@ -376,9 +376,11 @@ LONGEST_FUZZ_RUN = 20_000  # samples: MAX_STEPS while fuzzing, so that every acc
 
 def result_or_named_error(call, prefix: str = "invalid "):  # type: ignore[no-untyped-def]
     """``call()``, or None when it raised an InvalidParameterError whose message starts with ``prefix`` (the
-    parameter's name); any other exception fails the test."""
+    parameter's name); any other exception fails the test. Warnings (unit slips, divergence) are not the point."""
     try:
-        return call()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return call()
     except rb.InvalidParameterError as exc:
         if not str(exc).startswith(prefix) or "\n" in str(exc):
             raise AssertionError(f"an error that does not name the parameter on one line: {exc!r}") from exc
@@ -531,15 +533,91 @@ def test_fuzz_tune_delta_caps_its_mesh_before_simulating(guard, rtol, n_grid, pe
         raise Reached
 
     kwargs = {"guard": guard, "rtol": rtol, "n_grid": n_grid, "periods": periods, "bounds": bounds}
-    with mock.patch.object(rb.tuning, "run_scenarios", first_simulation):
+    with mock.patch.object(search, "run_scenarios", first_simulation):
         try:
             result_or_named_error(lambda: rb.tune_delta(MASS.loop(), rb.Sine(5e-3, 50.0), **kwargs))  # type: ignore[arg-type]
             return
         except Reached:
             pass
-    limits = rb.tuning.TUNE_LIMITS
+    limits = search.TUNE_LIMITS
     assert 0 <= guard <= limits["guard"]
     assert limits["rtol"][0] <= rtol <= limits["rtol"][1]
     assert guard / rtol <= limits["mesh"]
     assert 3 <= n_grid <= limits["n_grid"]
     assert periods >= 1
+
+
+# --- the interpreter never dies: allocation failures, panics, thread counts --------------------------------------
+def _run_python(code: str, env: dict[str, str] | None = None, limit_bytes: int | None = None):  # type: ignore[no-untyped-def]
+    """Runs ``code`` in a fresh interpreter (address space limited to ``limit_bytes``) and returns the result."""
+    import resource
+    import subprocess
+    import sys
+
+    def limit() -> None:
+        if limit_bytes is not None:
+            resource.setrlimit(resource.RLIMIT_AS, (limit_bytes, limit_bytes))
+
+    env = {**os.environ, "MPLBACKEND": "Agg", "RUST_BACKTRACE": "0", **(env or {})}
+    return subprocess.run(
+        [sys.executable, "-W", "default", "-c", code], capture_output=True, text=True, timeout=300, env=env,
+        preexec_fn=limit,
+    )  # fmt: skip
+
+
+def test_a_trajectory_too_large_for_memory_is_a_memory_error_not_an_abort() -> None:
+    code = (
+        "import resetband as rb\n"
+        "try:\n"
+        "    rb.examples.mass().loop().simulate(rb.Sine(5e-3, 50.0), 3000.0)\n"
+        "except MemoryError as exc:\n"
+        "    print('MemoryError:', exc)\n"
+        "print('alive', rb.examples.mass().loop().simulate(rb.Sine(5e-3, 50.0), 0.01).y.size)\n"
+    )
+    run = _run_python(code, limit_bytes=1_500_000_000)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "MemoryError: out of memory allocating a trajectory of 30000000 samples" in run.stdout
+    assert "alive 100" in run.stdout
+
+
+def test_a_panic_while_holding_the_gil_is_a_resetband_error() -> None:
+    for detached in (True, False):
+        with pytest.raises(rb.ResetbandError, match=r"internal error in the Rust core.*boom") as info:
+            _core._panic("boom", detached)
+        assert isinstance(info.value, Exception)
+    assert MASS.loop().simulate(rb.Sine(5e-3, 50.0), 0.01).y.size == 100
+
+
+def test_the_order_limits_are_the_cores() -> None:
+    assert (rb.loop.MAX_PLANT_ORDER, rb.loop.MAX_CONTROLLER_ORDER) == (_core.MAX_PLANT_ORDER, 16)
+    assert rb.loop.MAX_PLANT_ORDER == 8
+
+
+SWEEP_CODE = (
+    "import time, numpy as np, resetband as rb\n"
+    "t0 = time.perf_counter()\n"
+    "w = np.geomspace(20.0, 300.0, 24)\n"
+    "res = rb.sweep(rb.examples.mass().loop(), omega=w, amplitude=5e-3, delta=[0.0, 2e-5])\n"
+    "print('elapsed', time.perf_counter() - t0)\n"
+    "print('s', res['s'].tobytes().hex())\n"
+)
+
+
+@pytest.mark.parametrize("threads", ["100000", "1", "lots"])
+def test_rayon_num_threads_is_clamped_to_the_cores_with_one_warning_and_results_are_bit_identical(
+    threads: str,
+) -> None:
+    here = rb.sweep(MASS.loop(), omega=np.geomspace(20.0, 300.0, 24), amplitude=5e-3, delta=[0.0, 2e-5])
+    run = _run_python(SWEEP_CODE + "rb.sweep(rb.examples.mass().loop(), omega=50.0, amplitude=5e-3)\n",
+                      env={"RAYON_NUM_THREADS": threads})  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    out = dict(line.split(" ", 1) for line in run.stdout.splitlines())
+    assert bytes.fromhex(out["s"]) == here["s"].tobytes()
+    assert float(out["elapsed"]) < 30
+    warned = run.stderr.count("RuntimeWarning")
+    if threads == "1" or (threads == "100000" and (os.cpu_count() or 1) >= 100000):
+        assert warned == 0
+    else:
+        assert warned == 1  # once per process, not per sweep
+        assert "RAYON_NUM_THREADS = " in run.stderr
+        assert threads in run.stderr
