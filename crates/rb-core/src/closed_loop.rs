@@ -298,7 +298,15 @@ impl Trajectory {
         let bytes = n.saturating_mul(6 * std::mem::size_of::<f64>() + std::mem::size_of::<bool>());
         let what = || format!("a trajectory of {n} samples, {bytes} bytes in all");
         let f = || crate::error::try_vec(n, what());
-        Ok(Trajectory { r: f()?, y: f()?, y_q: f()?, e: f()?, e_q: f()?, u: f()?, reset: crate::error::try_vec(n, what())? })
+        Ok(Trajectory {
+            r: f()?,
+            y: f()?,
+            y_q: f()?,
+            e: f()?,
+            e_q: f()?,
+            u: f()?,
+            reset: crate::error::try_vec(n, what())?,
+        })
     }
 }
 

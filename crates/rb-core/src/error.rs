@@ -59,8 +59,10 @@ impl Error {
 /// `Vec::with_capacity` aborts the process).
 pub fn try_vec<T>(n: usize, what: impl std::fmt::Display) -> Result<Vec<T>> {
     let mut v = Vec::new();
-    v.try_reserve_exact(n)
-        .map_err(|_| Error::OutOfMemory { what: what.to_string(), bytes: n.saturating_mul(std::mem::size_of::<T>()) })?;
+    v.try_reserve_exact(n).map_err(|_| Error::OutOfMemory {
+        what: what.to_string(),
+        bytes: n.saturating_mul(std::mem::size_of::<T>()),
+    })?;
     Ok(v)
 }
 

@@ -65,9 +65,8 @@ fn pool() -> &'static Pool {
     POOL.get_or_init(|| {
         let available = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
         let size = pool_size(std::env::var("RAYON_NUM_THREADS").ok().as_deref(), available);
-        let built = (size.threads > 1)
-            .then(|| rayon::ThreadPoolBuilder::new().num_threads(size.threads).build())
-            .transpose();
+        let built =
+            (size.threads > 1).then(|| rayon::ThreadPoolBuilder::new().num_threads(size.threads).build()).transpose();
         match built {
             Ok(pool) => Pool { pool, warning: size.warning },
             Err(e) => Pool {

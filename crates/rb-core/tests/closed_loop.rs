@@ -227,3 +227,15 @@ proptest! {
         prop_assert_eq!(ta.u, tb.u);
     }
 }
+
+#[test]
+fn a_trajectory_too_large_to_allocate_is_out_of_memory_not_an_abort() {
+    let s = scenario(mass_loop(0.5, 1e4), Law::ZeroCrossing, 50.0, None, 1 << 58);
+    match simulate(&s, true, &AtomicBool::new(false)) {
+        Err(Error::OutOfMemory { what, bytes }) => {
+            assert!(what.contains("trajectory of 288230376151711744 samples"), "{what}");
+            assert_eq!(bytes, (1usize << 58) * 8);
+        }
+        other => panic!("expected OutOfMemory, got {other:?}"),
+    }
+}

@@ -38,7 +38,9 @@ pub fn quantize<'py>(
             .map_err(|e| to_pyerr(py, &e))?;
         out.extend(x.iter().copied());
         let out = detached(py, false, |_| {
-            out.iter_mut().for_each(|v| *v = quant.apply(*v));
+            for v in &mut out {
+                *v = quant.apply(*v);
+            }
             Ok(out)
         })?;
         Ok(out.into_pyarray(py))
