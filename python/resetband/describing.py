@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, finite_array, invalid, positive
 from .frd import measured_range, plant_response
-from .reset import NoReset, ResetBand, ZeroCrossing
+from .reset import NoReset, ResetBand, Shaped, ZeroCrossing
 from .systems import ResetSystem, as_reset_system, ss
 
 if TYPE_CHECKING:
@@ -168,6 +168,27 @@ def _band_angle(delta: float | None, amplitude: float | None) -> float | None:
     return math.asin(d / e)
 
 
+def _reset_angle(
+    w: NDArray[np.float64], delta: float | None, amplitude: float | None, shaping: Any
+) -> NDArray[np.float64] | float | None:
+    """How far (rad) the resets lead the zero crossings of ``e = E sin(omega t)``: ``asin(delta / E)``, and with a
+    shaping filter ``C_s`` (the law decides on ``e_s = C_s e = |C_s| E sin(omega t + phi_s)``)
+    ``phi_s + asin(delta / (|C_s| E))`` with ``phi_s = angle C_s(j omega)`` per frequency (NaN where nothing
+    resets: ``delta >= |C_s| E``)."""
+    if shaping is None:
+        return _band_angle(delta, amplitude)
+    from .reset import _stable_filter
+
+    cs = _stable_filter(shaping).frequency_response(w)
+    gain, phi = np.abs(cs), np.angle(cs)
+    if delta is None:
+        return phi
+    _band_angle(delta, amplitude)  # validates delta and amplitude
+    ratio = float(delta) / (gain * float(amplitude))
+    with np.errstate(invalid="ignore"):
+        return np.where(ratio < 1, phi + np.arcsin(np.minimum(ratio, 1.0)), np.nan)
+
+
 def _harmonic_order(n: Any) -> int:
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
         raise invalid("n", n, "the harmonic order must be an integer >= 1")
@@ -184,7 +205,7 @@ def _expm_scaled(a: NDArray[np.float64], s: NDArray[np.float64]) -> NDArray[np.f
     return np.asarray(scipy.linalg.expm(s[:, None, None] * a[None, :, :]))
 
 
-def _reset_term(rs: ResetSystem, w: NDArray[np.float64], psi: float) -> NDArray[np.complex128]:
+def _reset_term(rs: ResetSystem, w: NDArray[np.float64], psi: Any) -> NDArray[np.complex128]:
     """``j Theta_rho(omega) (omega cos(psi) I - A sin(psi)) / omega`` for each omega: shape (len(w), n, n).
 
     ``Theta_rho = (2/pi) (I + e^(pi A/omega)) (I + A_rho e^(pi A/omega))^-1 (I - A_rho) ((A/omega)^2 + I)^-1``
@@ -205,24 +226,26 @@ def _reset_term(rs: ResetSystem, w: NDArray[np.float64], psi: float) -> NDArray[
             "I + A_rho e^(pi A/omega) or (A/omega)^2 + I is singular at one of these frequencies: the reset system "
             "has no unique periodic steady state there",
         ) from exc
-    return 1j * theta @ (math.cos(psi) * eye - math.sin(psi) * a)
+    cos, sin = np.cos(psi)[:, None, None], np.sin(psi)[:, None, None]
+    return 1j * theta @ (cos * eye - sin * a)
 
 
-def _describing(rs: ResetSystem, w: NDArray[np.float64], n: int, psi: float | None) -> NDArray[np.complex128]:
-    """``G_n`` on the flat grid ``w`` (``psi`` None: nothing resets, the BLS)."""
+def _describing(rs: ResetSystem, w: NDArray[np.float64], n: int, psi: Any) -> NDArray[np.complex128]:
+    """``G_n`` on the flat grid ``w``; ``psi`` the reset lead (rad), a number or one per frequency (None or NaN:
+    nothing resets there, the BLS)."""
     if n % 2 == 0:
         return np.zeros(w.shape, complex)
     if rs.order == 0:
         return np.full(w.shape, rs.D if n == 1 else 0.0, dtype=complex)
     eye = np.eye(rs.order)
-    if psi is None or np.all(rs.A_rho == 1.0):
-        if n != 1:
-            return np.zeros(w.shape, complex)
-        middle = np.broadcast_to(eye, (w.size, *eye.shape)).astype(complex)
-    else:
-        middle = np.exp(1j * n * psi) * _reset_term(rs, w, psi)
-        if n == 1:
-            middle = middle + eye
+    lead = np.broadcast_to(np.asarray(np.nan if psi is None else psi, dtype=float), w.shape)
+    resets = ~np.isnan(lead)
+    middle = np.zeros((w.size, *eye.shape), complex)
+    if n == 1:
+        middle[:] = eye
+    if resets.any() and not np.all(rs.A_rho == 1.0):
+        p = lead[resets]
+        middle[resets] += np.exp(1j * n * p)[:, None, None] * _reset_term(rs, w[resets], p)
     res = 1j * n * w[:, None, None] * eye - rs.A
     x = np.linalg.solve(res, middle @ rs.B.astype(complex)[None, :, None])
     g = x[:, :, 0] @ rs.C
@@ -230,7 +253,7 @@ def _describing(rs: ResetSystem, w: NDArray[np.float64], n: int, psi: float | No
 
 
 def sidf(
-    system: Any, omega: ArrayLike, delta: float | None = None, amplitude: float | None = None
+    system: Any, omega: ArrayLike, delta: float | None = None, amplitude: float | None = None, shaping: Any = None
 ) -> NDArray[np.complex128]:
     """Sinusoidal-input describing function of a reset system, zero-crossing or reset-band law.
 
@@ -262,6 +285,11 @@ def sidf(
         Reset band half-width (same unit as the input), or None for the zero-crossing law.
     amplitude
         Input amplitude ``E`` (required with ``delta``).
+    shaping
+        The shaped reset's filter ``C_s`` (see :class:`~resetband.reset.Shaped`): the law decides on
+        ``e_s = C_s e``, so the resets lead the zero crossings of ``e`` by ``psi = angle C_s(j omega) +
+        asin(delta / (|C_s(j omega)| E))`` in the formula above (Zhang and HosseinNia, arXiv 2503.15020; the
+        TU Delft reset-control-toolbox's computeResetHOSIDF_SF), checked against :func:`numeric_hosidf`.
 
     Returns
     -------
@@ -269,13 +297,18 @@ def sidf(
         Complex ``G(j omega)``, the shape of ``omega``.
     """
     w = _omega(omega)
-    psi = _band_angle(delta, amplitude)
+    psi = _reset_angle(w.reshape(-1), delta, amplitude, shaping)
     rs = as_reset_system(system)
     return _describing(rs, w.reshape(-1), 1, psi).reshape(w.shape)
 
 
 def hosidf(
-    system: Any, omega: ArrayLike, n: int, delta: float | None = None, amplitude: float | None = None
+    system: Any,
+    omega: ArrayLike,
+    n: int,
+    delta: float | None = None,
+    amplitude: float | None = None,
+    shaping: Any = None,
 ) -> NDArray[np.complex128]:
     """Higher-order sinusoidal-input describing function ``G_n`` (Saikumar, Heinen, HosseinNia 2021).
 
@@ -300,6 +333,8 @@ def hosidf(
         Harmonic order, an integer >= 1.
     delta, amplitude
         Optional reset band half-width and input amplitude, as in :func:`sidf`.
+    shaping
+        Optional shaping filter of the reset trigger, as in :func:`sidf`.
 
     Returns
     -------
@@ -308,15 +343,18 @@ def hosidf(
     """
     order = _harmonic_order(n)
     w = _omega(omega)
-    psi = _band_angle(delta, amplitude)
+    psi = _reset_angle(w.reshape(-1), delta, amplitude, shaping)
     rs = as_reset_system(system)
     return _describing(rs, w.reshape(-1), order, psi).reshape(w.shape)
 
 
-def _law(reset: Any) -> ZeroCrossing | ResetBand | NoReset:
+def _law(reset: Any) -> Any:
     law = ZeroCrossing() if reset is None else reset
-    if not isinstance(law, ZeroCrossing | ResetBand | NoReset):
-        raise invalid("reset", reset, "must be ZeroCrossing(), ResetBand(delta) or NoReset()")
+    inner = law.law if isinstance(law, Shaped) else law
+    if not isinstance(inner, ZeroCrossing | ResetBand | NoReset) or (isinstance(inner, ResetBand) and inner.varying):
+        raise invalid(
+            "reset", reset, "must be ZeroCrossing(), ResetBand(delta), NoReset() or Shaped of the first two"
+        )
     return law
 
 
@@ -381,8 +419,9 @@ def numeric_hosidf(
     amplitude
         Input amplitude ``E``.
     reset
-        :class:`~resetband.reset.ZeroCrossing` (default), :class:`~resetband.reset.ResetBand` or
-        :class:`~resetband.reset.NoReset` (the BLS frequency response, a check of the harness itself).
+        :class:`~resetband.reset.ZeroCrossing` (default), :class:`~resetband.reset.ResetBand`,
+        :class:`~resetband.reset.NoReset` (the BLS frequency response, a check of the harness itself), or
+        :class:`~resetband.reset.Shaped` of the first two (the filter runs in the core at each run's fs).
     harmonics
         Harmonic orders ``n >= 1`` to return.
     samples_per_period
@@ -418,15 +457,24 @@ def numeric_hosidf(
     if max(orders) >= n0 // 2:
         raise invalid("harmonics", harmonics, f"orders must be below samples_per_period / 2 = {n0 // 2}")
     rs = as_reset_system(system)
-    resets = not isinstance(law, NoReset) and not (isinstance(law, ResetBand) and law.delta >= amp)
-    psi = math.asin(law.delta / amp) if isinstance(law, ResetBand) and resets else 0.0
+    inner = law.law if isinstance(law, Shaped) else law
+    delta = inner.delta if isinstance(inner, ResetBand) else None
+    leads = _reset_angle(w.reshape(-1), delta, amp, law.filter if isinstance(law, Shaped) else None)
+    leads = np.broadcast_to(np.asarray(np.nan if leads is None else leads, dtype=float), w.reshape(-1).shape)
+    if isinstance(inner, NoReset):
+        leads = np.full(leads.shape, np.nan)
     zero_plant = ss([[-1.0]], [1.0], [0.0])
     levels = (n0, 2 * n0, 4 * n0) if extrapolate else (n0,)
     flat = w.reshape(-1)
     out = np.empty((flat.size, len(orders)), complex)
     idx = np.array(orders)
     for i, wk in enumerate(flat):
+        resets = not np.isnan(leads[i])
+        psi = float(leads[i]) if resets else 0.0
         settle = int(periods) if periods is not None else _settle_periods(rs, float(wk), resets, 400)
+        if isinstance(law, Shaped):  # the filter's own transient: its slowest pole must have decayed too
+            slowest = float(np.min(np.abs(law.filter.poles().real)))
+            settle = max(settle, math.ceil(35 * float(wk) / (2 * np.pi * slowest)) + 2)
         est = []
         for n in levels:
             fs = n * float(wk) / (2 * np.pi)
