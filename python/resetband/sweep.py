@@ -83,6 +83,7 @@ def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[st
     loops: list[Any] = []
     loop_index: dict[int, int] = {}
     signals: list[Any] = []
+    signal_index: dict[int, int] = {}  # one copy of each distinct signal object, however many runs share it
     scenarios = []
     for lp, ref, duration, start in specs:
         key = id(lp)
@@ -91,9 +92,14 @@ def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[st
             loops.append(lp._wire_loop())
         n = lp._steps(duration)
         k0 = lp._window_step(start, n)
-        scenario, sig = lp._wire_scenario(ref, n, k0, loop_index[key], len(signals))
-        signals.extend(sig)
-        scenarios.append(scenario)
+        scenario, wired = lp._wire_scenario(ref, n, k0, loop_index[key])
+        ix = []
+        for obj, w in zip((ref, lp.disturbance), wired, strict=True):
+            if id(obj) not in signal_index:
+                signal_index[id(obj)] = len(signals)
+                signals.append(w)
+            ix.append(signal_index[id(obj)])
+        scenarios.append((*scenario[:5], *ix, *scenario[7:]))
     return _core.sweep(loops, signals, scenarios)
 
 

@@ -220,19 +220,37 @@ fn scenario(args: ScenarioArgs<'_>, loops: &[Arc<DiscreteLoop>], signals: &[Sign
     })
 }
 
+/// Scenarios converted between two checks for Ctrl-C.
+const CONVERT_CHUNK: usize = 4096;
+
 fn inputs(
     py: Python<'_>,
     loops: &[LoopArgs<'_>],
     signals: &[Bound<'_, PyAny>],
-    scenarios: Vec<ScenarioArgs<'_>>,
+    scenarios: &Bound<'_, PyAny>,
 ) -> PyResult<Vec<Scenario>> {
     let loops = loops.iter().map(discrete_loop).collect::<rb_core::Result<Vec<_>>>().map_err(|e| to_pyerr(py, &e))?;
     let signals = signals.iter().map(signal).collect::<PyResult<Vec<_>>>()?;
-    scenarios
-        .into_iter()
-        .map(|s| scenario(s, &loops, &signals))
-        .collect::<rb_core::Result<_>>()
-        .map_err(|e| to_pyerr(py, &e))
+    let mut out = Vec::with_capacity(scenarios.len().unwrap_or(0));
+    for (i, item) in scenarios.try_iter()?.enumerate() {
+        if i % CONVERT_CHUNK == CONVERT_CHUNK - 1 {
+            py.check_signals()?;
+        }
+        let args: ScenarioArgs<'_> = item?.extract()?;
+        out.push(scenario(args, &loops, &signals).map_err(|e| to_pyerr(py, &e))?);
+    }
+    Ok(out)
+}
+
+/// Whether a run is long enough to need a Ctrl-C watcher: its cost in sample-updates (steps times the sine
+/// components it evaluates per step) beyond about a millisecond of work.
+fn long(s: &Scenario) -> bool {
+    let components = |sig: &Signal| match sig {
+        Signal::Sines(v) => v.len(),
+        _ => 0,
+    };
+    let per_step = 1 + components(&s.reference) + components(&s.disturbance);
+    s.n_steps.saturating_mul(per_step) > 100_000
 }
 
 fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
@@ -262,12 +280,12 @@ pub fn simulate<'py>(
     py: Python<'py>,
     r#loop: LoopArgs<'py>,
     signals: Vec<Bound<'py, PyAny>>,
-    scenario: ScenarioArgs<'py>,
+    scenario: Bound<'py, PyAny>,
     record: bool,
 ) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
-    let s = inputs(py, std::slice::from_ref(&r#loop), &signals, vec![scenario])?.remove(0);
-    let long = s.n_steps > 200_000;
-    let (metrics, traj) = detached(py, long, |stop| core_simulate(&s, record, stop))?;
+    let one = pyo3::types::PyList::new(py, [scenario])?;
+    let s = inputs(py, std::slice::from_ref(&r#loop), &signals, one.as_any())?.remove(0);
+    let (metrics, traj) = detached(py, long(&s), |stop| core_simulate(&s, record, stop))?;
     let traj = traj
         .map(|t| -> PyResult<Bound<'py, PyDict>> {
             let d = PyDict::new(py);
@@ -300,9 +318,9 @@ pub fn sweep<'py>(
     py: Python<'py>,
     loops: Vec<LoopArgs<'py>>,
     signals: Vec<Bound<'py, PyAny>>,
-    scenarios: Vec<ScenarioArgs<'py>>,
+    scenarios: Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let scenarios = inputs(py, &loops, &signals, scenarios)?;
+    let scenarios = inputs(py, &loops, &signals, &scenarios)?;
     let done = AtomicUsize::new(0);
     let metrics = detached(py, true, |stop| rb_core::sweep::sweep(&scenarios, stop, &done))?;
     let column = |f: &dyn Fn(&Metrics) -> f64| -> Bound<'py, PyArray1<f64>> {

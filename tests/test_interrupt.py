@@ -1,0 +1,71 @@
+"""Ctrl-C reaches every long call within half a second, whatever makes it long: many sine components per step, a
+run just above the old check interval, a schedule of many segments, a long list of scenarios to convert. Each case
+took 7 to 60 s to answer before (issue 18); sizes are scaled to keep each test to about a second of work."""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+import resetband as rb
+
+MASS = rb.examples.mass()
+LATENCY = 0.5
+
+
+def _interrupted_after(call: Callable[[], object], delay: float = 0.3) -> float:
+    """Seconds from SIGINT (sent after ``delay``) until ``call`` raised KeyboardInterrupt."""
+    fired: list[float] = []
+
+    def interrupt() -> None:
+        fired.append(time.perf_counter())
+        os.kill(os.getpid(), signal.SIGINT)
+
+    timer = threading.Timer(delay, interrupt)
+    timer.start()
+    def call_then_wait() -> None:
+        call()
+        time.sleep(5)  # the call finished before the signal: the signal lands here, and the latency is large
+
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            call_then_wait()
+    finally:
+        timer.cancel()
+    return time.perf_counter() - fired[0]
+
+
+def _many_sines(n: int) -> rb.MultiSine:
+    rng = np.random.default_rng(0)
+    return rb.MultiSine([rb.Sine(1e-7, float(w)) for w in rng.uniform(10.0, 1000.0, n)])
+
+
+def test_ctrl_c_stops_a_short_run_with_many_sine_components() -> None:
+    ref = _many_sines(20_000)  # 20k components over 6e4 steps: about 2 s, yet "short" by step count
+    assert _interrupted_after(lambda: MASS.loop().simulate(ref, 6.0, record=False)) < LATENCY
+
+
+def test_ctrl_c_stops_a_run_between_two_old_check_points() -> None:
+    ref = _many_sines(10_000)  # 1.3e5 steps, about 1.3 s between the old checks every 65,536 steps
+    assert _interrupted_after(lambda: MASS.loop().simulate(ref, 13.0, record=False)) < LATENCY
+
+
+def test_ctrl_c_stops_a_schedule_of_many_segments() -> None:
+    n = 200_000
+    laws = [rb.ZeroCrossing(), rb.ResetBand(2e-5)]
+    sched = rb.Schedule([(k * 1e-4, laws[k % 2]) for k in range(n)])
+    loop = MASS.loop(reset=sched)
+    assert _interrupted_after(lambda: [loop.simulate(rb.Sine(5e-3, 50.0), 30.0, record=False) for _ in range(50)]) < (
+        LATENCY
+    )
+
+
+def test_ctrl_c_stops_the_conversion_of_a_long_scenario_list() -> None:
+    scen = [{"omega": 50.0, "amplitude": 5e-3, "delta": 1e-6 * (k % 50)} for k in range(400_000)]
+    assert _interrupted_after(lambda: rb.sweep_scenarios(MASS.loop(), scen, progress=False)) < LATENCY
