@@ -4,6 +4,7 @@ took 7 to 60 s to answer before (issue 18); sizes are scaled to keep each test t
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import threading
@@ -33,11 +34,13 @@ def _interrupted_after(call: Callable[[], object], delay: float = 0.3) -> float:
         call()
         time.sleep(5)  # the call finished before the signal: the signal lands here, and the latency is large
 
+    gc.disable()  # a KeyboardInterrupt raised inside a garbage-collector callback would be swallowed
     try:
         with pytest.raises(KeyboardInterrupt):
             call_then_wait()
     finally:
         timer.cancel()
+        gc.enable()
     return time.perf_counter() - fired[0]
 
 
