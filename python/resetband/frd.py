@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._files import CSV_MAX_BYTES, RefusedFileError, read_regular
 from ._validate import finite_array, invalid
 from .errors import InvalidParameterError
 
@@ -113,9 +114,11 @@ class FrequencyResponse:
         p = Path(path)
         label = str(path)
         try:
-            text = p.read_text(encoding="utf-8-sig")
+            text = read_regular(p, CSV_MAX_BYTES).decode("utf-8-sig")
         except FileNotFoundError as exc:
             raise InvalidParameterError(f"{label}: no such FRD file") from exc
+        except RefusedFileError as exc:
+            raise InvalidParameterError(f"{label}: the FRD file {exc}") from None
         except UnicodeDecodeError as exc:
             raise InvalidParameterError(f"{label}: not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
         except OSError as exc:

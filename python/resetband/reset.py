@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._validate import finite, finite_array, invalid, positive
+from ._validate import finite, finite_array, in_range, invalid, positive
 from .signals import Sampled
 from .systems import StateSpace, as_statespace
 
@@ -50,6 +50,8 @@ __all__ = [
     "as_schedule",
 ]
 
+#: Latest switching time of a :class:`Schedule` (s, about 32 years).
+MAX_SWITCH_TIME = 1e9
 #: Largest order of a shaping filter (the core's limit).
 MAX_FILTER_ORDER = 4
 
@@ -296,7 +298,7 @@ class Schedule:
     segments: tuple[tuple[float, Law], ...]
 
     def __init__(self, segments: Sequence[tuple[float, Law]]) -> None:
-        segs = tuple((finite("reset switching time", t), law) for t, law in segments)
+        segs = tuple((in_range("reset switching time", t, 0.0, MAX_SWITCH_TIME), law) for t, law in segments)
         if not segs or segs[0][0] != 0.0:
             raise invalid("reset", segments, "a schedule's first law must start at t = 0")
         if any(b[0] <= a[0] for a, b in itertools.pairwise(segs)):

@@ -1,14 +1,26 @@
-"""SI values: formatting for reports and plots, and the plausibility check that catches unit slips."""
+"""SI values: formatting for reports and plots, the plausibility check that catches unit slips, and user text
+made safe for a markdown report."""
 
 from __future__ import annotations
 
+import html
 import math
+import re
 import warnings
 from typing import Any
 
 import numpy as np
 
-__all__ = ["UnitsWarning", "check_units", "db", "format_frequency", "format_length", "length_unit", "widest_band"]
+__all__ = [
+    "UnitsWarning",
+    "check_units",
+    "db",
+    "format_frequency",
+    "format_length",
+    "length_unit",
+    "markdown_text",
+    "widest_band",
+]
 
 
 class UnitsWarning(UserWarning):
@@ -90,3 +102,9 @@ def widest_band(law: Any) -> float:
     laws = [x for _, x in law.segments] if hasattr(law, "segments") else [law]
     bands = [float(x.delta) for x in laws if isinstance(getattr(x, "delta", None), int | float)]
     return max(bands) if bands else math.nan
+def markdown_text(text: str) -> str:
+    """User text (a config's ``name``, ``description``) safe in one markdown line: control characters and line
+    breaks become spaces, HTML is escaped, and the brackets and backticks of links, images and code are
+    backslash-escaped."""
+    flat = "".join(" " if (ord(c) < 32 or 127 <= ord(c) < 160 or c in "\u2028\u2029") else c for c in text)
+    return re.sub(r"([\\`\[\]])", r"\\\1", html.escape(flat, quote=False))
