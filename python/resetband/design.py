@@ -314,7 +314,19 @@ class CgLpPIDDesign:
     omega_range: tuple[float, float]
 
     def margins(self, method: Method = "df") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Crossovers (rad/s) and phase margins (deg) of the DF (``"df"``) or base linear (``"bls"``) loop."""
+        """Crossovers (rad/s) and phase margins (deg) of the DF (``"df"``) or base linear (``"bls"``) loop.
+
+        Parameters
+        ----------
+        method
+            ``"df"``: the describing-function loop designed on; ``"bls"``: the base linear loop (reset disabled),
+            searched over :attr:`omega_range`.
+
+        Returns
+        -------
+        tuple
+            ``(crossovers, phase_margins)``, arrays in rad/s and deg.
+        """
         if method == "df":
             return self.crossovers, self.phase_margins
         if method == "bls":
@@ -324,7 +336,15 @@ class CgLpPIDDesign:
     def plot(self, omega: ArrayLike | None = None, ax: Any = None) -> ControlPlot:
         """Bode plot of the BLS and DF open loops (:func:`~resetband.plotting.open_loop_plot`) with the targets:
         ``omega_c`` at 0 dB and the phase ``pm - 180`` deg. ``omega`` defaults to ``omega_c`` / 100 ... x 100 (within
-        ``omega_range``)."""
+        ``omega_range``).
+
+        Parameters
+        ----------
+        omega
+            Frequencies (rad/s), or None for the default above.
+        ax
+            Two axes (magnitude, phase), or None for a new figure.
+        """
         from .plotting import open_loop_plot
 
         if omega is None:

@@ -124,7 +124,13 @@ class FitResult:
         )
 
     def plot(self, ax: Any = None) -> ControlPlot:
-        """Data and fit (magnitude in dB and phase in deg) with the fit error below (dB and deg)."""
+        """Data and fit (magnitude in dB and phase in deg) with the fit error below (dB and deg).
+
+        Parameters
+        ----------
+        ax
+            Four axes (magnitude, phase, error in dB, error in deg), or None for a new figure.
+        """
         from .plotting import fit_plot
 
         return fit_plot(self, ax=ax)

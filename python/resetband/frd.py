@@ -7,7 +7,7 @@ phase trends). Asking outside ``[omega[0], omega[-1]]`` raises :class:`~resetban
 naming the measured range: no silent extrapolation.
 
 :func:`plant_response` is the one evaluation of ``P(j omega)`` used by every frequency-domain function
-(:mod:`resetband.describing`, :mod:`resetband.tuning`, :mod:`resetband.plotting`): a model (resetband or
+(:mod:`resetband.describing`, :mod:`resetband.design`, :mod:`resetband.plotting`): a model (resetband or
 python-control LTI) through its state space, measured data (this class or python-control's
 ``FrequencyResponseData``) through the interpolation. Functions that need a model (``Loop``, ``hbeta``,
 ``tune_delta``, ``sweep``) go through :func:`~resetband.systems.as_statespace`, which refuses FRD with a pointer
@@ -95,7 +95,21 @@ class FrequencyResponse:
 
     @classmethod
     def from_hz(cls, freq_hz: ArrayLike, response: ArrayLike, name: str = "") -> FrequencyResponse:
-        """Data measured at ``freq_hz`` (Hz): ``omega = 2 pi freq_hz``."""
+        """Data measured at ``freq_hz`` (Hz): ``omega = 2 pi freq_hz``.
+
+        Parameters
+        ----------
+        freq_hz
+            Measured frequencies (Hz, > 0, strictly ascending).
+        response
+            Complex response ``P(j 2 pi freq_hz)`` at each frequency, nonzero.
+        name
+            A label for messages and legends.
+
+        Returns
+        -------
+        FrequencyResponse
+        """
         f = finite_array("freq_hz", freq_hz, 1)
         if np.any(f <= 0):
             raise invalid("freq_hz", f.tolist(), "frequencies must be > 0 Hz")
@@ -108,7 +122,18 @@ class FrequencyResponse:
         Columns: ``freq_hz`` (Hz) or ``omega`` (rad/s), and ``re, im`` or ``mag, phase_deg`` (linear magnitude) or
         ``mag_db, phase_deg``; other columns are ignored, lines starting with ``#`` and blank lines are skipped.
         Rows must be in ascending frequency. Anything malformed raises :class:`~resetband.InvalidParameterError`
-        naming the file, the line and the column. ``name`` defaults to the file's stem.
+        naming the file, the line and the column.
+
+        Parameters
+        ----------
+        path
+            The CSV file.
+        name
+            A label for messages and legends; None: the file's stem.
+
+        Returns
+        -------
+        FrequencyResponse
         """
         p = Path(path)
         label = str(path)
@@ -148,7 +173,19 @@ class FrequencyResponse:
 
         ``20 log10 |P|`` and the unwrapped phase are linear in ``log omega`` between neighbouring points; at a
         measured point the measured value is returned. ``omega`` outside the measured range raises
-        :class:`~resetband.InvalidParameterError` (``name`` names the parameter in the message).
+        :class:`~resetband.InvalidParameterError`.
+
+        Parameters
+        ----------
+        omega
+            Frequencies (rad/s) within :attr:`omega_range`, any shape.
+        name
+            The parameter's name in the error message.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex ``P(j omega)``, the shape of ``omega``.
         """
         w = finite_array(name, omega)
         lo, hi = self.omega_range
@@ -179,7 +216,13 @@ class FrequencyResponse:
         return f"FRD '{self.name}'" if self.name else "the FRD"
 
     def plot(self, **kwargs: Any) -> ControlPlot:
-        """Bode plot of the data (see :func:`resetband.plotting.bode_plot`)."""
+        """Bode plot of the data at the measured frequencies (see :func:`resetband.plotting.bode_plot`).
+
+        Parameters
+        ----------
+        **kwargs
+            Passed to :func:`resetband.plotting.bode_plot` (``ax``, ``label``, ``hz``).
+        """
         from .plotting import bode_plot
 
         return bode_plot(self, self.omega, **kwargs)
@@ -196,6 +239,19 @@ def frd(omega: ArrayLike, response: ArrayLike, name: str = "") -> FrequencyRespo
     """Measured frequency-response data: ``response = P(j omega)`` at ``omega`` (rad/s, strictly ascending).
 
     See :class:`FrequencyResponse` (``from_hz``, ``from_csv``) and :func:`resetband.fit` for a model.
+
+    Parameters
+    ----------
+    omega
+        Measured frequencies (rad/s, > 0, strictly ascending), at least 2.
+    response
+        Complex response at each ``omega``, nonzero (interpolated on its magnitude in dB and unwrapped phase).
+    name
+        A label for messages and legends.
+
+    Returns
+    -------
+    FrequencyResponse
     """
     return FrequencyResponse(omega, response, name)
 

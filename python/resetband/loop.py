@@ -204,7 +204,9 @@ class Loop:
     quantizer
         The encoder's :class:`Quantizer` (None: ideal sensor).
     reset
-        A law (:class:`ZeroCrossing`, :class:`ResetBand`, :class:`NoReset`) or a :class:`Schedule`.
+        A law of :mod:`resetband.reset` (:class:`ZeroCrossing`, the default; :class:`ResetBand`, :class:`NoReset`;
+        the mitigations :class:`HysteresisBand`, :class:`AdaptiveBand`, :class:`TimeRegularized`, :class:`Shaped`,
+        :class:`ObserverTrigger`) or a :class:`Schedule`.
     noise_std
         Standard deviation of Gaussian measurement noise added before quantization (m).
     seed
@@ -270,7 +272,7 @@ class Loop:
         ----------
         **changes
             Constructor arguments of :class:`Loop` to replace (``plant``, ``controller``, ``fs``, ``quantizer``,
-            ``reset``, ``noise_std``, ``seed``, ``disturbance``, ``divergence_bound``).
+            ``reset``, ``noise_std``, ``seed``, ``disturbance``, ``divergence_bound``, ``delay``, ``u_limit``).
 
         Returns
         -------

@@ -199,7 +199,18 @@ class Margins:
         return f"DF loop (reset-band SIDF, delta/E = {self.delta / self.amplitude:.3g})"  # type: ignore[operator]
 
     def loop(self, omega: Any) -> NDArray[np.complex128]:
-        """``L(j omega)`` of this loop (the BLS, SIDF or reset-band SIDF open loop) at ``omega`` (rad/s)."""
+        """``L(j omega)`` of this loop (the BLS, SIDF or reset-band SIDF open loop) at ``omega`` (rad/s).
+
+        Parameters
+        ----------
+        omega
+            Frequencies (rad/s).
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex ``L(j omega)``, the shape of ``omega``.
+        """
         return _loop(self.plant, self.controller, self.method, self.delta, self.amplitude)(omega)
 
     def __str__(self) -> str:
@@ -234,7 +245,17 @@ class Margins:
 
     def plot(self, omega: Any = None, ax: Any = None, hz: bool = False) -> ControlPlot:
         """The open loop (magnitude and continuous phase) with every gain crossover, phase crossover and the
-        peak-sensitivity frequency marked (see :func:`resetband.plotting.margins_plot`)."""
+        peak-sensitivity frequency marked (see :func:`resetband.plotting.margins_plot`).
+
+        Parameters
+        ----------
+        omega
+            Frequencies (rad/s); None: a decade beyond the outermost crossing.
+        ax
+            Two axes (magnitude, phase), or None for a new figure.
+        hz
+            Frequency axis in Hz instead of rad/s.
+        """
         from .plotting import margins_plot
 
         return margins_plot(self, omega=omega, ax=ax, hz=hz)

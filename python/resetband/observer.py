@@ -40,7 +40,19 @@ class Observer:
     measurement_std: float | None = None
 
     def resolve(self, loop: Loop) -> tuple[StateSpace, NDArray[np.float64]]:
-        """``(model, L)`` for ``loop``, with ``A_d - L C`` checked stable."""
+        """``(model, L)`` for ``loop``, with ``A_d - L C`` checked stable.
+
+        Parameters
+        ----------
+        loop
+            The loop the observer runs in: its ``fs`` must be the observer's; a Kalman gain without
+            ``measurement_std`` takes the measurement noise from its encoder and noise (:meth:`measurement_variance`).
+
+        Returns
+        -------
+        tuple
+            The continuous model and the gain ``L`` (length n).
+        """
         if loop.fs != self.fs:
             raise invalid("observer", f"fs = {self.fs:g} Hz", f"must be built at the loop's fs = {loop.fs:g} Hz")
         gain = self.gain if self.gain is not None else self.kalman_gain(self.measurement_variance(loop))
@@ -54,7 +66,18 @@ class Observer:
         return self.model, gain
 
     def measurement_variance(self, loop: Loop) -> float:
-        """``measurement_std^2``, by default ``q^2 / 12 + noise_std^2`` of ``loop``."""
+        """``measurement_std^2``, by default ``q^2 / 12 + noise_std^2`` of ``loop``.
+
+        Parameters
+        ----------
+        loop
+            The loop whose encoder step ``q`` (m) and Gaussian ``noise_std`` (m) give the default.
+
+        Returns
+        -------
+        float
+            The measurement noise variance (m^2).
+        """
         if self.measurement_std is not None:
             return self.measurement_std**2
         q = 0.0 if loop.quantizer is None else loop.quantizer.q
@@ -71,7 +94,18 @@ class Observer:
     def kalman_gain(self, measurement_variance: float) -> NDArray[np.float64]:
         """The predictor-form steady-state Kalman gain ``L = A_d P C^T / (C P C^T + R)``, ``P`` from the discrete
         Riccati equation with process noise ``Q = process_std^2 B_d B_d^T`` (a force noise at the plant input)
-        and ``R`` = ``measurement_variance``."""
+        and ``R`` = ``measurement_variance``.
+
+        Parameters
+        ----------
+        measurement_variance
+            ``R``, the variance of the measurement noise (m^2).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``L``, one entry per state of the model.
+        """
         a, b, c = self.discrete()
         if self.process_std is None:
             raise invalid("process_std", None, "a Kalman observer needs the process noise level")
@@ -86,7 +120,18 @@ class Observer:
         return (a @ p @ c) / (c @ p @ c + measurement_variance)
 
     def error_poles(self, gain: ArrayLike) -> NDArray[np.complex128]:
-        """Eigenvalues of ``A_d - L C``."""
+        """Eigenvalues of ``A_d - L C``.
+
+        Parameters
+        ----------
+        gain
+            The observer gain ``L`` (length n).
+
+        Returns
+        -------
+        numpy.ndarray
+            The observer's error poles (z-plane; stable when every ``|z| < 1``).
+        """
         a, _, c = self.discrete()
         return np.linalg.eigvals(a - np.outer(np.asarray(gain, dtype=float), c))
 
@@ -102,7 +147,22 @@ def _model(plant: Any, fs: float) -> tuple[StateSpace, float]:
 
 def observer(plant: Any, fs: float, L: ArrayLike) -> Observer:
     """An observer of ``plant`` at ``fs`` (Hz) with the gain ``L`` (length n): ``x_hat[k+1] = A_d x_hat[k] +
-    B_d u[k] + L (y_q[k] - C x_hat[k])``; ``A_d - L C`` must be stable (checked when the loop runs)."""
+    B_d u[k] + L (y_q[k] - C x_hat[k])``; ``A_d - L C`` must be stable (checked when the loop runs).
+
+    Parameters
+    ----------
+    plant
+        The plant model (strictly proper, order 1 to :data:`MAX_OBSERVER_ORDER`), discretized by ZOH at ``fs``.
+    fs
+        Sampling rate (Hz): the loop's.
+    L
+        The observer gain, one entry per state of ``plant``'s state-space realization.
+
+    Returns
+    -------
+    Observer
+        For :class:`~resetband.ObserverTrigger`.
+    """
     model, fs = _model(plant, fs)
     gain = finite_array("L", L, 1)
     if gain.size != model.order:
@@ -117,7 +177,25 @@ def observer(plant: Any, fs: float, L: ArrayLike) -> Observer:
 def kalman_observer(plant: Any, fs: float, process_std: float, measurement_std: float | None = None) -> Observer:
     """The steady-state Kalman observer of ``plant`` at ``fs`` (Hz): process noise ``process_std`` (a force at the
     plant input, in the plant's input units), measurement noise ``measurement_std`` (m; None: ``sqrt(q^2/12 +
-    noise_std^2)`` of the loop it runs in). ``L`` from ``scipy.linalg.solve_discrete_are``."""
+    noise_std^2)`` of the loop it runs in). ``L`` from ``scipy.linalg.solve_discrete_are``.
+
+    Parameters
+    ----------
+    plant
+        The plant model (strictly proper, order 1 to :data:`MAX_OBSERVER_ORDER`), discretized by ZOH at ``fs``.
+    fs
+        Sampling rate (Hz): the loop's.
+    process_std
+        Standard deviation of a white force noise at the plant input (> 0, in the plant's input units): larger
+        trusts the measurement more.
+    measurement_std
+        Standard deviation of the measurement noise (m, > 0); None: ``sqrt(q^2 / 12 + noise_std^2)`` of the loop.
+
+    Returns
+    -------
+    Observer
+        For :class:`~resetband.ObserverTrigger`; its gain is resolved when the loop runs (:meth:`Observer.resolve`).
+    """
     model, fs = _model(plant, fs)
     std = None if measurement_std is None else positive("measurement_std", measurement_std)
     obs = Observer(model, fs, process_std=positive("process_std", process_std), measurement_std=std)

@@ -433,7 +433,18 @@ def open_loop_plot(plant: Any, controller: Any, omega: ArrayLike, ax: Any = None
 def fit_plot(result: FitResult, ax: Any = None) -> ControlPlot:
     """A :func:`resetband.fit` result: measured data (dots) and the fitted model (line), magnitude (dB) and
     unwrapped phase (deg), and below them the fit error ``20 log10 |P_fit/P|`` (dB) and ``arg(P_fit/P)`` (deg).
-    ``ax``: four axes, or None for a new figure."""
+
+    Parameters
+    ----------
+    result
+        The :class:`~resetband.fit.FitResult` to draw.
+    ax
+        Four axes (magnitude, phase, error in dB, error in deg), or None for a new figure.
+
+    Returns
+    -------
+    ControlPlot
+    """
     fig, axes = _axes(ax, 4)
     w = result.omega
     data_phase = result.data.phase_deg
@@ -489,6 +500,21 @@ def margins_plot(m: Any, omega: ArrayLike | None = None, ax: Any = None, hz: boo
 
     ``lines`` holds ``"L"`` (magnitude and phase), ``"gain crossovers"`` and ``"phase crossovers"`` (markers on
     the magnitude and the phase axes) and ``"peak sensitivity"`` (a vertical line).
+
+    Parameters
+    ----------
+    m
+        The :class:`~resetband.margins.Margins` of :func:`resetband.margins`.
+    omega
+        Frequencies (rad/s), or None for the default above.
+    ax
+        Two axes (magnitude, phase), or None for a new figure.
+    hz
+        Frequency axis in Hz instead of rad/s.
+
+    Returns
+    -------
+    ControlPlot
     """
     marks = np.concatenate([m.crossovers, m.phase_crossovers, [m.peak_sensitivity_omega]])
     if omega is None:
@@ -562,7 +588,7 @@ def delta_sensitivity_plot(result: DeltaSensitivityResult, marks: dict[str, floa
     Parameters
     ----------
     result
-        A :class:`~resetband.tuning.DeltaSensitivityResult` (from :func:`~resetband.tuning.delta_sensitivity`).
+        A :class:`~resetband.search.DeltaSensitivityResult` (from :func:`~resetband.search.delta_sensitivity`).
     marks
         ``{label: delta}`` (m) of bands to mark, e.g. Lemma 2 and the verified band.
 

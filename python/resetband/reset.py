@@ -66,7 +66,13 @@ class NoReset:
     """Never reset: the base linear system."""
 
     def wire(self, loop: Loop) -> Wire:
-        """The core's description."""
+        """The core's description.
+
+        Parameters
+        ----------
+        loop
+            The loop the law runs in (this law needs nothing from it).
+        """
         return _wire("none")
 
 
@@ -75,7 +81,13 @@ class ZeroCrossing:
     """Reset when the decision signal crosses or touches zero."""
 
     def wire(self, loop: Loop) -> Wire:
-        """The core's description."""
+        """The core's description.
+
+        Parameters
+        ----------
+        loop
+            The loop the law runs in (this law needs nothing from it).
+        """
         return _wire("zero_crossing")
 
 
@@ -120,7 +132,13 @@ class ResetBand:
         return hash(("band", id(self.delta) if self.varying else self.delta))
 
     def wire(self, loop: Loop) -> Wire:
-        """The core's description."""
+        """The core's description (a varying band: its half-widths, one per sample).
+
+        Parameters
+        ----------
+        loop
+            The loop the law runs in (this law needs nothing from it).
+        """
         if isinstance(self.delta, Sampled):
             return ("varying_band", [], 0, "error", None, None, self.delta.values)
         return _wire("band", [self.delta])
@@ -145,7 +163,13 @@ class HysteresisBand:
         object.__setattr__(self, "delta_off", off)
 
     def wire(self, loop: Loop) -> Wire:
-        """The core's description."""
+        """The core's description.
+
+        Parameters
+        ----------
+        loop
+            The loop the law runs in (this law needs nothing from it).
+        """
         return _wire("hysteresis", [self.delta_on, self.delta_off])
 
 
@@ -168,14 +192,31 @@ class AdaptiveBand:
         object.__setattr__(self, "delta_min", d)
 
     def samples(self, fs: float) -> int:
-        """``W = round(window fs)``, which must be >= 1."""
+        """``W = round(window fs)``, which must be >= 1.
+
+        Parameters
+        ----------
+        fs
+            Sampling rate (Hz).
+
+        Returns
+        -------
+        int
+            The window in samples.
+        """
         w = round(self.window * fs)
         if w < 1:
             raise invalid("window", self.window, f"must cover at least one sample (1/fs = {1 / fs:g} s)")
         return w
 
     def wire(self, loop: Loop) -> Wire:
-        """The core's description."""
+        """The core's description (the window in samples, :meth:`samples`).
+
+        Parameters
+        ----------
+        loop
+            The loop the law runs in (its ``fs`` converts seconds to samples).
+        """
         return _wire("adaptive", [self.kappa, self.samples(loop.fs), self.delta_min])
 
 
@@ -198,7 +239,13 @@ class TimeRegularized:
         object.__setattr__(self, "tau", t)
 
     def wire(self, loop: Loop) -> Wire:
-        """The core's description."""
+        """The core's description: the wrapped law's, with the dwell ``round(tau fs)`` in samples.
+
+        Parameters
+        ----------
+        loop
+            The loop the law runs in (its ``fs`` converts seconds to samples).
+        """
         kind, params, _, source, filt, obs, band = self.law.wire(loop)
         return (kind, params, round(self.tau * loop.fs), source, filt, obs, band)
 
@@ -241,7 +288,13 @@ class Shaped:
         object.__setattr__(self, "filter", _stable_filter(self.filter))
 
     def wire(self, loop: Loop) -> Wire:
-        """The core's description."""
+        """The core's description: the wrapped law's, deciding on the filter's output.
+
+        Parameters
+        ----------
+        loop
+            The loop the law runs in (passed on to the wrapped law).
+        """
         kind, params, dwell, _, _, _, band = self.law.wire(loop)
         f = self.filter
         return (kind, params, dwell, "shaped", (f.A, f.B, f.C, f.D), None, band)
@@ -269,7 +322,14 @@ class ObserverTrigger:
             raise invalid("observer", self.observer, "must come from resetband.observer() or kalman_observer()")
 
     def wire(self, loop: Loop) -> Wire:
-        """The core's description (the observer's gain resolved against ``loop``)."""
+        """The core's description (the observer's gain resolved against ``loop``).
+
+        Parameters
+        ----------
+        loop
+            The loop the law runs in: its ``fs`` must be the observer's, and its encoder and noise give a Kalman
+            observer's default measurement noise (:meth:`Observer.resolve`).
+        """
         kind, params, dwell, _, _, _, band = self.law.wire(loop)
         model, gain = self.observer.resolve(loop)
         return (kind, params, dwell, "observer", None, ((model.A, model.B, model.C, model.D), gain), band)

@@ -102,7 +102,20 @@ def closed_loop_matrix(plant: Any, controller: Any, fs: float, delay: int = 0) -
 
 def sampled_stability(plant: Any, controller: Any, fs: float, delay: int = 0) -> SampledStability:
     """Stability of the base linear loop as the core runs it at ``fs`` (Hz) with a computation delay of ``delay``
-    samples: the eigenvalues of :func:`closed_loop_matrix`.
+    samples: the eigenvalues of :func:`closed_loop_matrix`. :meth:`resetband.Loop.sampled_stability` calls it
+    with a loop's own plant, controller, ``fs`` and ``delay``.
+
+    Parameters
+    ----------
+    plant
+        Strictly proper continuous plant, discretized by exact ZOH.
+    controller
+        Reset system (or linear system); its base linear system, discretized by the trapezoidal rule (the reset
+        matrix is ignored).
+    fs
+        Sampling rate (Hz).
+    delay
+        Computation delay in whole samples (>= 0): the plant receives ``u[k - delay]``.
 
     Returns
     -------

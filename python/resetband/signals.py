@@ -28,7 +28,21 @@ class Sine:
 
     @classmethod
     def from_hz(cls, amplitude: float, freq_hz: float, phase: float = 0.0) -> Sine:
-        """``amplitude * sin(2 pi freq_hz t + phase)``: the sine at ``freq_hz`` (Hz), ``omega = 2 pi freq_hz``."""
+        """``amplitude * sin(2 pi freq_hz t + phase)``: the sine at ``freq_hz`` (Hz), ``omega = 2 pi freq_hz``.
+
+        Parameters
+        ----------
+        amplitude
+            Amplitude (m for a reference, N for a disturbance).
+        freq_hz
+            Frequency (Hz, > 0).
+        phase
+            Phase (rad).
+
+        Returns
+        -------
+        Sine
+        """
         return cls(amplitude, 2 * np.pi * positive("freq_hz", freq_hz), phase)
 
     @property

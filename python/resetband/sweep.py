@@ -255,7 +255,13 @@ class SweepResult(SSigmaDecibels):
 
     def scenario_label(self, index: int) -> str:
         """The coordinates of the scenario at flat position ``index`` (C order over :attr:`shape`), e.g.
-        ``"omega=50, delta=2e-05"``, with its divergence time if it diverged."""
+        ``"omega=50, delta=2e-05"``, with its divergence time if it diverged.
+
+        Parameters
+        ----------
+        index
+            Flat position of the scenario, ``0 .. size - 1``.
+        """
         pos = np.unravel_index(index, self.shape) if self.dims else ()
         if self.dims == ("scenario",):
             parts = [f"scenario {index}"] + [
@@ -274,6 +280,18 @@ class SweepResult(SSigmaDecibels):
         A diverged run has NaN error metrics, so a reduction over it is NaN (no bound is known); ``diverged``
         becomes "some run along ``dim`` diverged" and ``diverged_at`` the earliest divergence time. Counts stay
         integers for ``"max"`` and ``"min"``. ``attrs["reduced"]`` lists the reductions applied.
+
+        Parameters
+        ----------
+        dim
+            The dimension to reduce, one of :attr:`dims` (``"seed"``, ``"omega"``, ...).
+        how
+            ``"max"``, ``"mean"``, ``"min"`` or a quantile in [0, 1].
+
+        Returns
+        -------
+        SweepResult
+            Without ``dim``.
         """
         if dim not in self.dims:
             raise invalid("dim", dim, f"must be one of the dimensions {self.dims}")
@@ -334,6 +352,9 @@ class SweepResult(SSigmaDecibels):
 
         Parameters
         ----------
+        seeds
+            With a ``seed`` dimension: ``"minmax"`` shades from the minimum to the maximum over the seeds, a pair
+            of quantiles ``(low, high)`` in [0, 1] between those.
         **kwargs
             Passed to :func:`resetband.plotting.s_sigma_plot`.
         """
