@@ -22,29 +22,32 @@ nav:
   - Concepts: concepts.md
   - Tutorials:
       - Your own stage from a transfer function: tutorials/own-stage-tf.md
-      # - Your own stage from a measured FRF: tutorials/own-stage-frf.md        (when the frd + fit module lands)
-      # - Design a CgLp-PID: tutorials/design-cglp-pid.md                     (when the design module lands)
+      - Your own stage from a measured FRF: tutorials/own-stage-frf.md
+      - Design a CgLp-PID: tutorials/design-cglp-pid.md
       - Tune the band and verify it: tutorials/tune-band.md
       - Monte Carlo over noise seeds and bands: tutorials/monte-carlo.md
-      # - Compare mitigations: tutorials/compare-mitigations.md               (when the mitigation laws land)
+      - Mitigations beyond the band: tutorials/mitigations.md
       # - Deploy to a real-time target: tutorials/deploy.md                   (when the C export lands)
   - Command line: cli.md
   - API reference:
       - Overview: api/index.md
       - Models: api/models.md
+      - Measured plants: api/measured-plants.md
       - Reset elements: api/elements.md
+      - Design: api/design.md
       - Sensor: api/sensor.md
       - Reset laws: api/reset-laws.md
+      - Mitigation laws and observers: api/mitigations.md
       - Closed loop and signals: api/closed-loop.md
       - Describing functions: api/describing.md
       - Loop analysis: api/loop-analysis.md
-      # - Margins: api/margins.md                                             (when the margins module lands)
+      - Margins: api/margins.md
       - Stability: api/stability.md
       - Tuning: api/tuning.md
       - Sweeps: api/sweeps.md
       - Configuration files: api/config.md
       - Examples and plotting: api/examples-plotting.md
-      - Errors: api/errors.md
+      - Errors and warnings: api/errors.md
   - Performance: performance.md
   - Where the paper and resetband differ: differences.md
   - Changelog: changelog.md
