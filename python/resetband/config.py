@@ -33,6 +33,13 @@ Schema (SI units; frequencies in rad/s unless the key ends in ``_hz``; [plant], 
     [actuator]                       # optional: saturation, the plant receives clip(u, lo, hi)
     u_limit = 300.0                  # a magnitude U (lo, hi = -U, U) ... or u_limit = [lo, hi]
 
+    [reset]                          # optional: the loop's reset law (default: zero crossing)
+    law = "zero_crossing"            # zero_crossing, band (delta), hysteresis (delta_on, delta_off),
+                                     # adaptive (kappa, window s, delta_min), none
+    tau = 2e-3                       # optional: time regularization, minimum dwell (s)
+    shaping = {num = [1e3], den = [1.0, 1e3]}   # optional: the law decides on C_s e_q
+    observer = {process_std = 1.0}   # optional: decides on r - y_hat (Kalman; measurement_std default q/sqrt(12))
+
     [encoder]
     resolution = 10e-9               # q (m), or: range = 5e-3 with bits = 9 (q = range / 2**bits)
     mode = "round"                   # round, floor, ceil, trunc ("rounding" = round, "truncation" = floor)
@@ -95,7 +102,19 @@ from .errors import InvalidParameterError
 from .fit import FitResult, fit
 from .frd import FrequencyResponse
 from .loop import MAX_CONTROLLER_ORDER, MAX_DELAY, MAX_PLANT_ORDER, Loop, TustinWarpingWarning
+from .observer import kalman_observer
 from .quantizer import Quantizer
+from .reset import (
+    AdaptiveBand,
+    HysteresisBand,
+    Law,
+    NoReset,
+    ObserverTrigger,
+    ResetBand,
+    Shaped,
+    TimeRegularized,
+    ZeroCrossing,
+)
 from .signals import MultiSine, Sampled, Signal, Sine, peak
 from .systems import ResetSystem, StateSpace, as_reset_system, series, ss, tf
 from .units import markdown_text
@@ -132,6 +151,7 @@ SECTIONS: tuple[str, ...] = (
     "controller",
     "sampling",
     "actuator",
+    "reset",
     "encoder",
     "noise",
     "reference",
@@ -649,6 +669,60 @@ def _u_limit_of(t: _Table) -> tuple[float, float] | None:
     return (-u, u)
 
 
+#: The parameters of each ``[reset] law``.
+RESET_LAWS: dict[str, tuple[str, ...]] = {
+    "zero_crossing": (),
+    "band": ("delta",),
+    "hysteresis": ("delta_on", "delta_off"),
+    "adaptive": ("kappa", "window", "delta_min"),
+    "none": (),
+}
+
+
+def _reset(t: _Table, plant: StateSpace, fs: float) -> tuple[Law, dict[str, Any]]:
+    """``[reset]``: a law of :data:`RESET_LAWS`, optionally time-regularized (``tau``), shaped (``shaping``, a
+    ``num``/``den`` filter) or observer-based (``observer``, a Kalman observer of the plant model)."""
+    params = {k for v in RESET_LAWS.values() for k in v}
+    t.check_keys(("law", "tau", "shaping", "observer", *sorted(params)))
+    kind = t.string("law", "zero_crossing", choices=RESET_LAWS)
+    for key in sorted(params - set(RESET_LAWS[kind])):
+        if t.has(key):
+            raise t.bad(key, f"is not a parameter of law = {kind!r} (its parameters: {', '.join(RESET_LAWS[kind])})")
+    values = {k: float(t.number(k, 0.0 if k == "delta_min" else _MISSING, lo=0.0)) for k in RESET_LAWS[kind]}
+    spec: dict[str, Any] = {"law": kind, **values}
+    with t.constructing():
+        law: Law = {
+            "zero_crossing": lambda: ZeroCrossing(),
+            "band": lambda: ResetBand(values["delta"]),
+            "hysteresis": lambda: HysteresisBand(values["delta_on"], values["delta_off"]),
+            "adaptive": lambda: AdaptiveBand(values["kappa"], values["window"], values["delta_min"]),
+            "none": lambda: NoReset(),
+        }[kind]()
+    if t.has("shaping") and t.has("observer"):
+        raise t.bad("observer", "a law decides on a shaped or an observed error, not both: give shaping or observer")
+    if t.has("shaping"):
+        f = _Table(t.reader, f"{t.section}.shaping", t.data["shaping"])
+        f.check_keys(("num", "den"))
+        num, den = f.array("num", what="numerator, descending powers of s"), f.array("den", what="denominator")
+        with f.constructing():
+            law = Shaped(law, tf(f.data["num"], f.data["den"]))
+        spec["shaping"] = {"num": num.reshape(-1).tolist(), "den": den.reshape(-1).tolist()}
+    if t.has("observer"):
+        o = _Table(t.reader, f"{t.section}.observer", t.data["observer"])
+        o.check_keys(("process_std", "measurement_std"))
+        std = o.positive("process_std", what="the force noise of the Kalman observer")
+        meas = o.positive("measurement_std", None, unit="m")
+        with o.constructing():
+            law = ObserverTrigger(law, kalman_observer(plant, fs, float(std), None if meas is None else float(meas)))
+        spec["observer"] = {"process_std": float(std)} | ({} if meas is None else {"measurement_std": float(meas)})
+    if t.has("tau"):
+        tau = float(t.number("tau", lo=0.0, unit="s"))
+        with t.constructing():
+            law = TimeRegularized(law, tau)
+        spec["tau"] = tau
+    return law, spec
+
+
 def _encoder(t: _Table) -> tuple[Quantizer, dict[str, Any]]:
     t.check_keys(("resolution", "range", "bits", "mode", "saturation"))
     if t.has("resolution") and (t.has("range") or t.has("bits")):
@@ -1136,6 +1210,9 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
     if u_limit is not None:
         spec["actuator"] = {"u_limit": list(u_limit)}
     quantizer, spec["encoder"] = _encoder(_Table(reader, "encoder", doc["encoder"]))
+    reset: Law = ZeroCrossing()
+    if "reset" in doc:
+        reset, spec["reset"] = _reset(_Table(reader, "reset", doc["reset"]), plant.model, fs)
 
     noise = _Table(reader, "noise", doc.get("noise", {}))
     noise.check_keys(("std", "max", "sigmas", "seed"))
@@ -1182,6 +1259,7 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
                 disturbance=disturbance,
                 delay=delay,
                 u_limit=u_limit,
+                reset=reset,
             )
     except InvalidParameterError as exc:
         raise reader.error(_constructor_message(exc)) from exc

@@ -136,6 +136,20 @@ def tune_config(
         lp.with_(reset=ResetBand(robust)).s_sigma(grid, amp, label=f"reset band {format_length(robust, 3)}"),
         lp.with_(reset=NoReset()).s_sigma(grid, amp, label="no reset (BLS)"),
     ]
+    if "reset" in cfg.spec:  # the [reset] law of the config beside the band
+        label = _law_label(cfg.spec["reset"])
+        curves.append(lp.s_sigma(grid, amp, label=f"configured law: {label}"))
+        at_ref = lp.s_sigma([omega_ref], amp)
+        st.results["configured_law"] = {
+            "spec": cfg.spec["reset"],
+            "omega_rad_s": omega_ref,
+            "s_db": float(at_ref.s_db[0]),
+            "resets_per_period": float(at_ref.resets_per_period[0]),
+        }
+        st.text(
+            f"The configured law ({label}) at the reference's frequency: S_sigma {at_ref.s_db[0]:.1f} dB with "
+            f"{at_ref.resets_per_period[0]:g} resets per period."
+        )
     st.figure("s_sigma", plotting.s_sigma_plot(curves, resets=True), "S_sigma and resets per period.")
     st.table("s_sigma", {"omega_rad_s": grid, **{c.label: c.s_db for c in curves}})
 
@@ -230,6 +244,12 @@ def margins_dict(m: Margins) -> dict[str, Any]:
     }
 
 
+def _law_label(spec: dict[str, Any]) -> str:
+    """``band delta=2e-05, tau=0.002, shaped`` from a ``[reset]`` spec."""
+    words = [spec["law"], *(f"{k}={v:g}" for k, v in spec.items() if isinstance(v, float))]
+    return " ".join(words) + "".join(f", {k}" for k in ("shaping", "observer") if k in spec)
+
+
 def run(args: argparse.Namespace) -> int:
     """``resetband tune``: prints the margins and the band and writes the report."""
     st = tune_config(args.config, args.out, quick=args.quick, csv=args.csv, force=args.force)
@@ -248,6 +268,10 @@ def run(args: argparse.Namespace) -> int:
         f"  verified (all starts)          {format_length(v['delta_m']):>11}  = {v['margin_over_lemma2']:.2f} x Lemma 2"
     )
     print(f"recommended delta (k = {v['safety_factor']:g}): {format_length(v['recommended_m'])}")
+    if "configured_law" in r:
+        c = r["configured_law"]
+        print(f"configured law ({_law_label(c['spec'])}): S_sigma {c['s_db']:.1f} dB, {c['resets_per_period']:g} "
+              "resets per period at the reference")  # fmt: skip
     if "measured_plant" in r:
         m = r["measured_plant"]
         print(
