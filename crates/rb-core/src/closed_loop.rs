@@ -10,7 +10,8 @@
 //!    delayed sample, `sat` the actuator's clip to `[lo, hi]`, the controller not told), held over `[t_k, t_k+1)`:
 //!    `x_p,k+1 = A_d x_p,k + B_d v_k`.
 //!
-//! One generic kernel advances `L` independent runs side by side (`L = 1`: a single trajectory). Metrics are
+//! One generic kernel advances `L` independent runs side by side (`L = 1`: a single trajectory); steps 3-4 are the
+//! controller's ([`crate::stepper::ControllerLanes`]), 5 the plant side's ([`ActuatorLanes`]). Metrics are
 //! streamed; trajectories are stored only when asked.
 
 use crate::controller::DiscreteResetController;
@@ -18,10 +19,11 @@ use crate::error::{Error, Result, positive};
 use crate::lti::{ContinuousSs, DiscreteSs};
 use crate::noise::Gaussian;
 use crate::quantizer::{Quantizer, QuantizerLanes};
-use crate::reset::{Cursor, Law, LawLanes, Schedule, Source, TriggerLanes, TriggerState};
+use crate::reset::{Cursor, Law, Schedule, Source, TriggerLanes};
 use crate::signal::{RESYNC, Signal, SignalLanes};
 use crate::simd::{M, V, affine, dot};
-use crate::trigger::{Observer, ObserverLanes, Shaping, ShapingLanes};
+use crate::stepper::ControllerLanes;
+use crate::trigger::{Observer, Shaping};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -32,10 +34,10 @@ pub const MAX_CONTROLLER_ORDER: usize = 16;
 /// Largest computation delay in samples.
 pub const MAX_DELAY: usize = 64;
 /// Samples between subnormal flushes, stop checks and law updates.
-const CHUNK: usize = 64;
+pub(crate) const CHUNK: usize = 64;
 /// States below this magnitude are flushed to zero: far below any physical signal, and high enough that no
 /// product or square in the loop (e.g. the RMS sums) reaches the subnormal range.
-const TINY: f64 = 1e-150;
+pub(crate) const TINY: f64 = 1e-150;
 
 /// A plant and a reset controller discretized at one sample rate.
 #[derive(Debug, Clone, PartialEq)]
@@ -130,14 +132,7 @@ impl Scenario {
             return Err(Error::invalid("noise_std", self.noise_std, "must be a finite number >= 0"));
         }
         positive("divergence bound", self.bound)?;
-        if self.delay > MAX_DELAY {
-            return Err(Error::invalid("delay", self.delay, format!("must be at most {MAX_DELAY} samples")));
-        }
-        if let Some((lo, hi)) = self.u_limit
-            && !(lo.is_finite() && hi.is_finite() && lo < hi)
-        {
-            return Err(Error::invalid("u_limit", format!("({lo}, {hi})"), "needs finite lo < hi"));
-        }
+        check_plant_side(self.delay, self.u_limit)?;
         let (np, nc) = (self.model.plant.order(), self.model.controller.order());
         if !(1..=MAX_PLANT_ORDER).contains(&np) || nc > MAX_CONTROLLER_ORDER {
             return Err(Error::invalid(
@@ -146,29 +141,16 @@ impl Scenario {
                 format!("plant order 1..={MAX_PLANT_ORDER}, controller order <= {MAX_CONTROLLER_ORDER}"),
             ));
         }
-        if self.schedule.any(|t| t.source == Source::Shaped) && self.shaping.is_none() {
-            return Err(Error::invalid("reset", "a shaped trigger", "needs the scenario's shaping filter"));
-        }
-        if self.schedule.any(|t| t.source == Source::Observer) {
-            match &self.observer {
-                None => return Err(Error::invalid("reset", "an observer trigger", "needs the scenario's observer")),
-                Some(o) if o.ts().to_bits() != self.model.ts().to_bits() => {
-                    return Err(Error::invalid("observer", o.ts(), "must be discretized at the loop's rate"));
-                }
-                Some(_) => {}
-            }
-        }
-        if self.schedule.any(|t| t.law == Law::VaryingBand) {
-            let Signal::Samples(x) = &self.band_signal else {
-                return Err(Error::invalid("delta", "not sampled", "a varying band needs one half-width per step"));
-            };
-            if let Some(v) = x.iter().take(self.n_steps).find(|v| !(v.is_finite() && **v >= 0.0)) {
-                return Err(Error::invalid("delta", v, "a varying band's half-widths must be finite and >= 0"));
-            }
-        }
+        check_triggers(
+            &self.schedule,
+            self.shaping.as_deref(),
+            self.observer.as_deref(),
+            &self.band_signal,
+            self.model.ts(),
+            self.n_steps,
+        )?;
         self.reference.validate("reference", self.n_steps)?;
-        self.disturbance.validate("disturbance", self.n_steps)?;
-        self.band_signal.validate("delta", if matches!(self.band_signal, Signal::Zero) { 0 } else { self.n_steps })
+        self.disturbance.validate("disturbance", self.n_steps)
     }
 
     /// Which kernel variant runs this scenario; scenarios with equal keys may share a batch.
@@ -186,6 +168,117 @@ impl Scenario {
             extended: !self.schedule.is_basic(),
             sampled_band: matches!(self.band_signal, Signal::Samples(_)),
         }
+    }
+}
+
+/// Checks the plant side: `delay <= MAX_DELAY` samples, `u_limit` a finite `lo < hi`.
+pub(crate) fn check_plant_side(delay: usize, u_limit: Option<(f64, f64)>) -> Result<()> {
+    if delay > MAX_DELAY {
+        return Err(Error::invalid("delay", delay, format!("must be at most {MAX_DELAY} samples")));
+    }
+    if let Some((lo, hi)) = u_limit
+        && !(lo.is_finite() && hi.is_finite() && lo < hi)
+    {
+        return Err(Error::invalid("u_limit", format!("({lo}, {hi})"), "needs finite lo < hi"));
+    }
+    Ok(())
+}
+
+/// Checks that the triggers of `schedule` have what they decide on, for a run of `n_steps` at period `ts`: the
+/// shaping filter, the observer (at the loop's rate) and the varying band's half-widths (finite, >= 0).
+pub(crate) fn check_triggers(
+    schedule: &Schedule,
+    shaping: Option<&Shaping>,
+    observer: Option<&Observer>,
+    band: &Signal,
+    ts: f64,
+    n_steps: usize,
+) -> Result<()> {
+    if schedule.any(|t| t.source == Source::Shaped) && shaping.is_none() {
+        return Err(Error::invalid("reset", "a shaped trigger", "needs the scenario's shaping filter"));
+    }
+    if schedule.any(|t| t.source == Source::Observer) {
+        match observer {
+            None => return Err(Error::invalid("reset", "an observer trigger", "needs the scenario's observer")),
+            Some(o) if o.ts().to_bits() != ts.to_bits() => {
+                return Err(Error::invalid("observer", o.ts(), "must be discretized at the loop's rate"));
+            }
+            Some(_) => {}
+        }
+    }
+    if schedule.any(|t| t.law == Law::VaryingBand) {
+        let Signal::Samples(x) = band else {
+            return Err(Error::invalid("delta", "not sampled", "a varying band needs one half-width per step"));
+        };
+        if let Some(v) = x.iter().take(n_steps).find(|v| !(v.is_finite() && **v >= 0.0)) {
+            return Err(Error::invalid("delta", v, "a varying band's half-widths must be finite and >= 0"));
+        }
+    }
+    band.validate("delta", if matches!(band, Signal::Zero) { 0 } else { n_steps })
+}
+
+/// What the plant receives from the controller's output: `v_k = sat(u_(k-delay))`, zeros before the first
+/// delayed sample, `sat` the clip to `[lo, hi]` where the run has an actuator limit.
+#[derive(Debug, Clone)]
+pub struct ActuatorLanes<const L: usize> {
+    pub(crate) delay: usize,
+    line: [V<L>; MAX_DELAY],
+    pos: usize,
+    saturate: bool,
+    lo: V<L>,
+    hi: V<L>,
+}
+
+impl<const L: usize> ActuatorLanes<L> {
+    /// A delay of `delay <= MAX_DELAY` samples (zeros in the line) and the lanes' `limits` (all or none set).
+    pub fn new(delay: usize, limits: [Option<(f64, f64)>; L]) -> Self {
+        ActuatorLanes {
+            delay,
+            line: [V::splat(0.0); MAX_DELAY],
+            pos: 0,
+            saturate: limits[0].is_some(),
+            lo: V(limits.map(|l| l.map_or(f64::NEG_INFINITY, |l| l.0))),
+            hi: V(limits.map(|l| l.map_or(f64::INFINITY, |l| l.1))),
+        }
+    }
+
+    /// `v_k` for the controller's output `u_k`; advances the delay line.
+    #[inline(always)]
+    pub fn apply(&mut self, u: V<L>) -> V<L> {
+        let mut v = u;
+        if self.delay > 0 {
+            v = self.line[self.pos];
+            self.line[self.pos] = u;
+            self.pos = if self.pos + 1 == self.delay { 0 } else { self.pos + 1 };
+        }
+        if self.saturate {
+            v = V::select(v.lt(self.lo), self.lo, V::select(self.hi.lt(v), self.hi, v));
+        }
+        v
+    }
+
+    /// Lane 0's limit.
+    pub(crate) fn limit(&self) -> Option<(f64, f64)> {
+        self.saturate.then_some((self.lo.0[0], self.hi.0[0]))
+    }
+}
+
+impl ActuatorLanes<1> {
+    pub(crate) fn save(&self, w: &mut Vec<u64>) {
+        w.push(self.pos as u64);
+        w.extend(self.line.iter().map(|v| v.0[0].to_bits()));
+    }
+
+    pub(crate) fn load(&mut self, it: &mut impl Iterator<Item = u64>) -> Option<()> {
+        let pos = usize::try_from(it.next()?).ok()?;
+        if pos >= self.delay.max(1) {
+            return None;
+        }
+        self.pos = pos;
+        for v in &mut self.line {
+            *v = V([f64::from_bits(it.next()?)]);
+        }
+        Some(())
     }
 }
 
@@ -299,48 +392,22 @@ impl Trajectory {
     }
 }
 
-/// The matrices of `L` runs, zero-padded to the size class `(NP, NC)`, with the outputs folded into the
-/// state updates so that the loop-carried chain `y -> y_q -> e_q -> u -> y` is as short as possible:
-/// `u_k = (C_c Φ) x_c,k-1 + (C_c Γ) e_q,k-1 + (C_c Γ + D_c) e_q,k` (Φ_J, Γ_J at a reset) and
-/// `y_k+1 = (C_p A_d) x_p,k + (C_p B_d) d_k + (C_p B_d) u_k`.
-struct Packed<const NP: usize, const NC: usize, const L: usize> {
+/// The plants of `L` runs, zero-padded to the size class `NP`, with the output folded into the state update so
+/// that the loop-carried chain `y -> y_q -> e_q -> u -> y` is as short as possible (the controller's output is
+/// folded likewise, [`crate::controller::FoldedOutput`]): `y_k+1 = (C_p A_d) x_p,k + (C_p B_d) d_k + (C_p B_d) v_k`.
+struct PlantLanes<const NP: usize, const L: usize> {
     ad: [[V<L>; NP]; NP],
     bd: [V<L>; NP],
     cy: [V<L>; NP],
     gy: V<L>,
-    phi: [[V<L>; NC]; NC],
-    gamma: [V<L>; NC],
-    phi_jump: [[V<L>; NC]; NC],
-    gamma_jump: [V<L>; NC],
-    cu: [V<L>; NC],
-    gu_prev: V<L>,
-    gu: V<L>,
-    cu_jump: [V<L>; NC],
-    gu_prev_jump: V<L>,
-    gu_jump: V<L>,
 }
 
-impl<const NP: usize, const NC: usize, const L: usize> Packed<NP, NC, L> {
+impl<const NP: usize, const L: usize> PlantLanes<NP, L> {
     fn new(lanes: &[&Scenario; L]) -> Self {
         let z = V::splat(0.0);
-        let mut p = Packed {
-            ad: [[z; NP]; NP],
-            bd: [z; NP],
-            cy: [z; NP],
-            gy: z,
-            phi: [[z; NC]; NC],
-            gamma: [z; NC],
-            phi_jump: [[z; NC]; NC],
-            gamma_jump: [z; NC],
-            cu: [z; NC],
-            gu_prev: z,
-            gu: z,
-            cu_jump: [z; NC],
-            gu_prev_jump: z,
-            gu_jump: z,
-        };
+        let mut p = PlantLanes { ad: [[z; NP]; NP], bd: [z; NP], cy: [z; NP], gy: z };
         for (l, s) in lanes.iter().enumerate() {
-            let (pl, c) = (&s.model.plant, &s.model.controller);
+            let pl = &s.model.plant;
             let cy = &pl.c * &pl.a;
             for i in 0..pl.order() {
                 for j in 0..pl.order() {
@@ -350,20 +417,6 @@ impl<const NP: usize, const NC: usize, const L: usize> Packed<NP, NC, L> {
                 p.cy[i].0[l] = cy[i];
             }
             p.gy.0[l] = pl.c.dot(&pl.b.transpose());
-            let (cu, cu_jump) = (c.c.transpose() * &c.phi, c.c.transpose() * &c.phi_jump);
-            for i in 0..c.order() {
-                for j in 0..c.order() {
-                    p.phi[i][j].0[l] = c.phi[(i, j)];
-                    p.phi_jump[i][j].0[l] = c.phi_jump[(i, j)];
-                }
-                p.gamma[i].0[l] = c.gamma[i];
-                p.gamma_jump[i].0[l] = c.gamma_jump[i];
-                p.cu[i].0[l] = cu[i];
-                p.cu_jump[i].0[l] = cu_jump[i];
-            }
-            let (g, gj) = (c.c.dot(&c.gamma), c.c.dot(&c.gamma_jump));
-            (p.gu_prev.0[l], p.gu.0[l]) = (g, g + c.d);
-            (p.gu_prev_jump.0[l], p.gu_jump.0[l]) = (gj, gj + c.d);
         }
         p
     }
@@ -377,7 +430,7 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
     rec: &mut R,
     stop: &AtomicBool,
 ) -> Result<[Metrics; L]> {
-    let p = Packed::<NP, NC, L>::new(lanes);
+    let p = PlantLanes::<NP, L>::new(lanes);
     let ts = lanes[0].model.ts();
     let quantizer = lanes[0]
         .quantizer
@@ -391,30 +444,21 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
     let n_end: [usize; L] = lanes.map(|s| s.n_steps);
     let n_max = n_end.iter().copied().max().unwrap_or(0);
     let win_start = lanes.map(|s| s.window_start);
-    let delay = lanes[0].delay;
-    let mut u_delayed = [V::<L>::splat(0.0); MAX_DELAY];
-    let mut delay_pos = 0;
-    let saturate = lanes[0].u_limit.is_some();
-    let u_lo = V(lanes.map(|s| s.u_limit.map_or(f64::NEG_INFINITY, |l| l.0)));
-    let u_hi = V(lanes.map(|s| s.u_limit.map_or(f64::INFINITY, |l| l.1)));
+    let mut actuator = ActuatorLanes::new(lanes[0].delay, lanes.map(|s| s.u_limit));
     let schedules = lanes.map(|s| &s.schedule);
     let mut cursor = Cursor::<L>::new();
-    // The extended triggers (EXT): decision signals, law state, varying band.
-    let uses = |f: &dyn Fn(&crate::reset::Trigger) -> bool| EXT && lanes.iter().any(|s| s.schedule.any(f));
-    let shaping_on = uses(&|t| t.source == Source::Shaped);
-    let observer_on = uses(&|t| t.source == Source::Observer);
-    let varying_on = uses(&|t| t.law == Law::VaryingBand);
-    let mut shaping = ShapingLanes::new(lanes.map(|s| s.shaping.as_deref()));
-    let mut observer = ObserverLanes::new(lanes.map(|s| s.observer.as_deref()));
-    let mut band_signal = SignalLanes::new(lanes.map(|s| &s.band_signal), ts);
-    let mut trigger_state = TriggerState::new(uses(&|t| matches!(t.law, Law::Adaptive { .. })));
-    let (mut es_prev, mut obs_prev, mut y_hat) = (V::<L>::splat(0.0), V::<L>::splat(0.0), V::<L>::splat(0.0));
+    let mut ctrl = ControllerLanes::<NC, L, EXT>::new(
+        lanes.map(|s| &s.model.controller),
+        schedules,
+        lanes.map(|s| s.shaping.as_deref()),
+        lanes.map(|s| s.observer.as_deref()),
+        lanes.map(|s| &s.band_signal),
+        ts,
+    );
 
     let zero = V::<L>::splat(0.0);
     let mut xp = [zero; NP];
-    let mut xc = [zero; NC];
     let mut y = zero;
-    let mut eq_prev = zero;
     let (mut max_e, mut max_eq, mut sum_e2, mut sum_eq2) = (zero, zero, zero, zero);
     let (mut resets_win, mut resets_all) = (zero, zero);
     let mut divergence: [Option<Divergence>; L] = [None; L];
@@ -435,21 +479,11 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             for x in &mut xp {
                 *x = x.flush(TINY);
             }
-            for x in &mut xc {
-                *x = x.flush(TINY);
-            }
             y = y.flush(TINY);
-            eq_prev = eq_prev.flush(TINY);
-            if EXT {
-                shaping.flush(TINY);
-                observer.flush(TINY);
-                es_prev = es_prev.flush(TINY);
-                obs_prev = obs_prev.flush(TINY);
-            }
+            ctrl.flush();
         }
         let (triggers, next_switch) = cursor.at(schedules, k);
-        let laws = LawLanes::new(triggers.map(|t| t.law));
-        let extended = TriggerLanes::new(triggers);
+        let law = TriggerLanes::new(triggers);
         // The chunk ends where any lane's law, window or run changes, so the masks below hold throughout it.
         let next_event =
             lanes.iter().flat_map(|s| [s.window_start, s.n_steps]).filter(|&s| s > k).fold(next_switch, usize::min);
@@ -467,34 +501,7 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             };
             let e = r - y;
             let e_q = r - y_q;
-            let fire = if EXT {
-                let e_s = if shaping_on { shaping.step(eq_prev, e_q) } else { e_q };
-                if observer_on {
-                    y_hat = observer.estimate();
-                }
-                let e_o = r - y_hat;
-                let s_prev = extended.pick(eq_prev, es_prev, obs_prev);
-                let s_now = extended.pick(e_q, e_s, e_o);
-                let delta = if varying_on { band_signal.next(k) } else { zero };
-                (es_prev, obs_prev) = (e_s, e_o);
-                extended.fires(k, s_prev, s_now, delta, &mut trigger_state)
-            } else {
-                laws.fires(eq_prev, e_q)
-            };
-            let s = eq_prev + e_q;
-            let u_flow = (dot(&p.cu, &xc) + p.gu_prev * eq_prev) + p.gu * e_q;
-            let flow = affine(&p.phi, &xc, &p.gamma, s);
-            let u = if fire.any() {
-                let u_jump = (dot(&p.cu_jump, &xc) + p.gu_prev_jump * eq_prev) + p.gu_jump * e_q;
-                let jump = affine(&p.phi_jump, &xc, &p.gamma_jump, s);
-                for i in 0..NC {
-                    xc[i] = V::select(fire, jump[i], flow[i]);
-                }
-                V::select(fire, u_jump, u_flow)
-            } else {
-                xc = flow;
-                u_flow
-            };
+            let (u, fire) = ctrl.step(k, &law, r, y_q);
             rec.record(r.0[0], y.0[0], y_q.0[0], e.0[0], e_q.0[0], u.0[0], fire.get(0));
 
             let ok = y.abs().le(bound).and(u.finite());
@@ -519,21 +526,10 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             sum_e2 = sum_e2 + V::select(win, e * e, zero);
             sum_eq2 = sum_eq2 + V::select(win, e_q * e_q, zero);
 
-            let mut v = u;
-            if delay > 0 {
-                v = u_delayed[delay_pos];
-                u_delayed[delay_pos] = u;
-                delay_pos = if delay_pos + 1 == delay { 0 } else { delay_pos + 1 };
-            }
-            if saturate {
-                v = V::select(v.lt(u_lo), u_lo, V::select(u_hi.lt(v), u_hi, v));
-            }
-            if observer_on {
-                observer.update(v, y_q, y_hat);
-            }
+            let v = actuator.apply(u);
+            ctrl.observe(v, y_q);
             y = (dot(&p.cy, &xp) + p.gy * d) + p.gy * v;
             xp = affine(&p.ad, &xp, &p.bd, v + d);
-            eq_prev = e_q;
             k += 1;
         }
         if !alive.and(running).any() && (L == 1 || !alive.any() || k >= n_max) {

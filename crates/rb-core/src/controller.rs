@@ -66,6 +66,38 @@ impl DiscreteResetController {
     pub fn order(&self) -> usize {
         self.gamma.len()
     }
+
+    /// The output folded into the state update, as the kernels run it.
+    pub fn folded(&self) -> FoldedOutput {
+        let (g, gj) = (self.c.dot(&self.gamma), self.c.dot(&self.gamma_jump));
+        FoldedOutput {
+            cu: (self.c.transpose() * &self.phi).transpose(),
+            gu_prev: g,
+            gu: g + self.d,
+            cu_jump: (self.c.transpose() * &self.phi_jump).transpose(),
+            gu_prev_jump: gj,
+            gu_jump: gj + self.d,
+        }
+    }
+}
+
+/// The controller's output as a function of the previous state and the two errors of the sample:
+/// `u_k = cu x_{k-1} + gu_prev e_{k-1} + gu e_k` with `cu = C Φ`, `gu_prev = C Γ`, `gu = C Γ + D` on a flow, and
+/// the same with `(Φ_J, Γ_J)` on a jump (`u_k = C x_k + D e_k` with `x_k = Φ x_{k-1} + Γ (e_{k-1} + e_k)`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FoldedOutput {
+    /// `C Φ`.
+    pub cu: DVector<f64>,
+    /// `C Γ`.
+    pub gu_prev: f64,
+    /// `C Γ + D`.
+    pub gu: f64,
+    /// `C Φ_J`.
+    pub cu_jump: DVector<f64>,
+    /// `C Γ_J`.
+    pub gu_prev_jump: f64,
+    /// `C Γ_J + D`.
+    pub gu_jump: f64,
 }
 
 /// `Φ = (I - h A)^-1 (I + h A)`, `Γ = (I - h A)^-1 h B`.

@@ -13,6 +13,7 @@ pub mod quantizer;
 pub mod reset;
 pub mod signal;
 pub mod simd;
+pub mod stepper;
 pub mod sweep;
 pub mod trigger;
 

@@ -206,10 +206,10 @@ pub struct TriggerLanes<const L: usize> {
 /// The state of the extended laws of `L` runs.
 #[derive(Debug, Clone)]
 pub struct TriggerState<const L: usize> {
-    armed: M<L>,
-    last_reset: V<L>,
+    pub(crate) armed: M<L>,
+    pub(crate) last_reset: V<L>,
     /// Per lane: the `(sample, h)` candidates for the running maximum of the adaptive band, decreasing in h.
-    history: Option<[VecDeque<(usize, f64)>; L]>,
+    pub(crate) history: Option<[VecDeque<(usize, f64)>; L]>,
 }
 
 impl<const L: usize> TriggerState<L> {
@@ -248,6 +248,12 @@ impl<const L: usize> TriggerLanes<L> {
                 _ => 0,
             }),
         }
+    }
+
+    /// The first round's laws of these triggers (their static part).
+    #[inline(always)]
+    pub fn basic(&self) -> &LawLanes<L> {
+        &self.base
     }
 
     /// `(s_prev, s)` of each lane from the candidate decision signals.

@@ -32,6 +32,11 @@ impl Shaping {
         }
         Ok(Shaping { flow: DiscreteResetController::new(filter, &vec![1.0; n], ts)? })
     }
+
+    /// The discretized filter: `x_k = Φ x_{k-1} + Γ (e_{k-1} + e_k)`, `e_s,k = C x_k + D e_k`.
+    pub fn discrete(&self) -> &DiscreteResetController {
+        &self.flow
+    }
 }
 
 /// A discrete observer `(A_d, B_d, C, L)` of the plant.
@@ -61,6 +66,16 @@ impl Observer {
     pub fn ts(&self) -> f64 {
         self.model.ts()
     }
+
+    /// The discrete model `(A_d, B_d, C)`.
+    pub fn model(&self) -> &DiscreteSs {
+        &self.model
+    }
+
+    /// The gain `L`.
+    pub fn gain(&self) -> &[f64] {
+        &self.gain
+    }
 }
 
 /// The shaping filters of `L` lanes (zero where a lane has none) and their states.
@@ -70,7 +85,7 @@ pub struct ShapingLanes<const L: usize> {
     gamma: [V<L>; MAX_FILTER_ORDER],
     c: [V<L>; MAX_FILTER_ORDER],
     d: V<L>,
-    x: [V<L>; MAX_FILTER_ORDER],
+    pub(crate) x: [V<L>; MAX_FILTER_ORDER],
 }
 
 impl<const L: usize> ShapingLanes<L> {
@@ -117,7 +132,7 @@ pub struct ObserverLanes<const L: usize> {
     b: [V<L>; MAX_OBSERVER_ORDER],
     c: [V<L>; MAX_OBSERVER_ORDER],
     l: [V<L>; MAX_OBSERVER_ORDER],
-    x: [V<L>; MAX_OBSERVER_ORDER],
+    pub(crate) x: [V<L>; MAX_OBSERVER_ORDER],
 }
 
 impl<const L: usize> ObserverLanes<L> {
