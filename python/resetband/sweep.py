@@ -92,6 +92,7 @@ def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[st
     loops: list[Any] = []
     loop_index: dict[int, int] = {}
     signals: list[Any] = []
+    signal_index: dict[int, int] = {}  # one copy of each distinct signal object, however many runs share it
     scenarios = []
     for lp, ref, duration, start in specs:
         key = id(lp)
@@ -100,9 +101,14 @@ def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[st
             loops.append(lp._wire_loop())
         n = lp._steps(duration)
         k0 = lp._window_step(start, n)
-        scenario, sig = lp._wire_scenario(ref, n, k0, loop_index[key], len(signals))
-        signals.extend(sig)
-        scenarios.append(scenario)
+        scenario, wired = lp._wire_scenario(ref, n, k0, loop_index[key])
+        ix = []
+        for obj, w in zip((ref, lp.disturbance), wired, strict=True):
+            if id(obj) not in signal_index:
+                signal_index[id(obj)] = len(signals)
+                signals.append(w)
+            ix.append(signal_index[id(obj)])
+        scenarios.append((*scenario[:5], *ix, *scenario[7:]))
     return _core.sweep(loops, signals, scenarios)
 
 
@@ -264,7 +270,13 @@ class SweepResult(SSigmaDecibels):
 
     def scenario_label(self, index: int) -> str:
         """The coordinates of the scenario at flat position ``index`` (C order over :attr:`shape`), e.g.
-        ``"omega=50, delta=2e-05"``, with its divergence time if it diverged."""
+        ``"omega=50, delta=2e-05"``, with its divergence time if it diverged.
+
+        Parameters
+        ----------
+        index
+            Flat position of the scenario, ``0 .. size - 1``.
+        """
         pos = np.unravel_index(index, self.shape) if self.dims else ()
         if self.dims == ("scenario",):
             parts = [f"scenario {index}"] + [
@@ -283,6 +295,18 @@ class SweepResult(SSigmaDecibels):
         A diverged run has NaN error metrics, so a reduction over it is NaN (no bound is known); ``diverged``
         becomes "some run along ``dim`` diverged" and ``diverged_at`` the earliest divergence time. Counts stay
         integers for ``"max"`` and ``"min"``. ``attrs["reduced"]`` lists the reductions applied.
+
+        Parameters
+        ----------
+        dim
+            The dimension to reduce, one of :attr:`dims` (``"seed"``, ``"omega"``, ...).
+        how
+            ``"max"``, ``"mean"``, ``"min"`` or a quantile in [0, 1].
+
+        Returns
+        -------
+        SweepResult
+            Without ``dim``.
         """
         if dim not in self.dims:
             raise invalid("dim", dim, f"must be one of the dimensions {self.dims}")
@@ -343,6 +367,9 @@ class SweepResult(SSigmaDecibels):
 
         Parameters
         ----------
+        seeds
+            With a ``seed`` dimension: ``"minmax"`` shades from the minimum to the maximum over the seeds, a pair
+            of quantiles ``(low, high)`` in [0, 1] between those.
         **kwargs
             Passed to :func:`resetband.plotting.s_sigma_plot`.
         """
