@@ -37,20 +37,28 @@ def tune_delta_cases() -> Iterator[tuple[str, Callable[[], search.TuneResult]]]:
     """The tune_delta calls of the existing tests (test_tuning, test_config), the double sine and phases."""
     yield "stage_default", lambda: search.tune_delta(STAGE.loop(), STAGE_REF)
     yield "mass_default", lambda: search.tune_delta(MASS.loop(), MASS_REF)
-    yield "mass_noise_seeds", lambda: search.tune_delta(
-        MASS.loop(noise_std=1e-6), MASS_REF, seeds=(0, 1), starts=("after_linear",), periods=10
+    yield (
+        "mass_noise_seeds",
+        lambda: search.tune_delta(
+            MASS.loop(noise_std=1e-6), MASS_REF, seeds=(0, 1), starts=("after_linear",), periods=10
+        ),
     )
-    yield "mass_floor_after_linear", lambda: search.tune_delta(
-        MASS.with_quantizer(rb.Quantizer(Q_MASS, "floor")).loop(), MASS_REF, starts=("after_linear",), periods=20
+    yield (
+        "mass_floor_after_linear",
+        lambda: search.tune_delta(
+            MASS.with_quantizer(rb.Quantizer(Q_MASS, "floor")).loop(), MASS_REF, starts=("after_linear",), periods=20
+        ),
     )
     yield "mass_after_linear", lambda: search.tune_delta(MASS.loop(), MASS_REF, starts=("after_linear",), periods=20)
     yield "stage_budget_5", lambda: search.tune_delta(STAGE.loop(), STAGE_REF, starts=("cold",), resets_per_period=5)
     yield "mass_double_sine", lambda: search.tune_delta(MASS.loop(), DOUBLE_SINE, periods=20)
-    yield "mass_sampled_phases", lambda: search.tune_delta(
-        MASS.loop(), rb.Sine(5e-3, 50.0), phases=(0.0, 1.0), starts=("cold",), periods=10
+    yield (
+        "mass_sampled_phases",
+        lambda: search.tune_delta(MASS.loop(), rb.Sine(5e-3, 50.0), phases=(0.0, 1.0), starts=("cold",), periods=10),
     )
-    yield "mass_sampled_reference", lambda: search.tune_delta(
-        MASS.loop(), np.tile(SINE_5HZ, 51)[:100001], period=0.2, periods=5, starts=("cold",)
+    yield (
+        "mass_sampled_reference",
+        lambda: search.tune_delta(MASS.loop(), np.tile(SINE_5HZ, 51)[:100001], period=0.2, periods=5, starts=("cold",)),
     )
 
 
@@ -191,12 +199,13 @@ def test_several_references_are_met_by_one_value() -> None:
 
 
 def test_time_regularized_zero_crossing_cannot_be_reset_free_and_tune_law_says_so() -> None:
+    kwargs: dict[str, Any] = {"objective": "no_resets", "starts": ("cold",), "periods": 5, "max_iter": 3, "n_grid": 5}
     with pytest.warns(search.TuningWarning, match="no verified tau law"):
-        res = rb.tune_law(
-            MASS.loop(), MASS_REF, "tau", (0.0, 0.01), objective="no_resets", starts=("cold",), periods=5, max_iter=3
-        )
+        res = rb.tune_law(MASS.loop(), MASS_REF, "tau", **kwargs)
     assert math.isnan(res.value)
     assert res.law is None
+    with pytest.raises(rb.InvalidParameterError, match=r"invalid bounds .* passed verification"):
+        rb.tune_law(MASS.loop(), MASS_REF, "tau", (0.0, 0.01), **kwargs)
 
 
 @pytest.mark.parametrize(
@@ -207,6 +216,8 @@ def test_time_regularized_zero_crossing_cannot_be_reset_free_and_tune_law_says_s
         ((lambda p: rb.ResetBand(p),), {}, "bounds"),
         (("lowpass", (0.0, 100.0)), {}, "bounds"),
         (("tau", (0.02, 0.01)), {}, "bounds"),
+        (("tau", (0.0, 1e3)), {}, "bounds"),
+        (("band",), {"rtol": 0.9}, "rtol"),
         (("band",), {"starts": ("warm",)}, "starts"),
         ((lambda p: 3.0, (0.0, 1.0)), {}, "family"),
     ],

@@ -10,11 +10,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import InvalidParameterError
 
-__all__ = ["finite", "finite_array", "in_range", "invalid", "positive"]
+__all__ = ["finite", "finite_array", "in_range", "invalid", "positive", "positive_in"]
 
 
 def _show(value: Any) -> str:
-    text = repr(value)
+    try:
+        text = repr(value)
+    except ValueError:  # an integer beyond Python's 4300-digit str limit
+        return f"<an integer of {value.bit_length()} bits>" if isinstance(value, int) else f"<{type(value).__name__}>"
+    text = " ".join(text.split())  # one line (numpy prints long arrays over several)
     return text if len(text) <= 80 else text[:77] + "..."
 
 
@@ -26,7 +30,10 @@ def invalid(name: str, value: Any, allowed: str) -> InvalidParameterError:
 def _real(name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise invalid(name, value, "must be a real number")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an integer beyond the float range
+        raise invalid(name, value, "must be a finite number") from None
 
 
 def finite(name: str, value: Any) -> float:
@@ -53,6 +60,15 @@ def in_range(name: str, value: Any, lo: float, hi: float) -> float:
     return v
 
 
+def positive_in(name: str, value: Any, lo: float, hi: float, unit: str = "") -> float:
+    """``value`` as a float in ``[lo, hi]`` with ``0 < lo``: the range that keeps the products of a formula
+    finite (``unit`` is appended to the message)."""
+    v = finite(name, value)
+    if not lo <= v <= hi:
+        raise invalid(name, value, f"must be a number in [{lo:g}, {hi:g}]{f' {unit}' if unit else ''}")
+    return v
+
+
 def finite_array(
     name: str, value: ArrayLike, ndim: int | None = None, *, allow_empty: bool = False
 ) -> NDArray[np.float64]:
@@ -61,6 +77,8 @@ def finite_array(
         raise invalid(name, value, "must be an array of real numbers (got complex values)")
     try:
         arr = np.array(value, dtype=np.float64, copy=True)
+    except OverflowError:  # an integer beyond the float range
+        raise invalid(name, value, "all entries must be finite (no NaN or inf)") from None
     except (TypeError, ValueError) as exc:
         raise invalid(name, value, "must be an array of real numbers") from exc
     if ndim is not None:

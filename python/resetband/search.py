@@ -18,11 +18,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validate import finite, finite_array, invalid, positive
+from ._validate import finite, finite_array, in_range, invalid, positive
 from .bands import DeltaRule, _loop_rule, check_loop
 from .describing import sensitivity_bls
 from .families import Family
-from .loop import Loop, SSigmaDecibels, s_sigma_fields
+from .loop import MAX_STEPS, Loop, SSigmaDecibels, s_sigma_fields
 from .reset import Law, NoReset, ResetBand, Schedule, ZeroCrossing
 from .sampled import require_stable_bls
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal, peak
@@ -321,10 +321,47 @@ def _covered(tested: NDArray[np.float64], points: NDArray[np.float64], tol: floa
     return np.min(np.abs(tested[None, :] - points[:, None]), axis=1) <= tol
 
 
-def _int(name: str, value: Any, lo: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < lo:
-        raise invalid(name, value, f"must be an integer >= {lo}")
+def _int(name: str, value: Any, lo: int, hi: int | None = None) -> int:
+    top = math.inf if hi is None else hi
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or not lo <= value <= top:
+        allowed = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise invalid(name, value, f"must be an integer {allowed}")
     return int(value)
+
+
+#: Limits of :func:`tune_delta`'s mesh parameters: each tested band is a batch of simulations, and these keep a
+#: search to minutes and its memory small (``guard / rtol`` is the number of bands of one guard mesh).
+TUNE_LIMITS = {"n_grid": 1000, "n_refine": 100, "max_iter": 1000, "rtol": (1e-5, 0.5), "guard": 10.0, "mesh": 1000}
+#: A ``bounds`` pair of :func:`tune_delta` may reach this many times the default bracket's top.
+MAX_BOUNDS_FACTOR = 1e3
+
+
+def _tune_checks(loop: Loop, timing: _Timing, periods: float, vperiods: float, rtol: float, guard: float) -> None:
+    """Refuses a guard mesh of more than ``TUNE_LIMITS["mesh"]`` bands and runs longer than the core takes,
+    naming the parameter that makes them so."""
+    if guard / rtol > TUNE_LIMITS["mesh"]:
+        raise invalid(
+            "guard",
+            guard,
+            f"guard / rtol = {guard / rtol:.3g} bands per guard mesh (rtol = {rtol:g}); at most {TUNE_LIMITS['mesh']}: "
+            "lower guard or raise rtol",
+        )
+    parts = {
+        "settle": timing.settle,
+        "switch_time": timing.switch_time,
+        "periods": periods * timing.period,
+        "verify_periods": vperiods * timing.period,
+    }
+    run = timing.switch_time + timing.settle + max(periods, vperiods) * timing.period
+    if run * loop.fs > MAX_STEPS:
+        name = max(parts, key=lambda k: parts[k])
+        value = {"periods": periods, "verify_periods": vperiods}.get(name, parts[name])
+        raise invalid(
+            name,
+            value,
+            f"the longest run of the search lasts {run:.6g} s, more than {MAX_STEPS / loop.fs:.6g} s ({MAX_STEPS} "
+            f"samples at fs = {loop.fs:g} Hz)",
+        )
 
 
 def _seeds(seeds: Sequence[int] | None, loop: Loop) -> tuple[int, ...]:
@@ -525,13 +562,13 @@ def _prepare(
     budget = finite("resets_per_period", resets_per_period)
     if budget < 0:
         raise invalid("resets_per_period", resets_per_period, "must be >= 0")
-    n_grid, n_refine, max_iter = _int("n_grid", n_grid, 3), _int("n_refine", n_refine, 1), _int("max_iter", max_iter, 1)
-    rtol = positive("rtol", rtol)
-    guard = finite("guard", guard)
-    if guard < 0:
-        raise invalid("guard", guard, "must be >= 0")
-    periods = positive("periods", periods)
-    vperiods = 2 * periods if verify_periods is None else positive("verify_periods", verify_periods)
+    lim = TUNE_LIMITS
+    n_grid, n_refine = _int("n_grid", n_grid, 3, lim["n_grid"]), _int("n_refine", n_refine, 1, lim["n_refine"])
+    max_iter = _int("max_iter", max_iter, 1, lim["max_iter"])
+    rtol = in_range("rtol", rtol, *lim["rtol"])
+    guard = in_range("guard", guard, 0.0, lim["guard"])
+    periods = in_range("periods", periods, 1.0, math.inf)
+    vperiods = 2 * periods if verify_periods is None else in_range("verify_periods", verify_periods, 1.0, math.inf)
     if isinstance(period, Sequence):
         if len(period) != len(references):
             raise invalid("period", period, f"give one period (s) or None per reference ({len(references)})")
@@ -539,6 +576,8 @@ def _prepare(
     else:
         per = [period] * len(references)
     timings = tuple(_timing(r, p, settle, switch_time) for r, p in zip(references, per, strict=True))
+    for t in timings:
+        _tune_checks(loop, t, periods, vperiods, rtol, guard)
     seed_t = _seeds(seeds, loop)
     phase_t = tuple(dict.fromkeys(finite("phases", p) for p in phases))
     if not phase_t:
@@ -685,7 +724,16 @@ def tune_delta(
     check_loop(loop.plant, loop.controller, loop.fs, loop.delay, "tune_delta")
     (lemma,) = setup.lemma2(noise_sigmas)
     base = setup.baseline()
-    lo, hi = setup.band_bracket(base, [lemma]) if bounds is None else _bounds(bounds, "bands in m")
+    bracket = setup.band_bracket(base, [lemma])
+    lo, hi = bracket if bounds is None else _bounds(bounds, "bands in m")
+    if bounds is not None and hi > MAX_BOUNDS_FACTOR * bracket[1]:
+        raise invalid(
+            "bounds",
+            bounds,
+            f"hi must be at most {MAX_BOUNDS_FACTOR * bracket[1]:.3g} m ({MAX_BOUNDS_FACTOR:g} x the default "
+            f"bracket's top 2.5 max(Lemma 2 {lemma.delta:.3g} m, e_linear {float(np.max(base.e_linear)):.3g} m)): "
+            "a wider bracket cannot be resolved to rtol",
+        )
     search, verified, escalated = setup.threshold_search(ResetBand, lo, hi)
     st, budget, trials, verify_log = setup.starts, setup.budget, search.trials, search.verify_log
     thr = {s: trials.threshold(s, budget) for s in st}
@@ -693,6 +741,10 @@ def tune_delta(
     rec = max(by_start.values())
     if not verified:
         top = max(float(trials.arrays(s)[0][-1]) for s in st)
+        if bounds is not None:
+            raise invalid(
+                "bounds", bounds, f"no band up to {_length(top)} passed verification: widen bounds or raise max_iter"
+            )
         warnings.warn(
             f"tune_delta found no verified reset-free band up to {_length(top)} (thresholds "
             f"{', '.join(f'{s}: {_length(t)}' for s, t in by_start.items())}): widen bounds, raise max_iter or the "
@@ -929,7 +981,8 @@ def tune_law(
         ``lambda tau: rb.TimeRegularized(rb.ZeroCrossing(), tau)``) or a :class:`~resetband.families.Family`.
     bounds
         ``(lo, hi)`` of the initial grid, ``0 <= lo < hi`` in the parameter's unit (None: the family's default
-        bracket; a callable has none). ``"no_resets"`` widens it upwards (at most 4 doublings) while its top resets.
+        bracket; a callable has none; at most :data:`MAX_BOUNDS_FACTOR` times the default top). ``"no_resets"``
+        widens it upwards (at most 4 doublings) while its top resets.
     objective
         ``"s_sigma"`` or ``"no_resets"`` (:data:`OBJECTIVES`).
     starts, seeds, resets_per_period, phases, periods, verify_periods
@@ -945,7 +998,8 @@ def tune_law(
     -------
     TuneLawResult
         ``.value``, ``.law``, the figures per start and per reference, ``.plot()``. Warns :class:`TuningWarning`
-        (``value = nan``, ``law = None``) when ``"no_resets"`` ends without a verified value, and
+        (``value = nan``, ``law = None``) when ``"no_resets"`` ends without a verified value on the default
+        bracket (raises :class:`~resetband.errors.InvalidParameterError` naming ``bounds`` on given ones), and
         :class:`~resetband.bands.NoResetWarning` when the controller has nothing to reset. Raises
         :class:`~resetband.errors.UnstableLoopError` when the sampled base linear loop is unstable.
 
@@ -981,6 +1035,14 @@ def tune_law(
         lo, hi = fam.default_bounds
     else:
         lo, hi = _bounds(bounds, fam.parameter)
+        top = None if fam.default_bounds is None else MAX_BOUNDS_FACTOR * fam.default_bounds[1]
+        if top is not None and hi > top:
+            raise invalid(
+                "bounds",
+                bounds,
+                f"hi must be at most {top:.4g} ({MAX_BOUNDS_FACTOR:g} x the {fam.name} family's default top "
+                f"{fam.default_bounds[1]:.4g})",  # type: ignore[index]
+            )
     if fam.scale == "log" and lo <= 0:
         raise invalid("bounds", (lo, hi), f"the {fam.name} family searches a log grid: lo must be > 0")
     st = setup.starts
@@ -996,6 +1058,13 @@ def tune_law(
         thr = {s: search.trials.threshold(s, setup.budget)[0] for s in st}
         rec = max(thr.values())
         if not verified:
+            if bounds is not None:
+                raise invalid(
+                    "bounds",
+                    bounds,
+                    f"no {fam.name} law in them passed verification with at most {setup.budget:g} resets per period: "
+                    "widen bounds or raise max_iter",
+                )
             warnings.warn(
                 f"tune_law found no verified {fam.name} law with at most {setup.budget:g} resets per period in "
                 f"{lo:.4g} to {hi:.4g}: widen bounds, raise max_iter or the resets_per_period budget",

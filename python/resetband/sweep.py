@@ -25,7 +25,16 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from ._validate import finite, invalid, positive
 from .errors import DivergenceWarning
-from .loop import Loop, SSigmaDecibels, SSigmaResult, _delay, _u_limit, steady_state_window
+from .loop import (
+    Loop,
+    SSigmaDecibels,
+    SSigmaResult,
+    _delay,
+    _u_limit,
+    check_reference,
+    check_s_sigma_window,
+    steady_state_window,
+)
 from .quantizer import Quantizer
 from .reset import Law, ResetBand, Schedule, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
@@ -83,6 +92,7 @@ def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[st
     loops: list[Any] = []
     loop_index: dict[int, int] = {}
     signals: list[Any] = []
+    signal_index: dict[int, int] = {}  # one copy of each distinct signal object, however many runs share it
     scenarios = []
     for lp, ref, duration, start in specs:
         key = id(lp)
@@ -91,9 +101,14 @@ def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[st
             loops.append(lp._wire_loop())
         n = lp._steps(duration)
         k0 = lp._window_step(start, n)
-        scenario, sig = lp._wire_scenario(ref, n, k0, loop_index[key], len(signals))
-        signals.extend(sig)
-        scenarios.append(scenario)
+        scenario, wired = lp._wire_scenario(ref, n, k0, loop_index[key])
+        ix = []
+        for obj, w in zip((ref, lp.disturbance), wired, strict=True):
+            if id(obj) not in signal_index:
+                signal_index[id(obj)] = len(signals)
+                signals.append(w)
+            ix.append(signal_index[id(obj)])
+        scenarios.append((*scenario[:5], *ix, *scenario[7:]))
     return _core.sweep(loops, signals, scenarios)
 
 
@@ -255,7 +270,13 @@ class SweepResult(SSigmaDecibels):
 
     def scenario_label(self, index: int) -> str:
         """The coordinates of the scenario at flat position ``index`` (C order over :attr:`shape`), e.g.
-        ``"omega=50, delta=2e-05"``, with its divergence time if it diverged."""
+        ``"omega=50, delta=2e-05"``, with its divergence time if it diverged.
+
+        Parameters
+        ----------
+        index
+            Flat position of the scenario, ``0 .. size - 1``.
+        """
         pos = np.unravel_index(index, self.shape) if self.dims else ()
         if self.dims == ("scenario",):
             parts = [f"scenario {index}"] + [
@@ -274,6 +295,18 @@ class SweepResult(SSigmaDecibels):
         A diverged run has NaN error metrics, so a reduction over it is NaN (no bound is known); ``diverged``
         becomes "some run along ``dim`` diverged" and ``diverged_at`` the earliest divergence time. Counts stay
         integers for ``"max"`` and ``"min"``. ``attrs["reduced"]`` lists the reductions applied.
+
+        Parameters
+        ----------
+        dim
+            The dimension to reduce, one of :attr:`dims` (``"seed"``, ``"omega"``, ...).
+        how
+            ``"max"``, ``"mean"``, ``"min"`` or a quantile in [0, 1].
+
+        Returns
+        -------
+        SweepResult
+            Without ``dim``.
         """
         if dim not in self.dims:
             raise invalid("dim", dim, f"must be one of the dimensions {self.dims}")
@@ -334,6 +367,9 @@ class SweepResult(SSigmaDecibels):
 
         Parameters
         ----------
+        seeds
+            With a ``seed`` dimension: ``"minmax"`` shades from the minimum to the maximum over the seeds, a pair
+            of quantiles ``(low, high)`` in [0, 1] between those.
         **kwargs
             Passed to :func:`resetband.plotting.s_sigma_plot`.
         """
@@ -464,6 +500,17 @@ def _axis(name: str, value: Any) -> tuple[bool, list[Any], NDArray[Any]]:
     return is_dim, values, coord if is_dim else coord.reshape(())
 
 
+def _unique(name: str, values: list[Any]) -> tuple[list[Any], NDArray[np.intp]]:
+    """``(distinct values, index of each value among them)`` of an axis: numbers are the same when equal, objects
+    (laws, systems) when identical; a repeated value is simulated once and its results copied."""
+    keys = [id(v) if name in _OBJECT_AXES else v for v in values]
+    first: dict[Any, int] = {}
+    for k in keys:
+        first.setdefault(k, len(first))
+    distinct = [values[keys.index(k)] for k in first]
+    return distinct, np.array([first[k] for k in keys], dtype=np.intp)
+
+
 def _law_of(name: str, value: Any) -> Schedule:
     return as_schedule(ResetBand(value) if name == "delta" else value)
 
@@ -523,12 +570,14 @@ class _Plan:
         (a sampled reference: its second half); with ``duration`` the run ends there and the window is its last
         ``periods`` periods (or starts at ``settle``).
         """
+        check_reference(lp, ref, "reference" if sine_key is None else "amplitude")
         omega = None if isinstance(ref, Sampled) else min(c.omega for c in ref.components)
         if duration is None:
             if omega is None:
                 end = ref.values.size / lp.fs  # type: ignore[union-attr]
                 start = end / 2 if settle is None else settle
             else:
+                check_s_sigma_window(lp.fs, np.array([omega]), periods, settle)
                 start, end = steady_state_window(omega, periods, settle)
         else:
             end = duration
@@ -738,6 +787,9 @@ def sweep(
         if is_dim and not values:
             raise invalid(name, values, "an axis needs at least one value")
 
+    repeats = {name: _unique(name, v) for name, (is_dim, v, _) in axes.items() if is_dim}
+    axes = {name: (d, repeats[name][0] if name in repeats else v, c) for name, (d, v, c) in axes.items()}
+
     def values(name: str, default: Any) -> list[Any]:
         return axes[name][1] if name in axes else [default]
 
@@ -796,11 +848,14 @@ def sweep(
                 dims.append(name)
     # A grid's shape, in the order the scenarios were built (omega, amplitude, law, q, noise, seed, delay,
     # u_limit, plant, ctrl).
-    shape = tuple(axes[d][2].shape[0] for d in dims)
+    shape = tuple(len(axes[d][1]) for d in dims)
     build_time = time.perf_counter() - t_start
     group = np.zeros(len(plan.scenarios), dtype=np.int64)
     metrics, info = _execute(plan, n_steps, structure, group, executor, chunk_size, progress)
     data = _fields(metrics, amp, window_periods, shape)
+    for i, d in enumerate(dims):  # repeated axis values: copy the one run
+        if repeats[d][1].size != shape[i]:
+            data = {k: np.take(v, repeats[d][1], axis=i) for k, v in data.items()}
     info.update(fs=lp.fs, periods=periods, build_time=build_time, elapsed=time.perf_counter() - t_start)
     res = SweepResult(tuple(dims), coords, data, info)
     warn_diverged(res.data["diverged"], res.scenario_label)
@@ -870,7 +925,15 @@ def sweep_scenarios(
                     raise invalid(f"scenarios[{i}] key", k, f"must be one of {SCENARIO_KEYS}")
                 keys[k] = None
         get = sc.get
-        lp0 = get("loop") or base
+        for k in ("omega", "amplitude", "q", "duration", "periods", "settle"):
+            v = get(k)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating)):
+                raise invalid(f"scenarios[{i}] {k}", v, "must be a real number (or absent)")
+        lp0 = get("loop")
+        if lp0 is None:
+            lp0 = base
+        elif not isinstance(lp0, Loop):
+            raise invalid(f"scenarios[{i}] loop", lp0, "must be a resetband.Loop (or absent: the base loop)")
         plant, controller = get("plant"), get("controller")
         hit = loops.get((id(lp0), id(plant), id(controller)))
         if hit is None:
@@ -907,8 +970,10 @@ def sweep_scenarios(
         nz = get("noise_std")
         if nz is None:
             nz = lp.noise_std
-        elif not (isinstance(nz, int | float | np.integer | np.floating) and 0 <= nz < math.inf):
-            raise invalid("noise_std", nz, "must be a finite number >= 0")
+        elif isinstance(nz, bool) or not (
+            isinstance(nz, int | float | np.integer | np.floating) and 0 <= nz < math.inf
+        ):
+            raise invalid(f"scenarios[{i}] noise_std", nz, "must be a finite number >= 0 (m)")
         sd = get("seed")
         if sd is None:
             sd = lp.seed
