@@ -134,11 +134,11 @@ TAU_STARTS = ("cold", "after_linear")
 TAU_PERIODS = 10
 
 
-def brute_force_worst_s_sigma(tau: float) -> float:
+def brute_force_worst_s_sigma(tau: float, periods: float = TAU_PERIODS) -> float:
     """The worst S_sigma over the two starts of ``TimeRegularized(ZeroCrossing(), tau)`` at 50 rad/s, each start
     simulated on its own with the window written out from tune_delta's documented timing: settle = max(1 s, 20
-    periods); cold: the law from t = 0, window [settle, settle + 10 periods]; after_linear: NoReset until settle,
-    then the law, window [2 settle, 2 settle + 10 periods]."""
+    periods); cold: the law from t = 0, window [settle, settle + periods]; after_linear: NoReset until settle,
+    then the law, window [2 settle, 2 settle + periods]."""
     period = 2 * math.pi / 50.0
     settle = max(1.0, 20 * period)
     law = rb.TimeRegularized(rb.ZeroCrossing(), tau)
@@ -148,7 +148,7 @@ def brute_force_worst_s_sigma(tau: float) -> float:
             reset, w0 = law, settle
         else:
             reset, w0 = rb.Schedule([(0.0, rb.NoReset()), (settle, law)]), 2 * settle
-        res = MASS.loop(reset=reset).simulate(MASS_REF, w0 + TAU_PERIODS * period, record=False, window_start=w0)
+        res = MASS.loop(reset=reset).simulate(MASS_REF, w0 + periods * period, record=False, window_start=w0)
         worst = max(worst, res.metrics["max_abs_e"] / 5e-3)
     return worst
 
@@ -168,7 +168,12 @@ def test_tau_family_figures_equal_brute_force_runs_and_the_value_is_their_minimu
     worst_search = np.max([tau_tune.trials[s][1] for s in TAU_STARTS], axis=0)
     brute = np.array([brute_force_worst_s_sigma(float(t)) for t in taus])
     np.testing.assert_allclose(worst_search, 20 * np.log10(brute), atol=1e-9)
-    assert tau_tune.value == taus[int(np.argmin(brute))]
+    near = np.flatnonzero(20 * np.log10(brute) <= 20 * np.log10(brute.min()) + search.NEAR_DB)
+    spread = near[np.round(np.linspace(0, near.size - 1, min(3, near.size))).astype(int)]
+    cands = np.unique(taus[np.concatenate([np.argsort(brute, kind="stable")[:3], spread])])
+    verified = [brute_force_worst_s_sigma(float(t), 2 * TAU_PERIODS) for t in cands]
+    assert tau_tune.value == cands[int(np.argmin(verified))], "the best candidate on the verification window"
+    assert tau_tune.worst_db == pytest.approx(20 * np.log10(min(verified)), abs=1e-9)
     assert tau_tune.law == rb.TimeRegularized(rb.ZeroCrossing(), tau_tune.value)
     assert not tau_tune.at_bound
 
@@ -218,6 +223,7 @@ def test_time_regularized_zero_crossing_cannot_be_reset_free_and_tune_law_says_s
         (("tau", (0.02, 0.01)), {}, "bounds"),
         (("tau", (0.0, 1e3)), {}, "bounds"),
         (("band",), {"rtol": 0.9}, "rtol"),
+        (("band",), {"n_verify": 0}, "n_verify"),
         (("band",), {"starts": ("warm",)}, "starts"),
         ((lambda p: 3.0, (0.0, 1.0)), {}, "family"),
     ],

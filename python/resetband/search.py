@@ -37,6 +37,7 @@ if TYPE_CHECKING:
     from .plotting import ControlPlot
 
 __all__ = [
+    "NEAR_DB",
     "OBJECTIVES",
     "STARTS",
     "DeltaSensitivityResult",
@@ -797,6 +798,8 @@ def tune_delta(
 # --- any one-parameter law ----------------------------------------------------------------------------------------
 #: The objectives of :func:`tune_law`.
 OBJECTIVES = ("s_sigma", "no_resets")
+#: Values within this many dB of the search's minimum count as a plateau, re-judged on the verification window.
+NEAR_DB = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -900,9 +903,11 @@ def _grid(lo: float, hi: float, n: int, scale: str) -> NDArray[np.float64]:
     return np.geomspace(lo, hi, n) if scale == "log" else np.linspace(lo, hi, n)
 
 
-def _minimize(setup: _Setup, family: Callable[[float], Law], lo: float, hi: float, scale: str) -> _Trials:
-    """The worst S_sigma (over seeds, phases, references) per start on a grid over ``[lo, hi]``, refined around the
-    minimum of the worst over starts until its neighbours are within ``rtol``: one core call per round."""
+def _minimize(setup: _Setup, family: Callable[[float], Law], lo: float, hi: float, scale: str) -> tuple[_Trials, float]:
+    """The worst S_sigma (over seeds, phases, references) per start on a grid over ``[lo, hi]``, widened upwards
+    (at most 4 doublings of ``hi``) while the minimum is at its top, then refined around the minimum of the worst
+    over starts until its neighbours are within ``rtol``: one core call per round. Returns the trials and the top
+    of the searched range."""
     trials = _Trials(setup.starts)
 
     def test(values: Sequence[float]) -> None:
@@ -911,6 +916,12 @@ def _minimize(setup: _Setup, family: Callable[[float], Law], lo: float, hi: floa
             trials.add(s, p, float(np.max(r["s"])))
 
     test(_grid(lo, hi, setup.n_grid, scale))
+    for _ in range(4):
+        p, worst = _worst(trials, setup.starts)
+        if int(np.argmin(worst)) != p.size - 1:
+            break
+        top, hi = hi, 2 * hi
+        test(_grid(top, hi, setup.n_grid // 2 + 1, scale)[1:])
     for _ in range(setup.max_iter):
         p, worst = _worst(trials, setup.starts)
         i = int(np.argmin(worst))
@@ -922,7 +933,7 @@ def _minimize(setup: _Setup, family: Callable[[float], Law], lo: float, hi: floa
         if new.size == 0:
             break
         test(new)
-    return trials
+    return trials, hi
 
 
 def _worst(trials: _Trials, starts: Sequence[str]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -953,6 +964,7 @@ def tune_law(
     guard: float = 0.2,
     noise_sigmas: float = 3.0,
     max_iter: int = 60,
+    n_verify: int = 3,
 ) -> TuneLawResult:
     """The parameter ``p`` of a one-parameter reset-law family ``p -> law`` tuned by simulation, over start
     conditions, noise seeds, reference phases and every reference at once.
@@ -960,13 +972,17 @@ def tune_law(
     ``objective="s_sigma"`` minimizes the worst ``S_sigma = max |e| / |R|`` (eq. (Ssigma), true error ``r - y``)
     over every start, seed, phase and reference on the search window: a grid of ``n_grid`` values over ``bounds``,
     then ``n_refine`` values between the neighbours of the current minimum, until they are within ``rtol``
-    (relative) of it (a grid search: a narrower minimum between grid points can be missed). ``"no_resets"`` finds
-    the smallest ``p`` with at most ``resets_per_period`` steady-state resets for every variant (the largest, for a
-    family whose resets fall as ``p`` falls, such as ``"lowpass"``), by :func:`tune_delta`'s threshold search,
-    refinement, guard meshes and verification; with ``family="band"`` it is :func:`tune_delta` itself (the same
-    value, per-start thresholds and trials). The start conditions, windows and timing (per reference, from its
-    period) are :func:`tune_delta`'s; the loop's own reset law is replaced, its quantizer, noise and disturbance
-    kept. Each round of either search is one batched call into the core over every candidate x start x variant.
+    (relative) of it (a grid search: a narrower minimum between grid points can be missed); the ``n_verify`` best
+    values, and ``n_verify`` values spread evenly over those within :data:`NEAR_DB` of the minimum (a plateau, such
+    as every band wide enough to stay reset-free), are then simulated on the verification window and the best there
+    (the smallest parameter among equals) is the result: a short window can flatter a value that resets rarely.
+    ``"no_resets"`` finds the smallest ``p`` with at most ``resets_per_period`` steady-state resets for every
+    variant (the largest, for a family whose resets fall as ``p`` falls, such as ``"lowpass"``), by
+    :func:`tune_delta`'s threshold search, refinement, guard meshes and verification; with ``family="band"`` it is
+    :func:`tune_delta` itself (the same value, per-start thresholds and trials). The start conditions, windows and
+    timing (per reference, from its period) are :func:`tune_delta`'s; the loop's own reset law is replaced, its
+    quantizer, noise and disturbance kept. Each round of either search is one batched call into the core over
+    every candidate x start x variant.
 
     Parameters
     ----------
@@ -981,8 +997,9 @@ def tune_law(
         ``lambda tau: rb.TimeRegularized(rb.ZeroCrossing(), tau)``) or a :class:`~resetband.families.Family`.
     bounds
         ``(lo, hi)`` of the initial grid, ``0 <= lo < hi`` in the parameter's unit (None: the family's default
-        bracket; a callable has none; at most :data:`MAX_BOUNDS_FACTOR` times the default top). ``"no_resets"``
-        widens it upwards (at most 4 doublings) while its top resets.
+        bracket; a callable has none; at most :data:`MAX_BOUNDS_FACTOR` times the default top). Both objectives
+        widen it upwards (at most 4 doublings): ``"no_resets"`` while its top resets, ``"s_sigma"`` while the
+        minimum is at its top; ``.bounds`` is the range searched.
     objective
         ``"s_sigma"`` or ``"no_resets"`` (:data:`OBJECTIVES`).
     starts, seeds, resets_per_period, phases, periods, verify_periods
@@ -993,6 +1010,9 @@ def tune_law(
         The references' period (s), one value or one per reference; required for samples.
     noise_sigmas
         The Lemma 2 value of the band families' default bracket adds ``noise_sigmas * noise_std``.
+    n_verify
+        ``"s_sigma"``: how many of the search's best values (and of its plateau) are judged again on the
+        verification window (>= 1).
 
     Returns
     -------
@@ -1018,6 +1038,7 @@ def tune_law(
     if objective not in OBJECTIVES:
         raise invalid("objective", objective, f"must be one of {OBJECTIVES}")
     refs = _references(references)
+    n_verify = _int("n_verify", n_verify, 1, TUNE_LIMITS["n_grid"])
     setup = _prepare(loop, refs, seeds=seeds, starts=starts, resets_per_period=resets_per_period, phases=phases,
                      periods=periods, verify_periods=verify_periods, settle=settle, switch_time=switch_time,
                      period=period, n_grid=n_grid, n_refine=n_refine, rtol=rtol, guard=guard,
@@ -1083,13 +1104,22 @@ def tune_law(
             order = np.argsort(pv, kind="stable")
             trials[s] = (pv[order], r[order])
         value = to_p(u) if math.isfinite(u) else math.nan
+        tested = np.concatenate([t[0] for t in trials.values()])
+        lo, hi = min(lo, float(tested.min())), max(hi, float(tested.max()))
     else:
-        tr = _minimize(setup, fam, lo, hi, fam.scale)
+        tr, hi = _minimize(setup, fam, lo, hi, fam.scale)
         p, worst = _worst(tr, st)
-        value = float(p[int(np.argmin(worst))])
         by_start = {s: float(p[int(np.argmin(tr.arrays(s)[1]))]) for s in st}
-        points = [(s, value) for s in st]
-        at = dict(zip(st, setup.simulate(points, setup.vperiods, fam), strict=True))
+        # the best candidates of the search window, judged again on the verification window
+        near = np.flatnonzero(worst <= np.min(worst) * 10 ** (NEAR_DB / 20))
+        spread = near[np.round(np.linspace(0, near.size - 1, min(n_verify, near.size))).astype(int)]
+        pick = np.concatenate([np.argsort(worst, kind="stable")[:n_verify], spread])
+        cands = [float(x) for x in p[np.unique(pick)]]
+        runs = setup.simulate([(s, c) for c in cands for s in st], setup.vperiods, fam)
+        checked = [max(float(np.max(r["s"])) for r in runs[k * len(st) : (k + 1) * len(st)]) for k in range(len(cands))]
+        best = int(np.argmin(checked))
+        value = cands[best]
+        at = dict(zip(st, runs[best * len(st) : (best + 1) * len(st)], strict=True))
         verified = all(np.all(np.isfinite(r["s"])) for r in at.values())
         trials = {s: (tr.arrays(s)[0], _db_array(tr.arrays(s)[1])) for s in st}
     n_ref = len(refs)

@@ -572,11 +572,15 @@ def mitigations_section(st: Study) -> dict[str, Any]:
     )
     laws: dict[str, Any] = {"zero crossing": ZeroCrossing(), **{k: r.law for k, r in tuned.items()}}
     table_w = TABLE_OMEGA[ex.name]
-    w = np.unique(np.concatenate([_omega_grid(ex, st.quick), table_w]))
+    grid = _omega_grid(ex, st.quick)
+    apart = np.min(np.abs(grid[:, None] / np.array(table_w)[None, :] - 1), axis=1) > 0.01
+    w = np.unique(np.concatenate([grid[apart], table_w]))
     cmp = compare_laws(ex.loop(), w, amp, laws)
     excess = cmp.excess_db()
     near = (w >= ex.omega_c / 3) & (w <= ex.omega_c)
     cost = {law: float(np.max(excess[near, i])) for i, law in enumerate(cmp.laws)}
+    above = (w > max(cases.values())) & (w <= ex.omega_c)
+    cost_above = {law: float(np.max(excess[above, i])) for i, law in enumerate(cmp.laws)}
     cols: dict[str, Any] = {"omega_rad_s": w}
     for i, law in enumerate(cmp.laws):
         key = law.replace(" ", "_").replace("-", "_")
@@ -596,14 +600,15 @@ def mitigations_section(st: Study) -> dict[str, Any]:
     head = " | ".join(f"S_sigma at {c}" for c in names)
     lines = [
         f"| law | parameter | tuned value | {head} | resets per period ({' / '.join(names)}) | "
-        f"cost near the bandwidth |",
-        "|---|---|---|" + "---|" * len(names) + "---|---|",
+        "cost near the bandwidth | largest excess above the references |",
+        "|---|---|---|" + "---|" * len(names) + "---|---|---|",
     ]
     first = next(iter(tuned.values()))
     zc_db, zc_rpp = first.s_db_zero_crossing, first.resets_per_period_zero_crossing
     lines.append(
         "| zero crossing | - | - | " + " | ".join(f"{v:.1f} dB" for v in zc_db) + " | "
-        + " / ".join(f"{v:.3g}" for v in zc_rpp) + f" | {cost['zero crossing']:+.1f} dB |"
+        + " / ".join(f"{v:.3g}" for v in zc_rpp)
+        + f" | {cost['zero crossing']:+.1f} dB | {cost_above['zero crossing']:+.1f} dB |"
     )  # fmt: skip
     out: dict[str, Any] = {"references": list(cases), "laws": {}}
     for label, r in tuned.items():
@@ -616,17 +621,18 @@ def mitigations_section(st: Study) -> dict[str, Any]:
             "s_db_worst_start": dict(zip(names, worst.tolist(), strict=True)),
             "resets_per_period_worst_start": dict(zip(names, rpp.tolist(), strict=True)),
             "high_frequency_cost_db": cost[label],
+            "largest_excess_above_references_db": cost_above[label],
             "at_bound": r.at_bound,
         }
         lines.append(
             f"| {label} | {r.parameter} | {r.value:.4g}{' (at a bound)' if r.at_bound else ''} | "
             + " | ".join(f"{v:.1f} dB" for v in worst) + " | " + " / ".join(f"{v:.3g}" for v in rpp)
-            + f" | {cost[label]:+.1f} dB |"
+            + f" | {cost[label]:+.1f} dB | {cost_above[label]:+.1f} dB |"
         )  # fmt: skip
     lin_db = tuned["reset band"].s_db_linear
     lines.append(
         "| linear (no reset) | - | - | " + " | ".join(f"{v:.1f} dB" for v in lin_db) + " | 0 | "
-        f"{cost['linear']:+.1f} dB |"
+        f"{cost['linear']:+.1f} dB | {cost_above['linear']:+.1f} dB |"
     )
     freq = ["| law | " + " | ".join(_freq(x, 3) for x in table_w) + " |", "|---|" + "---|" * len(table_w)]
     at = [int(np.argmin(np.abs(w - x))) for x in table_w]
@@ -645,7 +651,9 @@ def mitigations_section(st: Study) -> dict[str, Any]:
         "Tuned laws, S_sigma worst over the start conditions (verification window) and resets per period there "
         "(zero crossing and linear: after the switching time); the cost near the bandwidth is the largest excess "
         "of S_sigma over the ideal reset loop between "
-        f"omega_c/3 and omega_c ({ex.omega_c / 3:.0f} to {ex.omega_c:.0f} rad/s, cold start, 2-period window):",
+        f"omega_c/3 and omega_c ({ex.omega_c / 3:.0f} to {ex.omega_c:.0f} rad/s, cold start, 2-period window), and "
+        "the last column the same excess over every frequency between the fastest reference and omega_c (where a "
+        "band's error starts to cross it):",
         "",
         *lines,
         "",
@@ -861,6 +869,7 @@ def experiment_section(st: Study) -> None:
         "simulated_db": dict(zip(EXPERIMENT, sim[i, j].tolist(), strict=True)),
         "residual_db": dict(zip(EXPERIMENT, resid[i, j].tolist(), strict=True)),
         "reproduced": bool(fits.any()), "floor_band_hz": FLOOR_BAND_HZ,
+        "verdict": f"The stage experiment explained (measurement noise and floor vibration fitted): {verdict}",
     }  # fmt: skip
     st.text(
         f"Best fit (smallest rms residual over the four numbers, {cost[i, j]:.1f} dB): noise "
@@ -977,6 +986,14 @@ def key_numbers(st: Study) -> None:
             ("80 nm, improvement with 150 nm band", f"{s80['improvement_db']:+.1f} dB", "+6 dB (measured)"),
             ("80 nm, badly tuned band", f"{b80['improvement_db']:+.1f} dB", "-2 dB (measured)"),
         ]
+        fit = r.get("experiment_fit")
+        if fit is not None:
+            rows.append((
+                "noise + floor vibration fitting the four measured numbers best",
+                f"{fit['noise_m'] * 1e9:g} nm + {fit['floor_vibration_m'] * 1e9:g} nm rms, rms residual "
+                f"{fit['rms_residual_db']:.1f} dB ({'reproduced' if fit['reproduced'] else 'not reproduced'})",
+                "noise and floor vibrations named",
+            ))  # fmt: skip
     lines = ["| quantity | this simulation | paper |", "|---|---|---|"]
     lines += [f"| {_cell(a)} | {_cell(b)} | {_cell(c)} |" for a, b, c in rows]
     r["key_numbers"] = [{"quantity": a, "simulation": b, "paper": c} for a, b, c in rows]
@@ -1059,9 +1076,10 @@ def run_study(
         bar.update()
     bar.close()
     key_numbers(st)
-    st.text(
-        "## Where the simulation disagrees with the paper, and why", "", *[f"- {d}" for d in DISAGREEMENTS[ex.name]]
-    )
+    notes = list(DISAGREEMENTS[ex.name])
+    if "experiment_fit" in st.results:
+        notes.append(st.results["experiment_fit"]["verdict"])
+    st.text("## Where the simulation disagrees with the paper, and why", "", *[f"- {d}" for d in notes])
     elapsed = time.perf_counter() - t0
     st.results["wall_time_s"] = elapsed
     st.text(f"The study took {elapsed:.1f} s{' (reduced grid)' if quick else ''}.")
