@@ -206,3 +206,22 @@ def test_observer_built_at_another_rate_is_refused() -> None:
 def test_varying_band_shorter_than_the_run_is_refused() -> None:
     with pytest.raises(InvalidParameterError, match="delta"):
         _run(rb.ResetBand(np.full(10, 1e-6)))
+
+
+def test_kalman_observer_of_the_stage_with_tiny_process_noise() -> None:
+    stage = rb.examples.stage()
+    obs = rb.kalman_observer(stage.plant, stage.fs, process_std=2e-10)
+    _, gain = obs.resolve(stage.loop())
+    a, b, c = obs.discrete()
+    assert np.max(np.abs(obs.error_poles(gain))) < 1
+    # the gain solves the filter Riccati equation: P = A P A' - A P C' (C P C' + R)^-1 C P A' + Q, L = A P C'/(..)
+    r = stage.quantizer.q**2 / 12
+    q = 2e-10**2 * np.outer(b, b)
+    p = q.copy()
+    for _ in range(200_000):  # the Riccati recursion, independent of scipy's solver
+        s = c @ p @ c + r
+        p_next = a @ p @ a.T - np.outer(a @ p @ c, c @ p @ a.T) / s + q
+        if np.allclose(p_next, p, rtol=1e-13, atol=0):
+            break
+        p = p_next
+    np.testing.assert_allclose(gain, (a @ p @ c) / (c @ p @ c + r), rtol=1e-6)

@@ -109,10 +109,11 @@ class Observer:
         a, b, c = self.discrete()
         if self.process_std is None:
             raise invalid("process_std", None, "a Kalman observer needs the process noise level")
-        q = self.process_std**2 * np.outer(b, b)
-        r = np.array([[measurement_variance]])
+        # Solved for P / R with Q / R and unit R (the same P, scaled): encoder-sized R (1e-18 m^2) next to a small
+        # force noise would otherwise leave the solver's matrix pencil ill-conditioned.
+        q = (self.process_std**2 / measurement_variance) * np.outer(b, b)
         try:
-            p = scipy.linalg.solve_discrete_are(a.T, c[:, None], q, r)
+            p = measurement_variance * scipy.linalg.solve_discrete_are(a.T, c[:, None], q, np.ones((1, 1)))
         except (ValueError, np.linalg.LinAlgError) as exc:
             raise invalid(
                 "process_std", self.process_std, f"the Riccati equation has no stabilizing solution ({exc})"
