@@ -2,11 +2,11 @@
 # Builds the release artifacts into dist/: the source distribution and, from it (which checks that the sdist is
 # complete), the abi3 wheel (one wheel for CPython >= 3.11) in the release profile (fat LTO), stripped.
 #
-# The wheel gets a manylinux tag that maturin audits (the symbol versions the library needs from glibc): by default
-# the lowest tag this machine's glibc allows (a build on glibc 2.28, e.g. in a manylinux_2_28 container as the
-# release workflow does, gives manylinux_2_28; this machine's glibc 2.36 gives manylinux_2_34); set
-# RESETBAND_MANYLINUX=manylinux_2_28 (any maturin --compatibility value) to require a tag, which fails if the
-# build cannot meet it. A plain linux_x86_64 wheel (what `pip install .` builds) is refused.
+# The wheel gets a manylinux tag that maturin audits (the symbol versions the library needs from glibc): with zig
+# installed (`pip install ziglang`, as scripts/test.sh does) maturin cross-links for manylinux_2_28 (or
+# RESETBAND_MANYLINUX); without it, the lowest tag this machine's glibc allows (glibc 2.36 here: manylinux_2_34;
+# a manylinux_2_28 container, as the release workflow uses, gives 2_28), or RESETBAND_MANYLINUX, which fails if
+# the build cannot meet it. A plain linux_x86_64 wheel (what `pip install .` builds) is refused.
 #
 # Needs maturin on PATH (`pip install 'maturin>=1.9.4,<2'`, the bound of pyproject's build-system) and the Rust
 # toolchain. The runtime SIMD dispatch (AVX-512F / AVX2+FMA / baseline, chosen per CPU) is inside the wheel;
@@ -20,7 +20,17 @@ if [[ "${RUSTFLAGS:-} ${CARGO_ENCODED_RUSTFLAGS:-}" == *target-cpu* ]]; then
 fi
 rm -rf dist
 compat=()
-if [[ -n "${RESETBAND_MANYLINUX:-}" ]]; then
+# With zig (the `ziglang` package from PyPI) maturin links against an older glibc than this machine's, so the
+# wheel gets manylinux_2_28 wherever it is built; without zig, the machine's glibc sets the tag.
+python=$(command -v python || command -v python3)
+if "$python" -m ziglang version > /dev/null 2>&1; then
+    shim=$(mktemp -d)
+    trap 'rm -rf "$shim"' EXIT
+    printf '#!/bin/sh\nexec "%s" -m ziglang "$@"\n' "$python" > "$shim/zig"
+    chmod +x "$shim/zig"
+    export PATH="$shim:$PATH"
+    compat=(--zig --compatibility "${RESETBAND_MANYLINUX:-manylinux_2_28}")
+elif [[ -n "${RESETBAND_MANYLINUX:-}" ]]; then
     compat=(--compatibility "$RESETBAND_MANYLINUX")
 fi
 maturin build --release --strip --sdist --locked --out dist "${compat[@]}"

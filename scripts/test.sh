@@ -13,7 +13,7 @@ step() { echo "== $1 (${SECONDS} s)"; }
 python3 -m venv .venv
 # shellcheck disable=SC1091
 . .venv/bin/activate
-python -m pip install --quiet --upgrade pip 'maturin>=1.9.4,<2'
+python -m pip install --quiet --upgrade pip 'maturin>=1.9.4,<2' 'ziglang>=0.13'  # zig: manylinux_2_28 wheels
 step "build the wheel and the sdist"
 bash scripts/build-wheels.sh
 step "install the wheel with its test and docs extras"
