@@ -18,13 +18,13 @@ use std::sync::atomic::AtomicUsize;
 type Abcd<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>, f64);
 
 /// `(plant (A, B, C, D), controller (A, B, C, D), A_rho, fs)`.
-type LoopArgs<'py> = (Abcd<'py>, Abcd<'py>, PyReadonlyArray1<'py, f64>, f64);
+pub(crate) type LoopArgs<'py> = (Abcd<'py>, Abcd<'py>, PyReadonlyArray1<'py, f64>, f64);
 
 /// One schedule segment: `(start_step, kind, params, dwell, source, filter, observer, band)` with kind `none`,
 /// `zero_crossing`, `band` `[delta]`, `hysteresis` `[on, off]`, `adaptive` `[kappa, window, delta_min]` or
 /// `varying_band`; source `error`, `shaped` (with `filter` (A, B, C, D)) or `observer` (with `observer` the
 /// continuous model (A, B, C, D) and the gain L); `band` the varying band's samples.
-type SegmentArgs<'py> = (
+pub(crate) type SegmentArgs<'py> = (
     usize,
     String,
     Vec<f64>,
@@ -61,7 +61,7 @@ fn continuous(name: &str, m: &Abcd<'_>) -> rb_core::Result<ContinuousSs> {
     ContinuousSs::new(&a, &m.1.as_array().to_vec(), &m.2.as_array().to_vec(), m.3)
 }
 
-fn discrete_loop(args: &LoopArgs<'_>) -> rb_core::Result<Arc<DiscreteLoop>> {
+pub(crate) fn discrete_loop(args: &LoopArgs<'_>) -> rb_core::Result<Arc<DiscreteLoop>> {
     let plant = continuous("plant", &args.0)?;
     let ctrl = continuous("controller", &args.1)?;
     Ok(Arc::new(DiscreteLoop::new(&plant, &ctrl, &args.2.as_array().to_vec(), args.3)?))
@@ -126,11 +126,11 @@ fn law(kind: &str, p: &[f64]) -> rb_core::Result<Law> {
 
 /// The triggers of a schedule, with the shaping filter, observer and band signal its segments carry (one of each
 /// per run: segments that use them must agree).
-struct Triggers {
-    segments: Vec<(usize, Trigger)>,
-    shaping: Option<Arc<Shaping>>,
-    observer: Option<Arc<Observer>>,
-    band: Signal,
+pub(crate) struct Triggers {
+    pub(crate) segments: Vec<(usize, Trigger)>,
+    pub(crate) shaping: Option<Arc<Shaping>>,
+    pub(crate) observer: Option<Arc<Observer>>,
+    pub(crate) band: Signal,
 }
 
 fn one<T: PartialEq>(slot: &mut Option<T>, value: T, what: &str) -> rb_core::Result<()> {
@@ -146,7 +146,7 @@ fn one<T: PartialEq>(slot: &mut Option<T>, value: T, what: &str) -> rb_core::Res
     }
 }
 
-fn triggers(schedule: &[SegmentArgs<'_>], ts: f64) -> rb_core::Result<Triggers> {
+pub(crate) fn triggers(schedule: &[SegmentArgs<'_>], ts: f64) -> rb_core::Result<Triggers> {
     let (mut shaping, mut observer, mut band) = (None, None, None);
     let mut segments = Vec::with_capacity(schedule.len());
     for (k, kind, params, dwell, source, filter, obs, samples) in schedule {

@@ -5,6 +5,7 @@
 #![allow(clippy::needless_pass_by_value)]
 
 mod closed_loop;
+mod controller;
 mod errors;
 mod lti;
 mod quantizer;
@@ -28,6 +29,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(quantizer::quantize, m)?)?;
     m.add_function(wrap_pyfunction!(closed_loop::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(closed_loop::sweep, m)?)?;
+    m.add_class::<controller::Controller>()?;
     m.add_function(wrap_pyfunction!(_panic, m)?)?;
     Ok(())
 }

@@ -1,0 +1,168 @@
+"""The loop's reset controller stepped sample by sample from Python: for hardware in the loop and for
+co-simulation with a plant simulator resetband does not have.
+
+:class:`Controller` runs the core's per-sample controller, the very code of :meth:`Loop.simulate`'s kernel (its
+scalar lane): at sample ``k`` it takes the reference ``r[k]`` and the encoder's reading ``y_meas[k]`` (already
+quantized: the quantizer is hardware) and returns ``u[k]``. The law decides from ``(e[k-1], e[k])``,
+``e = r - y_meas``, and the controller takes its trapezoidal flow map or its jump map (the states downstream of
+a reset state re-solved with the post-reset value; see :mod:`resetband.loop`). The loop's schedule switches at
+the samples ``round(t fs)`` counted from the first step, until :meth:`Controller.set_law` replaces it.
+
+Delay and saturation are the plant side's: ``u`` is the controller's output. An :class:`~resetband.ObserverTrigger`
+observer sees the input the plant receives, so the controller keeps the loop's delay line and actuator limit for
+the observer only. Feeding the ``y_q`` of a :meth:`Loop.simulate` run reproduces its ``u`` bit for bit.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from ._validate import finite, finite_array, invalid
+from .loop import Loop
+from .reset import Law, Schedule, as_schedule
+
+__all__ = ["Controller"]
+
+
+class Controller:
+    """The reset controller of ``loop`` at rest, stepped one sample at a time (period ``1 / loop.fs``).
+
+    Parameters
+    ----------
+    loop
+        The loop whose controller, reset schedule, shaping filter or observer, and (for an observer) delay and
+        actuator limit are run. Its plant, quantizer, noise and disturbance are not: the caller provides the
+        measurement.
+
+    Examples
+    --------
+    >>> import resetband as rb
+    >>> loop = rb.examples.mass().loop(reset=rb.ResetBand(20e-6))
+    >>> run = loop.simulate(rb.Sine(5e-3, 50.0), 0.1)
+    >>> ctrl = rb.Controller(loop)
+    >>> bool((ctrl.steps(run.r, run.y_q) == run.u).all()), ctrl.n_resets == run.n_resets
+    (True, True)
+    """
+
+    def __init__(self, loop: Loop) -> None:
+        if not isinstance(loop, Loop):
+            raise invalid("loop", loop, "must be a resetband.Loop")
+        self._loop = loop
+        self._law: Law | None = None
+        self._core = self._new_core()
+
+    def _new_core(self) -> Any:
+        lp = self._loop
+        return _core.Controller(lp._wire_loop(), lp.reset.wire(lp), (lp.delay, lp.u_limit))
+
+    def __repr__(self) -> str:
+        law = "" if self._law is None else f", law={self._law!r}"
+        return f"Controller(k={self.k}, n_resets={self.n_resets}{law}, loop={self._loop!r})"
+
+    @property
+    def loop(self) -> Loop:
+        """The loop the controller belongs to."""
+        return self._loop
+
+    @property
+    def fs(self) -> float:
+        """The sampling rate (Hz): one :meth:`step` per ``1 / fs`` seconds."""
+        return self._loop.fs
+
+    @property
+    def k(self) -> int:
+        """Samples stepped since the start (the index of the next sample)."""
+        return int(self._core.k)
+
+    @property
+    def n_resets(self) -> int:
+        """Resets carried out since the start."""
+        return int(self._core.n_resets)
+
+    def step(self, r: float, y_meas: float) -> float:
+        """One sample: ``u[k]`` from the reference and the measurement.
+
+        Parameters
+        ----------
+        r
+            Reference ``r[k]`` (m).
+        y_meas
+            The encoder's reading ``y_meas[k]`` (m, already quantized).
+
+        Returns
+        -------
+        float
+            The controller's output ``u[k]``, to be held over ``[t_k, t_k+1)``.
+        """
+        return float(self._core.step(finite("r", r), finite("y_meas", y_meas)))
+
+    def steps(self, r: ArrayLike, y_meas: ArrayLike) -> NDArray[np.float64]:
+        """Samples ``k .. k + n - 1`` in one call (the GIL released): ``u[i]`` from ``r[i]`` and ``y_meas[i]``.
+
+        Parameters
+        ----------
+        r
+            References (m), 1-D.
+        y_meas
+            Measurements (m), 1-D, as many as ``r``.
+
+        Returns
+        -------
+        numpy.ndarray
+            The outputs ``u``.
+        """
+        rr = finite_array("r", r, 1, allow_empty=True)
+        yy = finite_array("y_meas", y_meas, 1, allow_empty=True)
+        if rr.shape != yy.shape:
+            raise invalid("y_meas", f"{yy.size} samples", f"needs one per reference sample ({rr.size})")
+        return self._core.steps(rr, yy)  # type: ignore[no-any-return]
+
+    def reset_state(self) -> None:
+        """Back to rest at sample 0, as :meth:`Loop.simulate` starts (a law set by :meth:`set_law` stays)."""
+        self._core.reset_state()
+
+    def set_law(self, law: Law) -> None:
+        """From the next sample on, ``law`` decides instead of the loop's schedule (its state carried over, as
+        at a schedule's switch). A :class:`~resetband.Shaped` or :class:`~resetband.ObserverTrigger` law must use
+        the filter or observer of the loop's schedule, and a varying band its half-widths: they have run since
+        sample 0.
+
+        Parameters
+        ----------
+        law
+            A reset law (not a :class:`~resetband.Schedule`: a schedule is the loop's).
+        """
+        if isinstance(law, Schedule):
+            raise invalid("law", law, "must be one reset law (a schedule belongs to the loop: loop.with_(reset=...))")
+        segment = as_schedule(law).wire(self._loop)[0]
+        self._core.set_law(segment)
+        self._law = law
+
+    def matrices(self) -> dict[str, Any]:
+        """The numbers the kernel runs, from the core's own discretization: ``controller`` (flow ``phi``,
+        ``gamma``, jump ``phi_jump``, ``gamma_jump``, output ``c``, ``d`` and the folded outputs ``cu = C Phi``,
+        ``gu_prev = C Gamma``, ``gu = C Gamma + D`` and their ``_jump`` forms), ``shaping`` (the shaping filter's
+        ``phi``, ``gamma``, ``c``, ``d``, or None) and ``observer`` (``a``, ``b``, ``c`` of the ZOH model and the
+        gain ``l``, or None).
+
+        Returns
+        -------
+        dict
+            Nested dicts of floats and lists of floats (rows of matrices).
+        """
+        return self._core.matrices()  # type: ignore[no-any-return]
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"loop": self._loop, "law": self._law, "state": self._core.state()}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self._loop = state["loop"]
+        self._law = None
+        self._core = self._new_core()
+        if state["law"] is not None:
+            self.set_law(state["law"])
+        self._core.set_state(state["state"])
