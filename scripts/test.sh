@@ -10,6 +10,14 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 export MPLBACKEND=Agg
 step() { echo "== $1 (${SECONDS} s)"; }
+# tests/test_export.py compiles the exported C code: it skips without a C compiler only outside CI.
+if ! command -v cc > /dev/null; then
+    if [ -n "${CI:-}" ]; then
+        echo "error: no C compiler (cc) on the PATH; CI must run tests/test_export.py: install gcc or clang" >&2
+        exit 1
+    fi
+    echo "warning: no C compiler (cc) on the PATH: tests/test_export.py will skip" >&2
+fi
 python3 -m venv .venv
 # shellcheck disable=SC1091
 . .venv/bin/activate

@@ -9,6 +9,7 @@ from __future__ import annotations
 from . import examples, plotting
 from ._core import __version__
 from .bands import DeltaRule, LimitCycleWarning, NoResetWarning, delta_lemma2, delta_multisine, fourier_components
+from .controller import Controller
 from .describing import (
     PseudoSensitivity,
     calibrate_gain,
@@ -29,6 +30,7 @@ from .describing import (
 from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
 from .errors import DivergenceError, DivergenceWarning, InvalidParameterError, ResetbandError, UnstableLoopError
+from .export import CExport, export_c
 from .fit import FitResult, fit
 from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
@@ -56,8 +58,10 @@ from .units import UnitsWarning
 
 __all__ = [
     "AdaptiveBand",
+    "CExport",
     "CgLpDesign",
     "CgLpPIDDesign",
+    "Controller",
     "DeltaRule",
     "DiscreteStateSpace",
     "DivergenceError",
@@ -112,6 +116,7 @@ __all__ = [
     "design_cglp",
     "design_cglp_pid",
     "examples",
+    "export_c",
     "fit",
     "fore",
     "fourier_components",

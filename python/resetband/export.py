@@ -644,7 +644,8 @@ def _harness(name: str, precision: str, switches: list[tuple[int, int]]) -> str:
  * Reads {name}_vectors.csv (r, y_meas, u, reset of resetband's Loop.simulate), runs {name}_step on r and y_meas
  * (switching laws with {name}_set_law at the simulated samples), prints the largest deviation of u, relative to
  * max |u|, and the cost of one {name}_step in ns; exits 1 above {TOLERANCE[t]:g} relative or where a reset
- * instant differs from the simulator's. With a second argument, writes this build's u there (one per line).
+ * instant differs from the simulator's. Arguments: [vectors.csv [u_out [seconds]]]: u_out receives this build's u,
+ * one per line ("-" for none); the timing loop runs for `seconds` (default 0.5).
  *
  *   cc -std=c99 -O2 -ffp-contract=off {name}.c {name}_test.c -o {name}_test && ./{name}_test {name}_vectors.csv
  */
@@ -697,7 +698,7 @@ int main(int argc, char **argv)
     double *r = NULL, *y = NULL, *u_ref = NULL, *u = NULL;
     unsigned char *fired = NULL, *fired_ref = NULL;
     unsigned long n = 0, cap = 0, i, identical = 0, worst = 0, passes = 0, resets = 0, moved = 0;
-    double max_dev = 0, peak = 0, rel, seconds, ns;
+    double max_dev = 0, peak = 0, rel, seconds, ns, timing = argc > 3 ? atof(argv[3]) : 0.5;
     volatile double sink = 0;
     clock_t t0;
     if (f == NULL) {{
@@ -744,7 +745,7 @@ int main(int argc, char **argv)
         return 2;
     }}
     resets = run(r, y, u, fired, n);
-    if (argc > 2) {{ /* this build's u, one per line, for a bit-level comparison */
+    if (argc > 2 && strcmp(argv[2], "-") != 0) {{ /* this build's u, one per line, for a bit-level comparison */
         FILE *out = fopen(argv[2], "w");
         if (out == NULL) {{
             fprintf(stderr, "cannot write %s\\n", argv[2]);
@@ -773,7 +774,7 @@ int main(int argc, char **argv)
         sink += (double)run(r, y, u, NULL, n) + u[n - 1];
         ++passes;
         seconds = (double)(clock() - t0) / CLOCKS_PER_SEC;
-    }} while (seconds < 0.5);
+    }} while (seconds < timing);
     ns = 1e9 * seconds / ((double)passes * (double)n);
     printf("{name} ({t}): %lu samples; largest deviation of u %.3e = %.3e of max |u| = %.6g (sample %lu); "
            "%lu samples identical; %lu resets, %lu samples with a reset where the simulator has none or the "

@@ -1,4 +1,4 @@
-"""``resetband tune CONFIG.toml [--out DIR]``: the reset band for a user's own loop.
+"""``resetband tune CONFIG.toml [--out DIR] [--export-c DIR [--force]]``: the reset band for a user's own loop.
 
 Reads the loop from a TOML file (:mod:`resetband.config`), checks that its sampled base linear loop is stable
 (else one line naming the unstable pole, exit status 2), prints every crossover of the BLS and describing-function
@@ -9,6 +9,11 @@ recommended band) with their CSV data, ``results.json`` and ``report.md`` to ``D
 
 With a measured plant (``[plant] frd``) the closed-form analysis (crossover, Lemma 2, open loop) runs on the data
 and the simulations on the fitted model; the report puts the two side by side with the fit's error.
+
+``--export-c DIR`` also writes the loop's controller with the recommended band as C code for a real-time target
+(:func:`resetband.export.export_c`: ``rb_controller.h``, ``.c``, a harness and test vectors from the steady-state
+run); ``DIR`` must be new, empty or written by an earlier export (``--force`` for any other folder), and is
+checked before the computation.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import numpy as np
 from . import bands, describing, plotting, search
 from .config import TuneConfig, load_config
 from .examples import Example
+from .export import export_c, prepare_export_folder
 from .loop import SSigmaResult, steady_state_window
 from .margins import Margins, margins
 from .reset import NoReset, ResetBand, ZeroCrossing
@@ -40,6 +46,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("config", help="TOML file describing the loop (see examples/mass.toml)")
     parser.add_argument("--out", default="resetband-tune", help="output folder (default: ./resetband-tune)")
     parser.add_argument("--quick", action="store_true", help="reduced grids")
+    parser.add_argument(
+        "--export-c", metavar="DIR", help="also write the tuned controller as C code (rb_controller.h, .c, harness)"
+    )
+    parser.add_argument("--force", action="store_true", help="write into a non-empty folder not written by resetband")
 
 
 def _omega_grid(omega_ref: float, omega_c: float, fs: float, n: int) -> np.ndarray:
@@ -47,9 +57,19 @@ def _omega_grid(omega_ref: float, omega_c: float, fs: float, n: int) -> np.ndarr
     return np.geomspace(min(omega_ref / 10, hi / 100), hi, n)
 
 
-def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: bool = False) -> Study:
-    """Tunes the reset band of the loop in ``path`` and writes the report to ``out``; returns the study."""
+def tune_config(
+    path: str | Path,
+    out: str | Path = "resetband-tune",
+    quick: bool = False,
+    *,
+    export_dir: str | Path | None = None,
+    force: bool = False,
+) -> Study:
+    """Tunes the reset band of the loop in ``path`` and writes the report to ``out``; with ``export_dir``, also
+    the C code of the controller with the recommended band (see :func:`~resetband.export.prepare_export_folder`
+    for the folder rules and ``force``); returns the study."""
     t0 = time.perf_counter()
+    c_folder = None if export_dir is None else prepare_export_folder(export_dir, force=force)
     cfg = load_config(path)
     lp = cfg.loop
     folder = Path(out)
@@ -144,6 +164,23 @@ def tune_config(path: str | Path, out: str | Path = "resetband-tune", quick: boo
     st.figure("band_time_response", plotting.time_responses_plot(runs, unit="um" if amp > 1e-6 else "nm"),
               "Steady state with zero-crossing resets and with the recommended band.")  # fmt: skip
     st.results["time_responses"] = {k: r.metrics for k, r in runs.items()}
+    if c_folder is not None:
+        exp = export_c(lp.with_(reset=ResetBand(robust)), c_folder, reference=ref, duration=duration, force=force)
+        st.results["export_c"] = {
+            "folder": str(c_folder),
+            "files": [p.name for p in exp.files],
+            "code_bytes": exp.code_bytes,
+            "code_lines": exp.code_lines,
+            "laws": exp.laws,
+        }
+        st.text(
+            "## The controller as C code",
+            "",
+            f"`{c_folder}`: {', '.join(p.name for p in exp.files)} — the controller with the recommended band "
+            f"({exp.code_bytes} bytes, {exp.code_lines} lines of C99), its harness and the steady-state run's "
+            f"vectors. Check the port: `cc -std=c99 -O2 -ffp-contract=off rb_controller.c rb_controller_test.c -o "
+            f"rb_controller_test && ./rb_controller_test rb_controller_vectors.csv`.",
+        )
     st.results["wall_time_s"] = time.perf_counter() - t0
     st.text(f"The tuning took {st.results['wall_time_s']:.1f} s.")
     (folder / "results.json").write_text(json.dumps(st.results, indent=2, default=jsonable))
@@ -221,7 +258,7 @@ def margins_dict(m: Margins) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     """``resetband tune``: prints the margins and the band and writes the report."""
-    st = tune_config(args.config, args.out, quick=args.quick)
+    st = tune_config(args.config, args.out, quick=args.quick, export_dir=args.export_c, force=args.force)
     r: dict[str, Any] = st.results
     print(st.report[2])
     print()
@@ -244,5 +281,8 @@ def run(args: argparse.Namespace) -> int:
             f"{format_length(m['on_fit']['lemma2_delta_m'])} on the fit (order {m['fit']['order']}, error max "
             f"{m['fit']['max_error_db']:.3g} dB / {m['fit']['max_error_deg']:.3g} deg); simulated on the fit"
         )
+    if "export_c" in r:
+        e = r["export_c"]
+        print(f"wrote the controller as C code ({e['code_bytes']} bytes) to {e['folder']}/: {', '.join(e['files'])}")
     print(f"wrote {len(st.files) + 2} files to {args.out}/ in {r['wall_time_s']:.1f} s; see {args.out}/report.md")
     return 0
