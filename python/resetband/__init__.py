@@ -6,9 +6,10 @@ zero-crossing or reset-band reset law, simulated by a Rust core exactly as a sam
 
 from __future__ import annotations
 
-from . import examples, plotting
+from . import examples, families, plotting
 from ._core import __version__
 from .bands import DeltaRule, LimitCycleWarning, NoResetWarning, delta_lemma2, delta_multisine, fourier_components
+from .compare import LawComparison, compare_laws
 from .controller import Controller
 from .describing import (
     PseudoSensitivity,
@@ -49,7 +50,7 @@ from .reset import (
     ZeroCrossing,
 )
 from .sampled import SampledStability, sampled_stability
-from .search import TuneResult, delta_sensitivity, linear_range, tune_delta
+from .search import TuneLawResult, TuneResult, delta_sensitivity, linear_range, tune_delta, tune_law
 from .signals import MultiSine, Sampled, Sine
 from .stability import HBetaResult, hbeta
 from .sweep import SweepResult, sweep, sweep_scenarios
@@ -71,6 +72,7 @@ __all__ = [
     "HBetaResult",
     "HysteresisBand",
     "InvalidParameterError",
+    "LawComparison",
     "LimitCycleWarning",
     "Loop",
     "Margins",
@@ -95,6 +97,7 @@ __all__ = [
     "StateSpace",
     "SweepResult",
     "TimeRegularized",
+    "TuneLawResult",
     "TuneResult",
     "UnitsWarning",
     "UnstableLoopError",
@@ -107,6 +110,7 @@ __all__ = [
     "cglp_max_phase",
     "cglp_pid",
     "clegg",
+    "compare_laws",
     "complementary_sensitivity_bls",
     "complementary_sensitivity_df",
     "crossover",
@@ -117,6 +121,7 @@ __all__ = [
     "design_cglp_pid",
     "examples",
     "export_c",
+    "families",
     "fit",
     "fore",
     "fourier_components",
@@ -149,4 +154,5 @@ __all__ = [
     "sweep_scenarios",
     "tf",
     "tune_delta",
+    "tune_law",
 ]

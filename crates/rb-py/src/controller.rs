@@ -3,7 +3,7 @@
 
 use crate::closed_loop::{LoopArgs, SegmentArgs, discrete_loop, triggers};
 use crate::errors::to_pyerr;
-use crate::run::detached;
+use crate::run::{detached, guarded};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
@@ -73,12 +73,12 @@ impl Controller {
             )?;
             Ok(Controller { inner, ts })
         };
-        build().map_err(|e| to_pyerr(py, &e))
+        guarded(py, || build().map_err(|e| to_pyerr(py, &e)))
     }
 
     /// Sample k: reference `r` and measured output `y_meas` (m); returns u[k].
     fn step(&mut self, py: Python<'_>, r: f64, y_meas: f64) -> PyResult<f64> {
-        self.inner.step(r, y_meas).map_err(|e| to_pyerr(py, &e))
+        guarded(py, || self.inner.step(r, y_meas).map_err(|e| to_pyerr(py, &e)))
     }
 
     /// Samples k .. k + n from equal-length arrays `r` and `y_meas`; returns u (GIL released).
@@ -88,11 +88,15 @@ impl Controller {
         r: PyReadonlyArray1<'py, f64>,
         y_meas: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (r, y) = (r.as_slice()?, y_meas.as_slice()?);
-        let mut u = vec![0.0; r.len()];
-        let inner = &mut self.inner;
-        detached(py, r.len() > 200_000, |stop| inner.steps(r, y, &mut u, stop))?;
-        Ok(u.into_pyarray(py))
+        guarded(py, || {
+            let (r, y) = (r.as_slice()?, y_meas.as_slice()?);
+            let mut u =
+                rb_core::error::try_vec(r.len(), format!("{} outputs", r.len())).map_err(|e| to_pyerr(py, &e))?;
+            u.resize(r.len(), 0.0);
+            let inner = &mut self.inner;
+            detached(py, r.len() > 200_000, |stop| inner.steps(r, y, &mut u, stop))?;
+            Ok(u.into_pyarray(py))
+        })
     }
 
     /// Back to rest at sample 0.
@@ -107,7 +111,7 @@ impl Controller {
             let trigger = t.segments[0].1;
             self.inner.set_law(trigger, t.shaping.as_deref(), t.observer.as_deref(), &t.band)
         };
-        apply().map_err(|e| to_pyerr(py, &e))
+        guarded(py, || apply().map_err(|e| to_pyerr(py, &e)))
     }
 
     /// Resets carried out since the start.
@@ -130,13 +134,15 @@ impl Controller {
 
     /// Restores `state()` of a controller built the same way.
     fn set_state(&mut self, py: Python<'_>, state: &[u8]) -> PyResult<()> {
-        if !state.len().is_multiple_of(8) {
-            let e = Error::invalid("state", format!("{} bytes", state.len()), "must come from state()");
-            return Err(to_pyerr(py, &e));
-        }
-        let words: Vec<u64> =
-            state.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
-        self.inner.set_state(&words).map_err(|e| to_pyerr(py, &e))
+        guarded(py, || {
+            if !state.len().is_multiple_of(8) {
+                let e = Error::invalid("state", format!("{} bytes", state.len()), "must come from state()");
+                return Err(to_pyerr(py, &e));
+            }
+            let words: Vec<u64> =
+                state.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
+            self.inner.set_state(&words).map_err(|e| to_pyerr(py, &e))
+        })
     }
 
     /// The numbers the kernel runs: the controller's flow and jump maps and folded outputs, the shaping filter
@@ -146,6 +152,12 @@ impl Controller {
     ///     dict: controller {phi, gamma, phi_jump, gamma_jump, c, d, cu, gu_prev, gu, cu_jump, gu_prev_jump,
     ///     gu_jump}, shaping {phi, gamma, c, d} or None, observer {a, b, c, l} or None (lists of floats).
     fn matrices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        guarded(py, || self.matrices_dict(py))
+    }
+}
+
+impl Controller {
+    fn matrices_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         d.set_item("controller", controller_dict(py, self.inner.model())?)?;
         let shaping = self.inner.shaping().map(|s| controller_dict(py, s.discrete())).transpose()?;
