@@ -27,7 +27,7 @@ nav:
       - Tune the band and verify it: tutorials/tune-band.md
       - Monte Carlo over noise seeds and bands: tutorials/monte-carlo.md
       - Mitigations beyond the band: tutorials/mitigations.md
-      # - Deploy to a real-time target: tutorials/deploy.md                   (when the C export lands)
+      - Deploy to a real-time target: tutorials/deploy.md
   - Command line: cli.md
   - API reference:
       - Overview: api/index.md
@@ -45,6 +45,7 @@ nav:
       - Stability: api/stability.md
       - Tuning: api/tuning.md
       - Sweeps: api/sweeps.md
+      - Deployment: api/deployment.md
       - Configuration files: api/config.md
       - Examples and plotting: api/examples-plotting.md
       - Errors and warnings: api/errors.md

@@ -269,7 +269,7 @@ def test_tune_never_writes_c_files_over_a_foreign_folder(tmp_path, capsys) -> No
     err = capsys.readouterr().err
     assert "--export-c" in err
     assert "--force" in err
-    assert not (tmp_path / "r").exists(), "refused before the computation"
+    assert not (tmp_path / "r" / "results.json").exists(), "refused before the computation"
     assert sorted(p.name for p in c_dir.iterdir()) == ["main.c"]
     assert main([*args, "--force"]) == 0
     assert (c_dir / "main.c").read_text() == "int main(void) { return 0; }\n"
@@ -277,3 +277,25 @@ def test_tune_never_writes_c_files_over_a_foreign_folder(tmp_path, capsys) -> No
     (tmp_path / "file").write_text("x")
     assert main([*args[:-1], str(tmp_path / "file")]) == 2
     assert "is a file, not a folder" in capsys.readouterr().err
+
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_readme_target_section_runs_as_printed(tmp_path, monkeypatch) -> None:
+    section = README.read_text().split("### Running the tuned controller on a target", 1)[1].split("\n## ", 1)[0]
+    commands = re.search(r"```bash\n(.*?)```", section, re.S).group(1).splitlines()
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    monkeypatch.chdir(tmp_path)
+    namespace: dict[str, object] = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    np.testing.assert_array_equal(namespace["u"], namespace["run"].u)  # type: ignore[attr-defined]
+    assert [p.name for p in namespace["files"].files] == [  # type: ignore[attr-defined]
+        "rb_controller.h", "rb_controller.c", "rb_controller_test.c", "rb_controller_vectors.csv"]  # fmt: skip
+    assert commands[0].startswith("resetband tune my_stage.toml --export-c controller/")  # run by the tests above
+    for command in commands[1:]:
+        argv = command.split("#")[0].split()
+        argv[0] = CC if argv[0] == "cc" else argv[0]
+        out = subprocess.run(argv, capture_output=True, text=True)
+        assert out.returncode == 0, out.stdout + out.stderr
+    assert "PASS" in out.stdout

@@ -283,9 +283,8 @@ def _law_label(spec: dict[str, Any]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """``resetband tune``: prints the margins and the band and writes the report."""
-    st = tune_config(
-        args.config, args.out, quick=args.quick, csv=args.csv, export_dir=args.export_c, force=args.force
-    )
+    export = {} if args.export_c is None else {"export_dir": args.export_c}
+    st = tune_config(args.config, args.out, quick=args.quick, csv=args.csv, force=args.force, **export)
     r: dict[str, Any] = st.results
     print(st.report[2])
     print()
