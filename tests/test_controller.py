@@ -97,6 +97,19 @@ def test_set_law_mid_run_equals_the_schedule_that_switches_there() -> None:
     _same_bits(np.concatenate([first, ctrl.steps(run.r[k:], run.y_q[k:])]), run.u)
 
 
+def test_set_law_to_an_adaptive_band_mid_run_equals_the_schedule() -> None:
+    k = 1234
+    adaptive = rb.AdaptiveBand(0.5, 5e-3, 2e-6)
+    switched = MASS.loop(reset=rb.Schedule([(0.0, rb.ZeroCrossing()), (k / FS, adaptive)]))
+    run = switched.simulate(R, N / FS)
+    ctrl = rb.Controller(MASS.loop())
+    first = ctrl.steps(run.r[:k], run.y_q[:k])
+    ctrl.set_law(adaptive)
+    _same_bits(np.concatenate([first, ctrl.steps(run.r[k:], run.y_q[k:])]), run.u)
+    ctrl.reset_state()  # the adaptive band stays, its history restarts
+    _same_bits(ctrl.steps(run.r, run.y_q), MASS.loop(reset=adaptive).simulate(R, N / FS).u)
+
+
 def test_set_law_keeps_the_filter_that_ran_from_the_start() -> None:
     k = 1500
     shaped = rb.Shaped(rb.ResetBand(5e-6), LOWPASS)

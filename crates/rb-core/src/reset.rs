@@ -183,6 +183,13 @@ fn band<const L: usize>(e_prev: V<L>, e: V<L>, delta: V<L>, neg_delta: V<L>) -> 
     from_below.or(from_above)
 }
 
+/// `h` of the adaptive band's history: `|s|` where `s` lies outside the band `delta`, 0 inside.
+#[inline(always)]
+pub fn outside_band<const L: usize>(s: V<L>, delta: V<L>) -> V<L> {
+    let outside = s.abs();
+    V::select(delta.lt(outside), outside, V::splat(0.0))
+}
+
 fn mask<const L: usize>(f: impl Fn(usize) -> bool) -> M<L> {
     M(std::array::from_fn(|l| if f(l) { u64::MAX } else { 0 }))
 }
@@ -256,6 +263,12 @@ impl<const L: usize> TriggerLanes<L> {
         &self.base
     }
 
+    /// The half-width of the lanes that are not adaptive: the varying band's `band_signal`, else the law's own.
+    #[inline(always)]
+    pub fn band_delta(&self, band_signal: V<L>) -> V<L> {
+        V::select(self.varying, band_signal, self.base.delta)
+    }
+
     /// `(s_prev, s)` of each lane from the candidate decision signals.
     #[inline(always)]
     pub fn pick(&self, error: V<L>, shaped: V<L>, observed: V<L>) -> V<L> {
@@ -266,7 +279,7 @@ impl<const L: usize> TriggerLanes<L> {
     /// band's half-width at `k`. Updates the state.
     #[inline(always)]
     pub fn fires(&self, k: usize, s_prev: V<L>, s: V<L>, band_signal: V<L>, state: &mut TriggerState<L>) -> M<L> {
-        let mut delta = V::select(self.varying, band_signal, self.base.delta);
+        let mut delta = self.band_delta(band_signal);
         if let Some(history) = &mut state.history {
             let mut peak = [0.0; L];
             for l in 0..L {
@@ -277,8 +290,7 @@ impl<const L: usize> TriggerLanes<L> {
                 peak[l] = h.front().map_or(0.0, |&(_, v)| v);
             }
             delta = V::select(self.adaptive, (self.kappa * V(peak)).max(self.base.delta), delta);
-            let outside = s.abs();
-            let h_k = V::select(delta.lt(outside), outside, V::splat(0.0));
+            let h_k = outside_band(s, delta);
             for l in 0..L {
                 let h = &mut history[l];
                 while h.back().is_some_and(|&(_, v)| v <= h_k.0[l]) {

@@ -18,7 +18,7 @@
 use crate::closed_loop::{ActuatorLanes, CHUNK, MAX_CONTROLLER_ORDER, TINY, check_plant_side, check_triggers};
 use crate::controller::{DiscreteResetController, FoldedOutput};
 use crate::error::{Error, Result, finite};
-use crate::reset::{Law, Schedule, Source, Trigger, TriggerLanes, TriggerState};
+use crate::reset::{Law, Schedule, Source, Trigger, TriggerLanes, TriggerState, outside_band};
 use crate::signal::{Signal, SignalLanes};
 use crate::simd::{M, V, affine, dot};
 use crate::trigger::{Observer, ObserverLanes, Shaping, ShapingLanes};
@@ -279,7 +279,7 @@ impl Controller {
             if schedule.any(|t| t.law == Law::VaryingBand) { (band, band_len) } else { (Signal::Zero, 0) };
         macro_rules! lanes {
             ($n:literal, $variant:ident) => {{
-                let mut l = ControllerLanes::<$n, 1, true>::new(
+                let l = ControllerLanes::<$n, 1, true>::new(
                     [model],
                     [&schedule],
                     [shaping.as_deref()],
@@ -287,9 +287,6 @@ impl Controller {
                     [&band],
                     model.ts,
                 );
-                // The adaptive band's history runs from the start, so that a later set_law to an adaptive band
-                // decides as the same schedule would.
-                l.state = TriggerState::new(true);
                 Sized::$variant(Box::new(l))
             }};
         }
@@ -397,6 +394,10 @@ impl Controller {
         self.run.actuator = ActuatorLanes::new(self.run.actuator.delay, [self.run.actuator.limit()]);
         (self.run.k, self.run.resets) = (0, 0);
         self.run.refresh();
+        if self.run.schedule.any(|t| matches!(t.law, Law::Adaptive { .. })) {
+            let (k, law) = (self.run.k, &self.run.law);
+            on_lanes!(&mut self.lanes, l => l.start_history(k, law));
+        }
     }
 
     /// From the next sample on, `trigger` decides instead of the schedule. What it decides on must be what the
@@ -428,6 +429,10 @@ impl Controller {
         }
         if trigger.law == Law::VaryingBand && (matches!(self.band, Signal::Zero) || *band != self.band) {
             return Err(missing("varying band"));
+        }
+        if matches!(trigger.law, Law::Adaptive { .. }) {
+            let (k, law) = (self.run.k, &self.run.law);
+            on_lanes!(&mut self.lanes, l => l.start_history(k, law));
         }
         self.run.schedule = Schedule::constant(trigger)?;
         self.run.refresh();
@@ -470,6 +475,21 @@ fn value(it: &mut impl Iterator<Item = u64>) -> Option<V<1>> {
 }
 
 impl<const NC: usize> ControllerLanes<NC, 1, true> {
+    /// Starts the adaptive band's history at sample `k` if it is not kept yet (the schedule had no adaptive band),
+    /// as the kernel holds it under `previous`, the law of sample `k - 1`: one entry, `(k - 1, h_(k-1))`.
+    fn start_history(&mut self, k: usize, previous: &TriggerLanes<1>) {
+        if self.state.history.is_some() {
+            return;
+        }
+        let mut history = VecDeque::new();
+        if k > 0 {
+            let s = previous.pick(self.e_prev, self.es_prev, self.obs_prev);
+            let band = if self.varying_on { self.band.next(k - 1) } else { V::splat(0.0) };
+            history.push_back((k - 1, outside_band(s, previous.band_delta(band)).0[0]));
+        }
+        self.state.history = Some([history]);
+    }
+
     fn save(&self, w: &mut Vec<u64>) {
         let bits = |v: &V<1>| v.0[0].to_bits();
         w.push(NC as u64);
@@ -478,10 +498,13 @@ impl<const NC: usize> ControllerLanes<NC, 1, true> {
         w.extend(self.shaping.x.iter().map(bits));
         w.extend(self.observer.x.iter().map(bits));
         w.extend([self.state.armed.0[0], self.state.last_reset.0[0].to_bits()]);
-        if let Some(history) = &self.state.history {
-            w.push(history[0].len() as u64);
-            for &(j, h) in &history[0] {
-                w.extend([j as u64, h.to_bits()]);
+        match &self.state.history {
+            None => w.push(0),
+            Some(history) => {
+                w.extend([1, history[0].len() as u64]);
+                for &(j, h) in &history[0] {
+                    w.extend([j as u64, h.to_bits()]);
+                }
             }
         }
     }
@@ -505,15 +528,19 @@ impl<const NC: usize> ControllerLanes<NC, 1, true> {
         }
         self.state.armed = M([armed]);
         self.state.last_reset = value(it)?;
-        if let Some(history) = &mut self.state.history {
-            let n = usize::try_from(it.next()?).ok()?;
-            let mut h = VecDeque::new();
-            for _ in 0..n {
-                let j = usize::try_from(it.next()?).ok()?;
-                h.push_back((j, f64::from_bits(it.next()?)));
+        self.state.history = match it.next()? {
+            0 => None,
+            1 => {
+                let n = usize::try_from(it.next()?).ok()?;
+                let mut h = VecDeque::new();
+                for _ in 0..n {
+                    let j = usize::try_from(it.next()?).ok()?;
+                    h.push_back((j, f64::from_bits(it.next()?)));
+                }
+                Some([h])
             }
-            history[0] = h;
-        }
+            _ => return None,
+        };
         Some(())
     }
 }
@@ -618,6 +645,36 @@ mod tests {
         let err = c.set_law(Trigger { source: Source::Shaped, ..Law::ZeroCrossing.into() }, None, None, &Signal::Zero);
         assert!(err.unwrap_err().to_string().contains("shaping filter"));
         assert!(c.set_law(Law::VaryingBand.into(), None, None, &Signal::Zero).is_err());
+    }
+
+    #[test]
+    fn set_law_to_an_adaptive_band_starts_its_history_as_the_schedule_keeps_it() {
+        let adaptive = Law::Adaptive { kappa: 0.5, window: 50, delta_min: 2e-6 };
+        for (first, k) in [(Law::Band(20e-6), 1500), (Law::ZeroCrossing, 1234), (Law::Band(20e-6), 0)] {
+            let sched = if k == 0 {
+                Schedule::constant(adaptive).unwrap()
+            } else {
+                Schedule::new(vec![(0, Trigger::from(first)), (k, adaptive.into())]).unwrap()
+            };
+            let switched = mass(sched, 0, None);
+            let t = simulate(&switched, true, &AtomicBool::new(false)).unwrap().1.unwrap();
+            // The schedule's own controller keeps the history from sample 0; the other starts it at the switch.
+            let mut reference = controller(&switched);
+            let mut c = controller(&mass(Schedule::constant(first).unwrap(), 0, None));
+            let mut u: Vec<f64> = (0..k).map(|i| c.step(t.r[i], t.y_q[i]).unwrap()).collect();
+            for i in 0..k {
+                reference.step(t.r[i], t.y_q[i]).unwrap();
+            }
+            c.set_law(adaptive.into(), None, None, &Signal::Zero).unwrap();
+            assert_eq!(c.state(), reference.state(), "{first:?} then adaptive at {k}: the same history");
+            u.extend((k..3000).map(|i| c.step(t.r[i], t.y_q[i]).unwrap()));
+            assert_eq!(u, t.u, "{first:?} then adaptive at {k}");
+            let words = c.state();
+            c.set_law(Law::ZeroCrossing.into(), None, None, &Signal::Zero).unwrap();
+            let mut d = controller(&mass(Schedule::constant(Law::ZeroCrossing).unwrap(), 0, None));
+            d.set_state(&words).unwrap();
+            assert_eq!(d.state(), words, "the history travels with the state");
+        }
     }
 
     #[test]
