@@ -107,7 +107,8 @@ def test_set_law_to_an_adaptive_band_mid_run_equals_the_schedule() -> None:
     ctrl.set_law(adaptive)
     _same_bits(np.concatenate([first, ctrl.steps(run.r[k:], run.y_q[k:])]), run.u)
     ctrl.reset_state()  # the adaptive band stays, its history restarts
-    _same_bits(ctrl.steps(run.r, run.y_q), MASS.loop(reset=adaptive).simulate(R, N / FS).u)
+    alone = MASS.loop(reset=adaptive).simulate(R, N / FS)
+    _same_bits(ctrl.steps(alone.r, alone.y_q), alone.u)
 
 
 def test_set_law_keeps_the_filter_that_ran_from_the_start() -> None:
