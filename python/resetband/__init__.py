@@ -10,6 +10,7 @@ from . import examples, families, plotting
 from ._core import __version__
 from .bands import DeltaRule, LimitCycleWarning, NoResetWarning, delta_lemma2, delta_multisine, fourier_components
 from .compare import LawComparison, compare_laws
+from .controller import Controller
 from .describing import (
     PseudoSensitivity,
     calibrate_gain,
@@ -30,6 +31,7 @@ from .describing import (
 from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
 from .errors import DivergenceError, DivergenceWarning, InvalidParameterError, ResetbandError, UnstableLoopError
+from .export import CExport, export_c
 from .fit import FitResult, fit
 from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
@@ -57,8 +59,10 @@ from .units import UnitsWarning
 
 __all__ = [
     "AdaptiveBand",
+    "CExport",
     "CgLpDesign",
     "CgLpPIDDesign",
+    "Controller",
     "DeltaRule",
     "DiscreteStateSpace",
     "DivergenceError",
@@ -116,6 +120,7 @@ __all__ = [
     "design_cglp",
     "design_cglp_pid",
     "examples",
+    "export_c",
     "families",
     "fit",
     "fore",
