@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 import resetband as rb
 from resetband import _core, search
 from resetband.loop import TustinWarpingWarning
+from resetband.units import UnitsWarning
 
 MASS = rb.examples.mass()
 
@@ -189,7 +190,7 @@ def test_arbitrary_floats_give_a_result_or_a_clean_error(q, delta, fs, omega, ga
         assert np.all(np.isfinite(res.y))
     except (rb.InvalidParameterError, rb.DivergenceError):
         pass
-    except TustinWarpingWarning:
+    except (TustinWarpingWarning, UnitsWarning):  # warnings are errors here: a clean, named outcome too
         pass
 
 
