@@ -16,6 +16,7 @@
 
 use crate::controller::DiscreteResetController;
 use crate::error::{Error, Result, positive};
+use crate::isa::Isa;
 use crate::lti::{ContinuousSs, DiscreteSs};
 use crate::noise::Gaussian;
 use crate::quantizer::{Quantizer, QuantizerLanes};
@@ -579,30 +580,84 @@ macro_rules! by_size {
     };
 }
 
+/// The kernel of the lanes' key (basic or extended triggers) compiled for `isa`, which the CPU must have.
+fn run_lanes<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
+    isa: Isa,
+    lanes: &[&Scenario; L],
+    rec: &mut R,
+    stop: &AtomicBool,
+) -> Result<[Metrics; L]> {
+    #[inline(always)]
+    fn by_key<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
+        lanes: &[&Scenario; L],
+        rec: &mut R,
+        stop: &AtomicBool,
+    ) -> Result<[Metrics; L]> {
+        if lanes[0].kernel_key().extended {
+            kernel::<NP, NC, L, true, R>(lanes, rec, stop)
+        } else {
+            kernel::<NP, NC, L, false, R>(lanes, rec, stop)
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx2,fma")]
+    fn avx512<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
+        lanes: &[&Scenario; L],
+        rec: &mut R,
+        stop: &AtomicBool,
+    ) -> Result<[Metrics; L]> {
+        by_key::<NP, NC, L, R>(lanes, rec, stop)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn avx2<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
+        lanes: &[&Scenario; L],
+        rec: &mut R,
+        stop: &AtomicBool,
+    ) -> Result<[Metrics; L]> {
+        by_key::<NP, NC, L, R>(lanes, rec, stop)
+    }
+    debug_assert!(isa.available());
+    match isa {
+        // SAFETY: every caller passes a level the CPU has (`Isa::selected` or `Isa::check`ed).
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { avx512::<NP, NC, L, R>(lanes, rec, stop) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { avx2::<NP, NC, L, R>(lanes, rec, stop) },
+        _ => by_key::<NP, NC, L, R>(lanes, rec, stop),
+    }
+}
+
 fn single<const NP: usize, const NC: usize, R: Recorder>(
+    isa: Isa,
     s: &Scenario,
     rec: &mut R,
     stop: &AtomicBool,
 ) -> Result<Metrics> {
-    let m = if s.kernel_key().extended {
-        kernel::<NP, NC, 1, true, R>(&[s], rec, stop)?
-    } else {
-        kernel::<NP, NC, 1, false, R>(&[s], rec, stop)?
-    };
-    Ok(m[0])
+    Ok(run_lanes::<NP, NC, 1, R>(isa, &[s], rec, stop)?[0])
 }
 
 /// Simulates one scenario; stores the trajectory when `record` is set. A diverging loop is an
-/// [`Error::Divergence`]. `stop` is polled and ends the run with [`Error::Interrupted`].
+/// [`Error::Divergence`]. `stop` is polled and ends the run with [`Error::Interrupted`]. One trajectory runs the
+/// baseline kernel: for a single lane the wider encodings measured slower (8.2e7, 7.1e7 and 6.6e7 steps/s on
+/// baseline, AVX2 and AVX-512, mass example, quantized band).
 pub fn simulate(s: &Scenario, record: bool, stop: &AtomicBool) -> Result<(Metrics, Option<Trajectory>)> {
+    simulate_on(Isa::Baseline, s, record, stop)
+}
+
+/// [`simulate`] on the kernel compiled for `isa` (an error if this CPU lacks it); the results are the same bits
+/// on every level.
+pub fn simulate_on(isa: Isa, s: &Scenario, record: bool, stop: &AtomicBool) -> Result<(Metrics, Option<Trajectory>)> {
+    let isa = isa.check()?;
     s.validate()?;
     let key = s.kernel_key();
     let (metrics, traj) = if record {
         let mut traj = Trajectory::try_with_capacity(s.n_steps)?;
-        let m = by_size!(key, single, [Trajectory], (s, &mut traj, stop))?;
+        let m = by_size!(key, single, [Trajectory], (isa, s, &mut traj, stop))?;
         (m, Some(traj))
     } else {
-        (by_size!(key, single, [()], (s, &mut (), stop))?, None)
+        (by_size!(key, single, [()], (isa, s, &mut (), stop))?, None)
     };
     match metrics.divergence {
         Some(d) => Err(d.error()),
@@ -614,52 +669,23 @@ pub fn simulate(s: &Scenario, record: bool, stop: &AtomicBool) -> Result<(Metric
 pub const LANES: usize = 8;
 
 fn batch_lanes<const NP: usize, const NC: usize>(
+    isa: Isa,
     lanes: &[&Scenario; LANES],
     stop: &AtomicBool,
 ) -> Result<[Metrics; LANES]> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx512f")]
-        fn avx512<const NP: usize, const NC: usize>(
-            l: &[&Scenario; LANES],
-            stop: &AtomicBool,
-        ) -> Result<[Metrics; LANES]> {
-            lanes_kernel::<NP, NC>(l, stop)
-        }
-        #[target_feature(enable = "avx2,fma")]
-        fn avx2<const NP: usize, const NC: usize>(
-            l: &[&Scenario; LANES],
-            stop: &AtomicBool,
-        ) -> Result<[Metrics; LANES]> {
-            lanes_kernel::<NP, NC>(l, stop)
-        }
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F (checked at run time).
-            return unsafe { avx512::<NP, NC>(lanes, stop) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU has AVX2 and FMA (checked at run time).
-            return unsafe { avx2::<NP, NC>(lanes, stop) };
-        }
-    }
-    lanes_kernel::<NP, NC>(lanes, stop)
-}
-
-#[inline(always)]
-fn lanes_kernel<const NP: usize, const NC: usize>(
-    lanes: &[&Scenario; LANES],
-    stop: &AtomicBool,
-) -> Result<[Metrics; LANES]> {
-    if lanes[0].kernel_key().extended {
-        kernel::<NP, NC, LANES, true, ()>(lanes, &mut (), stop)
-    } else {
-        kernel::<NP, NC, LANES, false, ()>(lanes, &mut (), stop)
-    }
+    run_lanes::<NP, NC, LANES, ()>(isa, lanes, &mut (), stop)
 }
 
 /// Runs up to [`LANES`] scenarios of the same [`KernelKey`] side by side with the batched (SIMD) kernel and
 /// returns their metrics; results equal [`simulate`] run by run. Unused lanes repeat the first scenario.
 pub fn simulate_batch(batch: &[&Scenario], stop: &AtomicBool) -> Result<Vec<Metrics>> {
+    simulate_batch_on(Isa::selected(), batch, stop)
+}
+
+/// [`simulate_batch`] on the kernel compiled for `isa` (an error if this CPU lacks it); the results are the same
+/// bits on every level.
+pub fn simulate_batch_on(isa: Isa, batch: &[&Scenario], stop: &AtomicBool) -> Result<Vec<Metrics>> {
+    let isa = isa.check()?;
     let first = *batch.first().ok_or_else(|| Error::invalid("batch", "empty", "needs at least one scenario"))?;
     let key = first.kernel_key();
     for s in batch {
@@ -673,6 +699,6 @@ pub fn simulate_batch(batch: &[&Scenario], stop: &AtomicBool) -> Result<Vec<Metr
         }
     }
     let lanes: [&Scenario; LANES] = std::array::from_fn(|l| *batch.get(l).unwrap_or(&first));
-    let metrics = by_size!(key, batch_lanes, [], (&lanes, stop))?;
+    let metrics = by_size!(key, batch_lanes, [], (isa, &lanes, stop))?;
     Ok(metrics[..batch.len().min(LANES)].to_vec())
 }

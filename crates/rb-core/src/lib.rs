@@ -7,6 +7,7 @@
 pub mod closed_loop;
 pub mod controller;
 pub mod error;
+pub mod isa;
 pub mod lti;
 pub mod noise;
 pub mod quantizer;

@@ -3,8 +3,9 @@
 //! per core whatever `RAYON_NUM_THREADS` asks; serial if the pool cannot be built). Each scenario's result depends on
 //! its own inputs and seed only, never on the thread count or on which scenarios share its batch.
 
-use crate::closed_loop::{LANES, Metrics, Scenario, simulate_batch};
+use crate::closed_loop::{LANES, Metrics, Scenario, simulate_batch_on};
 use crate::error::{Error, Result};
+use crate::isa::Isa;
 use rayon::prelude::*;
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -87,6 +88,13 @@ pub fn pool_warning() -> Option<&'static str> {
 /// [`Metrics::divergence`] and the others carry on. `done` counts finished scenarios (for progress bars);
 /// `stop` ends the sweep with [`Error::Interrupted`].
 pub fn sweep(scenarios: &[Scenario], stop: &AtomicBool, done: &AtomicUsize) -> Result<Vec<Metrics>> {
+    sweep_on(Isa::selected(), scenarios, stop, done)
+}
+
+/// [`sweep`] on the kernels compiled for `isa` (an error if this CPU lacks it); the results are the same bits on
+/// every level.
+pub fn sweep_on(isa: Isa, scenarios: &[Scenario], stop: &AtomicBool, done: &AtomicUsize) -> Result<Vec<Metrics>> {
+    let isa = isa.check()?;
     for s in scenarios {
         s.validate()?;
     }
@@ -104,7 +112,7 @@ pub fn sweep(scenarios: &[Scenario], stop: &AtomicBool, done: &AtomicUsize) -> R
             return Err(Error::Interrupted);
         }
         let refs: Vec<&Scenario> = batch.iter().map(|&i| &scenarios[i]).collect();
-        let metrics = simulate_batch(&refs, stop)?;
+        let metrics = simulate_batch_on(isa, &refs, stop)?;
         done.fetch_add(batch.len(), Ordering::Relaxed);
         Ok(batch.iter().copied().zip(metrics).collect())
     };

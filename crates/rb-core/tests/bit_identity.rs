@@ -1,15 +1,17 @@
 //! Speed work must not move a single bit: every scenario below (every law, trigger source, quantizer mode, plant
 //! side option, signal kind and size class) is pinned by a digest of its metrics, its recorded trajectory
 //! (r, y, y_q, e, e_q, u and every reset instant) and its metrics run batched and swept. The digests were recorded
-//! with the kernels of commit 2f78a9b (before the second speed pass); `PRINT_DIGESTS=1 cargo test --test
+//! with the kernels of commit 2f78a9b (before the second speed pass) and hold on every instruction-set level
+//! ([`Isa`]) this CPU runs; `PRINT_DIGESTS=1 cargo test --test
 //! bit_identity -- --nocapture` prints the table again.
 
-use rb_core::closed_loop::{DiscreteLoop, Metrics, Scenario, Trajectory, simulate, simulate_batch};
+use rb_core::closed_loop::{DiscreteLoop, Metrics, Scenario, Trajectory, simulate_batch_on, simulate_on};
+use rb_core::isa::Isa;
 use rb_core::lti::ContinuousSs;
 use rb_core::quantizer::{Mode, Quantizer};
 use rb_core::reset::{Law, Schedule, Source, Trigger};
 use rb_core::signal::{Signal, Sine};
-use rb_core::sweep::sweep;
+use rb_core::sweep::sweep_on;
 use rb_core::trigger::{Observer, Shaping};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
@@ -239,11 +241,11 @@ fn scenarios() -> Vec<(String, Scenario)> {
     out
 }
 
-/// The digest of a recorded run and what it did (resets, or where it diverged).
-fn single(s: &Scenario) -> (u64, String) {
+/// The digest of a run recorded on `isa` and what it did (resets, or where it diverged).
+fn single(isa: Isa, s: &Scenario) -> (u64, String) {
     let stop = AtomicBool::new(false);
     let mut h = Fnv::new();
-    let what = match simulate(s, true, &stop) {
+    let what = match simulate_on(isa, s, true, &stop) {
         Ok((m, t)) => {
             h.metrics(&m);
             h.trajectory(&t.expect("recorded"));
@@ -302,13 +304,26 @@ const PINNED: &[(&str, u64)] = &[
     ("diverging/0", 0xcb61_2957_e9b6_fca0), // diverged at 0.0223 s
 ];
 
-#[test]
-fn every_scenario_is_bit_identical_to_the_pinned_kernels() {
+/// The levels this CPU runs; the others are skipped with a message.
+fn levels() -> Vec<Isa> {
+    Isa::ALL
+        .into_iter()
+        .filter(|i| {
+            let ok = i.available();
+            if !ok {
+                eprintln!("skipped: this CPU lacks the {} kernel path", i.name());
+            }
+            ok
+        })
+        .collect()
+}
+
+fn pinned_on(isa: Isa) {
     let all = scenarios();
     let got: Vec<(String, u64)> = all
         .iter()
         .map(|(n, s)| {
-            let (digest, what) = single(s);
+            let (digest, what) = single(isa, s);
             if std::env::var_os("PRINT_DIGESTS").is_some() {
                 println!(
                     "    (\"{n}\", 0x{}), // {what}",
@@ -326,7 +341,14 @@ fn every_scenario_is_bit_identical_to_the_pinned_kernels() {
     assert_eq!(got.len(), PINNED.len(), "one pinned digest per scenario");
     for ((name, digest), (pinned_name, pinned)) in got.iter().zip(PINNED) {
         assert_eq!(name, pinned_name);
-        assert_eq!(digest, pinned, "{name}: the trajectory or metrics moved");
+        assert_eq!(digest, pinned, "{name} on {}: the trajectory or metrics moved", isa.name());
+    }
+}
+
+#[test]
+fn every_scenario_is_bit_identical_to_the_pinned_kernels_on_every_isa() {
+    for isa in levels() {
+        pinned_on(isa);
     }
 }
 
@@ -340,10 +362,10 @@ fn bits(m: &Metrics) -> Vec<u64> {
     v
 }
 
-/// The metrics of `s` in a batch of its own; a run that diverges there diverges alone at the same sample.
-fn alone(s: &Scenario) -> Vec<u64> {
-    let m = simulate_batch(&[s], &AtomicBool::new(false)).unwrap()[0];
-    match simulate(s, false, &AtomicBool::new(false)) {
+/// The metrics of `s` in a batch of its own on `isa`; a run that diverges there diverges alone at the same sample.
+fn alone(isa: Isa, s: &Scenario) -> Vec<u64> {
+    let m = simulate_batch_on(isa, &[s], &AtomicBool::new(false)).unwrap()[0];
+    match simulate_on(isa, s, false, &AtomicBool::new(false)) {
         Ok((single, _)) => assert_eq!(bits(&single), bits(&m)),
         Err(rb_core::Error::Divergence { time, signal, value, bound }) => {
             let d = m.divergence.expect("diverged alone, diverges batched");
@@ -354,12 +376,9 @@ fn alone(s: &Scenario) -> Vec<u64> {
     bits(&m)
 }
 
-#[test]
-fn batched_and_swept_metrics_equal_the_single_runs() {
-    let all: Vec<Scenario> = scenarios().into_iter().map(|(_, s)| s).collect();
-    let want: Vec<Vec<u64>> = all.iter().map(alone).collect();
-    let swept = sweep(&all, &AtomicBool::new(false), &AtomicUsize::new(0)).unwrap();
-    assert_eq!(swept.iter().map(bits).collect::<Vec<_>>(), want);
+fn batched_on(isa: Isa, all: &[Scenario], want: &[Vec<u64>]) {
+    let swept = sweep_on(isa, all, &AtomicBool::new(false), &AtomicUsize::new(0)).unwrap();
+    assert_eq!(swept.iter().map(bits).collect::<Vec<_>>(), want, "swept on {}", isa.name());
     // Batches of every width up to 8, mixing lengths, windows and seeds: a run never depends on its batch mates.
     for (i, s) in all.iter().enumerate() {
         let mates: Vec<Scenario> = (1..=i % 8)
@@ -372,10 +391,30 @@ fn batched_and_swept_metrics_equal_the_single_runs() {
             })
             .collect();
         let refs: Vec<&Scenario> = std::iter::once(s).chain(&mates).collect();
-        let got = simulate_batch(&refs, &AtomicBool::new(false)).unwrap();
-        assert_eq!(bits(&got[0]), want[i], "scenario {i} in a batch of {}", refs.len());
+        let got = simulate_batch_on(isa, &refs, &AtomicBool::new(false)).unwrap();
+        assert_eq!(bits(&got[0]), want[i], "scenario {i} in a batch of {} on {}", refs.len(), isa.name());
         for (m, g) in mates.iter().zip(&got[1..]) {
-            assert_eq!(bits(g), alone(m), "a mate of scenario {i}");
+            assert_eq!(bits(g), alone(isa, m), "a mate of scenario {i} on {}", isa.name());
         }
     }
+}
+
+#[test]
+fn batched_and_swept_metrics_equal_the_single_runs_on_every_isa() {
+    let all: Vec<Scenario> = scenarios().into_iter().map(|(_, s)| s).collect();
+    let want: Vec<Vec<u64>> = all.iter().map(|s| alone(Isa::Baseline, s)).collect();
+    for isa in levels() {
+        batched_on(isa, &all, &want);
+    }
+}
+
+#[test]
+fn a_level_the_cpu_lacks_is_an_error_not_a_crash() {
+    let s = &scenarios()[0].1;
+    for isa in Isa::ALL.into_iter().filter(|i| !i.available()) {
+        let err = simulate_on(isa, s, false, &AtomicBool::new(false)).unwrap_err();
+        assert!(err.to_string().contains(isa.name()), "{err}");
+        assert!(simulate_batch_on(isa, &[s], &AtomicBool::new(false)).is_err());
+    }
+    assert!(Isa::Baseline.available());
 }

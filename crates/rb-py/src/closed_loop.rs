@@ -356,15 +356,18 @@ pub fn sweep<'py>(
     })
 }
 
-/// Warns (`RuntimeWarning`, once per process) when the sweeps' pool does not have the size asked for
-/// (`RAYON_NUM_THREADS` above the available cores or unreadable, or no pool could be built).
+/// Warns (`RuntimeWarning`, once per process each) when the sweeps' pool does not have the size asked for
+/// (`RAYON_NUM_THREADS` above the available cores or unreadable, or no pool could be built), and when the kernels
+/// do not run the instruction set `RESETBAND_ISA` asks for.
 fn warn_pool_size(py: Python<'_>) -> PyResult<()> {
-    static WARNED: AtomicBool = AtomicBool::new(false);
-    match rb_core::sweep::pool_warning() {
-        Some(w) if !WARNED.swap(true, Ordering::Relaxed) => {
+    static WARNED: [AtomicBool; 2] = [AtomicBool::new(false), AtomicBool::new(false)];
+    for (warned, w) in WARNED.iter().zip([rb_core::sweep::pool_warning(), rb_core::isa::warning()]) {
+        if let Some(w) = w
+            && !warned.swap(true, Ordering::Relaxed)
+        {
             let message = std::ffi::CString::new(w).unwrap_or_default();
-            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyRuntimeWarning>(), &message, 1)
+            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyRuntimeWarning>(), &message, 1)?;
         }
-        _ => Ok(()),
     }
+    Ok(())
 }
