@@ -48,7 +48,7 @@ def test_an_unknown_path_falls_back_with_a_warning() -> None:
     out = run_with("sse9")
     assert out.returncode != 0
     assert "RuntimeWarning" in out.stderr
-    assert "RESETBAND_ISA = 'sse9' is not one of" in out.stderr
+    assert 'RESETBAND_ISA = "sse9" is not one of' in out.stderr
 
 
 def test_the_kernel_path_is_reported() -> None:
