@@ -22,7 +22,9 @@ use crate::noise::Gaussian;
 use crate::quantizer::{Quantizer, QuantizerLanes};
 use crate::reset::{Cursor, Law, Schedule, Source, TriggerLanes};
 use crate::signal::{RESYNC, Signal, SignalLanes};
-use crate::simd::{M, V, affine, dot};
+#[cfg(target_arch = "x86_64")]
+use crate::simd::x86;
+use crate::simd::{Lanes, Mask, V, affine, dot, from_lanes};
 use crate::stepper::ControllerLanes;
 use crate::trigger::{Observer, Shaping};
 use std::sync::Arc;
@@ -221,31 +223,31 @@ pub(crate) fn check_triggers(
 /// What the plant receives from the controller's output: `v_k = sat(u_(k-delay))`, zeros before the first
 /// delayed sample, `sat` the clip to `[lo, hi]` where the run has an actuator limit.
 #[derive(Debug, Clone)]
-pub struct ActuatorLanes<const L: usize> {
+pub struct ActuatorLanes<const L: usize, F: Lanes<L> = V<L>> {
     pub(crate) delay: usize,
-    line: [V<L>; MAX_DELAY],
+    line: [F; MAX_DELAY],
     pos: usize,
     saturate: bool,
-    lo: V<L>,
-    hi: V<L>,
+    lo: F,
+    hi: F,
 }
 
-impl<const L: usize> ActuatorLanes<L> {
+impl<const L: usize, F: Lanes<L>> ActuatorLanes<L, F> {
     /// A delay of `delay <= MAX_DELAY` samples (zeros in the line) and the lanes' `limits` (all or none set).
     pub fn new(delay: usize, limits: [Option<(f64, f64)>; L]) -> Self {
         ActuatorLanes {
             delay,
-            line: [V::splat(0.0); MAX_DELAY],
+            line: [F::splat(0.0); MAX_DELAY],
             pos: 0,
             saturate: limits[0].is_some(),
-            lo: V(limits.map(|l| l.map_or(f64::NEG_INFINITY, |l| l.0))),
-            hi: V(limits.map(|l| l.map_or(f64::INFINITY, |l| l.1))),
+            lo: F::from_array(limits.map(|l| l.map_or(f64::NEG_INFINITY, |l| l.0))),
+            hi: F::from_array(limits.map(|l| l.map_or(f64::INFINITY, |l| l.1))),
         }
     }
 
     /// `v_k` for the controller's output `u_k`; advances the delay line.
     #[inline(always)]
-    pub fn apply(&mut self, u: V<L>) -> V<L> {
+    pub fn apply(&mut self, u: F) -> F {
         let mut v = u;
         if self.delay > 0 {
             v = self.line[self.pos];
@@ -253,14 +255,14 @@ impl<const L: usize> ActuatorLanes<L> {
             self.pos = if self.pos + 1 == self.delay { 0 } else { self.pos + 1 };
         }
         if self.saturate {
-            v = V::select(v.lt(self.lo), self.lo, V::select(self.hi.lt(v), self.hi, v));
+            v = F::select(v.lt(self.lo), self.lo, F::select(self.hi.lt(v), self.hi, v));
         }
         v
     }
 
     /// Lane 0's limit.
     pub(crate) fn limit(&self) -> Option<(f64, f64)> {
-        self.saturate.then_some((self.lo.0[0], self.hi.0[0]))
+        self.saturate.then_some((self.lo.lane(0), self.hi.lane(0)))
     }
 }
 
@@ -407,59 +409,55 @@ impl Trajectory {
 /// The plants of `L` runs, zero-padded to the size class `NP`, with the output folded into the state update so
 /// that the loop-carried chain `y -> y_q -> e_q -> u -> y` is as short as possible (the controller's output is
 /// folded likewise, [`crate::controller::FoldedOutput`]): `y_k+1 = (C_p A_d) x_p,k + (C_p B_d) d_k + (C_p B_d) v_k`.
-struct PlantLanes<const NP: usize, const L: usize> {
-    ad: [[V<L>; NP]; NP],
-    bd: [V<L>; NP],
-    cy: [V<L>; NP],
-    gy: V<L>,
+struct PlantLanes<const NP: usize, const L: usize, F: Lanes<L>> {
+    ad: [[F; NP]; NP],
+    bd: [F; NP],
+    cy: [F; NP],
+    gy: F,
 }
 
-impl<const NP: usize, const L: usize> PlantLanes<NP, L> {
+impl<const NP: usize, const L: usize, F: Lanes<L>> PlantLanes<NP, L, F> {
     fn new(lanes: &[&Scenario; L]) -> Self {
-        let z = V::splat(0.0);
-        let mut p = PlantLanes { ad: [[z; NP]; NP], bd: [z; NP], cy: [z; NP], gy: z };
-        for (l, s) in lanes.iter().enumerate() {
-            let pl = &s.model.plant;
-            let cy = &pl.c * &pl.a;
-            for i in 0..pl.order() {
-                for j in 0..pl.order() {
-                    p.ad[i][j].0[l] = pl.a[(i, j)];
-                }
-                p.bd[i].0[l] = pl.b[i];
-                p.cy[i].0[l] = cy[i];
-            }
-            p.gy.0[l] = pl.c.dot(&pl.b.transpose());
+        let plant = |l: usize| &lanes[l].model.plant;
+        let cy: [nalgebra::RowDVector<f64>; L] = std::array::from_fn(|l| &plant(l).c * &plant(l).a);
+        let n = |l: usize| plant(l).order();
+        PlantLanes {
+            ad: std::array::from_fn(|i| {
+                std::array::from_fn(|j| from_lanes(|l| if i < n(l) && j < n(l) { plant(l).a[(i, j)] } else { 0.0 }))
+            }),
+            bd: std::array::from_fn(|i| from_lanes(|l| if i < n(l) { plant(l).b[i] } else { 0.0 })),
+            cy: std::array::from_fn(|i| from_lanes(|l| if i < n(l) { cy[l][i] } else { 0.0 })),
+            gy: from_lanes(|l| plant(l).c.dot(&plant(l).b.transpose())),
         }
-        p
     }
 }
 
-/// Runs `L` scenarios of one kernel key side by side. Lanes may differ in every number (matrices, q, delta,
-/// signals, lengths, windows); a lane that diverges is flagged and no longer counted.
+/// Runs `L` scenarios of one kernel key side by side on the lane type `F`. Lanes may differ in every number
+/// (matrices, q, delta, signals, lengths, windows); a lane that diverges is flagged and no longer counted.
 #[inline(always)]
-fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: Recorder>(
+fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: Recorder, F: Lanes<L>>(
     lanes: &[&Scenario; L],
     rec: &mut R,
     stop: &AtomicBool,
 ) -> Result<[Metrics; L]> {
-    let p = PlantLanes::<NP, L>::new(lanes);
+    let p = PlantLanes::<NP, L, F>::new(lanes);
     let ts = lanes[0].model.ts();
-    let quantizer = lanes[0]
-        .quantizer
-        .map(|_| QuantizerLanes::new(std::array::from_fn(|l| lanes[l].quantizer.as_ref().expect("one kernel key"))));
+    let quantizer = lanes[0].quantizer.map(|_| {
+        QuantizerLanes::<L, F>::new(std::array::from_fn(|l| lanes[l].quantizer.as_ref().expect("one kernel key")))
+    });
     let noise = lanes[0].noise_std > 0.0;
-    let noise_std = V(lanes.map(|s| s.noise_std));
+    let noise_std = F::from_array(lanes.map(|s| s.noise_std));
     let mut gauss: [Gaussian; L] = std::array::from_fn(|l| Gaussian::new(lanes[l].seed));
-    let mut reference = SignalLanes::new(lanes.map(|s| &s.reference), ts);
-    let mut disturbance = SignalLanes::new(lanes.map(|s| &s.disturbance), ts);
-    let bound = V(lanes.map(|s| s.bound));
+    let mut reference = SignalLanes::<L, F>::new(lanes.map(|s| &s.reference), ts);
+    let mut disturbance = SignalLanes::<L, F>::new(lanes.map(|s| &s.disturbance), ts);
+    let bound = F::from_array(lanes.map(|s| s.bound));
     let n_end: [usize; L] = lanes.map(|s| s.n_steps);
     let n_max = n_end.iter().copied().max().unwrap_or(0);
     let win_start = lanes.map(|s| s.window_start);
-    let mut actuator = ActuatorLanes::new(lanes[0].delay, lanes.map(|s| s.u_limit));
+    let mut actuator = ActuatorLanes::<L, F>::new(lanes[0].delay, lanes.map(|s| s.u_limit));
     let schedules = lanes.map(|s| &s.schedule);
     let mut cursor = Cursor::<L>::new();
-    let mut ctrl = ControllerLanes::<NC, L, EXT>::new(
+    let mut ctrl = ControllerLanes::<NC, L, EXT, F>::new(
         lanes.map(|s| &s.model.controller),
         schedules,
         lanes.map(|s| s.shaping.as_deref()),
@@ -468,13 +466,13 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
         ts,
     );
 
-    let zero = V::<L>::splat(0.0);
+    let zero = F::splat(0.0);
     let mut xp = [zero; NP];
     let mut y = zero;
     let (mut max_e, mut max_eq, mut sum_e2, mut sum_eq2) = (zero, zero, zero, zero);
     let (mut resets_win, mut resets_all) = (zero, zero);
     let mut divergence: [Option<Divergence>; L] = [None; L];
-    let mut alive = !M::<L>::none();
+    let mut alive = !F::Mask::none();
 
     let mut k = 0;
     while k < n_max {
@@ -495,18 +493,18 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             ctrl.flush();
         }
         let (triggers, next_switch) = cursor.at(schedules, k);
-        let law = TriggerLanes::new(triggers);
+        let law = TriggerLanes::<L, F>::new(triggers);
         // The chunk ends where any lane's law, window or run changes, so the masks below hold throughout it.
         let next_event =
             lanes.iter().flat_map(|s| [s.window_start, s.n_steps]).filter(|&s| s > k).fold(next_switch, usize::min);
         let end = (k - k % CHUNK + CHUNK).min(n_max).min(next_event);
-        let in_window = M(std::array::from_fn(|l| if k >= win_start[l] { u64::MAX } else { 0 }));
-        let running = M(std::array::from_fn(|l| if k < n_end[l] { u64::MAX } else { 0 }));
+        let in_window = F::Mask::from_fn(|l| k >= win_start[l]);
+        let running = F::Mask::from_fn(|l| k < n_end[l]);
         let (counted, active) = (in_window.and(running).and(alive), running.and(alive));
         while k < end {
             let r = reference.next(k);
             let d = disturbance.next(k);
-            let y_m = if noise { y + noise_std * V(std::array::from_fn(|l| gauss[l].sample())) } else { y };
+            let y_m = if noise { y + noise_std * from_lanes(|l| gauss[l].sample()) } else { y };
             let y_q = match &quantizer {
                 Some(q) => q.apply(y_m),
                 None => y_m,
@@ -514,14 +512,15 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             let e = r - y;
             let e_q = r - y_q;
             let (u, fire) = ctrl.step(k, &law, r, y_q);
-            rec.record(r.0[0], y.0[0], y_q.0[0], e.0[0], e_q.0[0], u.0[0], fire.get(0));
+            rec.record(r.lane(0), y.lane(0), y_q.lane(0), e.lane(0), e_q.lane(0), u.lane(0), fire.get(0));
 
             let ok = y.abs().le(bound).and(u.finite());
             if (!ok).and(alive).any() {
+                let (ys, us, bounds) = (y.to_array(), u.to_array(), bound.to_array());
                 for l in 0..L {
                     if alive.get(l) && !ok.get(l) && k < n_end[l] {
-                        let (signal, value) = if y.0[l].abs() <= bound.0[l] { ("u", u.0[l]) } else { ("y", y.0[l]) };
-                        divergence[l] = Some(Divergence { time: k as f64 * ts, signal, value, bound: bound.0[l] });
+                        let (signal, value) = if ys[l].abs() <= bounds[l] { ("u", us[l]) } else { ("y", ys[l]) };
+                        divergence[l] = Some(Divergence { time: k as f64 * ts, signal, value, bound: bounds[l] });
                     }
                 }
                 alive = alive.and(ok);
@@ -529,14 +528,14 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
                     break;
                 }
             }
-            let fired = fire.ones();
+            let fired = F::ones(fire);
             let win = counted.and(ok);
-            resets_all = resets_all + V::select(active.and(ok), fired, zero);
-            resets_win = resets_win + V::select(win, fired, zero);
-            max_e = V::select(win, max_e.max(e.abs()), max_e);
-            max_eq = V::select(win, max_eq.max(e_q.abs()), max_eq);
-            sum_e2 = sum_e2 + V::select(win, e * e, zero);
-            sum_eq2 = sum_eq2 + V::select(win, e_q * e_q, zero);
+            resets_all = resets_all + F::select(active.and(ok), fired, zero);
+            resets_win = resets_win + F::select(win, fired, zero);
+            max_e = F::select(win, max_e.max(e.abs()), max_e);
+            max_eq = F::select(win, max_eq.max(e_q.abs()), max_eq);
+            sum_e2 = sum_e2 + F::select(win, e * e, zero);
+            sum_eq2 = sum_eq2 + F::select(win, e_q * e_q, zero);
 
             let v = actuator.apply(u);
             ctrl.observe(v, y_q);
@@ -548,15 +547,17 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             break;
         }
     }
+    let (max_e, max_eq, sum_e2, sum_eq2) = (max_e.to_array(), max_eq.to_array(), sum_e2.to_array(), sum_eq2.to_array());
+    let (resets_win, resets_all) = (resets_win.to_array(), resets_all.to_array());
     Ok(std::array::from_fn(|l| {
         let count = (n_end[l] - win_start[l]) as f64;
         Metrics {
-            max_abs_e: max_e.0[l],
-            rms_e: (sum_e2.0[l] / count).sqrt(),
-            max_abs_e_q: max_eq.0[l],
-            rms_e_q: (sum_eq2.0[l] / count).sqrt(),
-            resets_window: resets_win.0[l] as u64,
-            resets_total: resets_all.0[l] as u64,
+            max_abs_e: max_e[l],
+            rms_e: (sum_e2[l] / count).sqrt(),
+            max_abs_e_q: max_eq[l],
+            rms_e_q: (sum_eq2[l] / count).sqrt(),
+            resets_window: resets_win[l] as u64,
+            resets_total: resets_all[l] as u64,
             divergence: divergence[l],
         }
     }))
@@ -580,62 +581,61 @@ macro_rules! by_size {
     };
 }
 
-/// The kernel of the lanes' key (basic or extended triggers) compiled for `isa`, which the CPU must have.
-fn run_lanes<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
-    isa: Isa,
+/// The kernel of the lanes' key (basic or extended triggers) on the lane type `F`.
+#[inline(always)]
+fn by_key<const NP: usize, const NC: usize, const L: usize, R: Recorder, F: Lanes<L>>(
     lanes: &[&Scenario; L],
     rec: &mut R,
     stop: &AtomicBool,
 ) -> Result<[Metrics; L]> {
-    #[inline(always)]
-    fn by_key<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
-        lanes: &[&Scenario; L],
-        rec: &mut R,
-        stop: &AtomicBool,
-    ) -> Result<[Metrics; L]> {
-        if lanes[0].kernel_key().extended {
-            kernel::<NP, NC, L, true, R>(lanes, rec, stop)
-        } else {
-            kernel::<NP, NC, L, false, R>(lanes, rec, stop)
-        }
-    }
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx2,fma")]
-    fn avx512<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
-        lanes: &[&Scenario; L],
-        rec: &mut R,
-        stop: &AtomicBool,
-    ) -> Result<[Metrics; L]> {
-        by_key::<NP, NC, L, R>(lanes, rec, stop)
-    }
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn avx2<const NP: usize, const NC: usize, const L: usize, R: Recorder>(
-        lanes: &[&Scenario; L],
-        rec: &mut R,
-        stop: &AtomicBool,
-    ) -> Result<[Metrics; L]> {
-        by_key::<NP, NC, L, R>(lanes, rec, stop)
-    }
-    debug_assert!(isa.available());
-    match isa {
-        // SAFETY: every caller passes a level the CPU has (`Isa::selected` or `Isa::check`ed).
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { avx512::<NP, NC, L, R>(lanes, rec, stop) },
-        // SAFETY: as above.
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { avx2::<NP, NC, L, R>(lanes, rec, stop) },
-        _ => by_key::<NP, NC, L, R>(lanes, rec, stop),
+    if lanes[0].kernel_key().extended {
+        kernel::<NP, NC, L, true, R, F>(lanes, rec, stop)
+    } else {
+        kernel::<NP, NC, L, false, R, F>(lanes, rec, stop)
     }
 }
 
+/// [`by_key`] compiled for AVX-512 (F, DQ, VL, BW) with AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx2,fma")]
+fn on_avx512<const NP: usize, const NC: usize, const L: usize, R: Recorder, F: Lanes<L>>(
+    lanes: &[&Scenario; L],
+    rec: &mut R,
+    stop: &AtomicBool,
+) -> Result<[Metrics; L]> {
+    by_key::<NP, NC, L, R, F>(lanes, rec, stop)
+}
+
+/// [`by_key`] compiled for AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn on_avx2<const NP: usize, const NC: usize, const L: usize, R: Recorder, F: Lanes<L>>(
+    lanes: &[&Scenario; L],
+    rec: &mut R,
+    stop: &AtomicBool,
+) -> Result<[Metrics; L]> {
+    by_key::<NP, NC, L, R, F>(lanes, rec, stop)
+}
+
+/// One run on one-lane arrays, compiled for `isa` (which the CPU must have).
 fn single<const NP: usize, const NC: usize, R: Recorder>(
     isa: Isa,
     s: &Scenario,
     rec: &mut R,
     stop: &AtomicBool,
 ) -> Result<Metrics> {
-    Ok(run_lanes::<NP, NC, 1, R>(isa, &[s], rec, stop)?[0])
+    debug_assert!(isa.available());
+    let lanes = [s];
+    let m = match isa {
+        // SAFETY: every caller passes a level the CPU has (`Isa::check`ed).
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { on_avx512::<NP, NC, 1, R, V<1>>(&lanes, rec, stop) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { on_avx2::<NP, NC, 1, R, V<1>>(&lanes, rec, stop) },
+        _ => by_key::<NP, NC, 1, R, V<1>>(&lanes, rec, stop),
+    }?;
+    Ok(m[0])
 }
 
 /// Simulates one scenario; stores the trajectory when `record` is set. A diverging loop is an
@@ -668,12 +668,27 @@ pub fn simulate_on(isa: Isa, s: &Scenario, record: bool, stop: &AtomicBool) -> R
 /// Lane width of the batched kernel.
 pub const LANES: usize = 8;
 
+/// One batch on the lane type of `isa` (which the CPU must have): AVX-512, AVX2 or SSE2 registers on x86-64,
+/// plain arrays elsewhere.
 fn batch_lanes<const NP: usize, const NC: usize>(
     isa: Isa,
     lanes: &[&Scenario; LANES],
     stop: &AtomicBool,
 ) -> Result<[Metrics; LANES]> {
-    run_lanes::<NP, NC, LANES, ()>(isa, lanes, &mut (), stop)
+    debug_assert!(isa.available());
+    match isa {
+        // SAFETY: every caller passes a level the CPU has (`Isa::check`ed); the AVX-512 lanes are built only in
+        // there.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { on_avx512::<NP, NC, LANES, (), x86::Avx512>(lanes, &mut (), stop) },
+        // SAFETY: as above, for AVX2.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { on_avx2::<NP, NC, LANES, (), x86::Avx2>(lanes, &mut (), stop) },
+        #[cfg(target_arch = "x86_64")]
+        _ => by_key::<NP, NC, LANES, (), x86::Sse2>(lanes, &mut (), stop),
+        #[cfg(not(target_arch = "x86_64"))]
+        _ => by_key::<NP, NC, LANES, (), V<LANES>>(lanes, &mut (), stop),
+    }
 }
 
 /// Runs up to [`LANES`] scenarios of the same [`KernelKey`] side by side with the batched (SIMD) kernel and

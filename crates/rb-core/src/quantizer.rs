@@ -2,7 +2,7 @@
 //! then an optional saturation to `[lo, hi]`.
 
 use crate::error::{Error, Result, finite, positive};
-use crate::simd::V;
+use crate::simd::{Lanes, Mask, V};
 
 /// How the level index is chosen from `x / q`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -108,12 +108,12 @@ impl Quantizer {
     /// Deciding the directed modes on the product `q n` rather than on the rounded quotient makes every output
     /// level a fixed point: `apply(apply(x)) == apply(x)`.
     pub fn level(&self, x: f64) -> f64 {
-        QuantizerLanes::new([self]).level(V([x])).0[0]
+        QuantizerLanes::<1, f64>::new([self]).level(x)
     }
 
     /// Quantized value `q * level(x)`, clamped to the saturation range.
     pub fn apply(&self, x: f64) -> f64 {
-        QuantizerLanes::new([self]).apply(V([x])).0[0]
+        QuantizerLanes::<1, f64>::new([self]).apply(x)
     }
 }
 
@@ -124,24 +124,24 @@ impl Quantizer {
 /// quotient only to within half a level. Round mode falls back to the true quotient whenever `x * (1/q)` lies
 /// within 1e-15 relative of a half-integer, where the two could round differently.
 #[derive(Debug, Clone, Copy)]
-pub struct QuantizerLanes<const L: usize> {
-    q: V<L>,
-    inv_q: V<L>,
-    lo: V<L>,
-    hi: V<L>,
+pub struct QuantizerLanes<const L: usize, F: Lanes<L> = V<L>> {
+    q: F,
+    inv_q: F,
+    lo: F,
+    hi: F,
     mode: Mode,
     saturate: bool,
 }
 
-impl<const L: usize> QuantizerLanes<L> {
+impl<const L: usize, F: Lanes<L>> QuantizerLanes<L, F> {
     /// Lanes of `quantizers`; all must share the mode of the first.
     pub fn new(quantizers: [&Quantizer; L]) -> Self {
-        let q = V(quantizers.map(|q| q.q));
+        let q = F::from_array(quantizers.map(|q| q.q));
         QuantizerLanes {
             q,
-            inv_q: V::splat(1.0) / q,
-            lo: V(quantizers.map(|q| q.lo)),
-            hi: V(quantizers.map(|q| q.hi)),
+            inv_q: F::splat(1.0) / q,
+            lo: F::from_array(quantizers.map(|q| q.lo)),
+            hi: F::from_array(quantizers.map(|q| q.hi)),
             mode: quantizers[0].mode,
             saturate: quantizers.iter().any(|q| q.saturation().is_some()),
         }
@@ -149,38 +149,38 @@ impl<const L: usize> QuantizerLanes<L> {
 
     /// Lane-wise [`Quantizer::level`].
     #[inline(always)]
-    pub fn level(&self, x: V<L>) -> V<L> {
+    pub fn level(&self, x: F) -> F {
         let v = x * self.inv_q;
-        let mut r = (v + V::splat(MAGIC)) - V::splat(MAGIC);
-        let huge = !v.abs().lt(V::splat(MAGIC_LIMIT));
+        let mut r = (v + F::splat(MAGIC)) - F::splat(MAGIC);
+        let huge = !v.abs().lt(F::splat(MAGIC_LIMIT));
         let risky = if self.mode == Mode::Round {
-            ((v - r).abs() - V::splat(0.5)).abs().le(v.abs() * V::splat(1e-15)).or(huge)
+            ((v - r).abs() - F::splat(0.5)).abs().le(v.abs() * F::splat(1e-15)).or(huge)
         } else {
             huge
         };
         if risky.any() {
+            let (xs, qs, mut rs) = (x.to_array(), self.q.to_array(), r.to_array());
             for i in 0..L {
                 if risky.get(i) {
-                    r.0[i] = round_ties_even(x.0[i] / self.q.0[i]);
+                    rs[i] = round_ties_even(xs[i] / qs[i]);
                 }
             }
+            r = F::from_array(rs);
         }
         let level = r * self.q;
-        let down = || r - x.lt(level).ones();
-        let up = || r + level.lt(x).ones();
         match self.mode {
             Mode::Round => r,
-            Mode::Floor => down(),
-            Mode::Ceil => up(),
-            Mode::Trunc => V::select(V::splat(0.0).le(x), down(), up()),
+            Mode::Floor => r - F::ones(x.lt(level)),
+            Mode::Ceil => r + F::ones(level.lt(x)),
+            Mode::Trunc => F::select(F::splat(0.0).le(x), r - F::ones(x.lt(level)), r + F::ones(level.lt(x))),
         }
     }
 
     /// Lane-wise [`Quantizer::apply`].
     #[inline(always)]
-    pub fn apply(&self, x: V<L>) -> V<L> {
+    pub fn apply(&self, x: F) -> F {
         let y = self.level(x) * self.q;
-        if self.saturate { V::select(y.lt(self.lo), self.lo, V::select(self.hi.lt(y), self.hi, y)) } else { y }
+        if self.saturate { F::select(y.lt(self.lo), self.lo, F::select(self.hi.lt(y), self.hi, y)) } else { y }
     }
 }
 

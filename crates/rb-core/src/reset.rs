@@ -17,7 +17,7 @@
 //!   `m` or more samples back; a blocked one is dropped.
 
 use crate::error::{Error, Result};
-use crate::simd::{M, V};
+use crate::simd::{Lanes, Mask, V};
 use std::collections::VecDeque;
 
 /// A reset law.
@@ -154,95 +154,92 @@ impl Trigger {
 
 /// The laws of `L` lanes in the unified form.
 #[derive(Debug, Clone, Copy)]
-pub struct LawLanes<const L: usize> {
-    delta: V<L>,
-    neg_delta: V<L>,
-    zc: M<L>,
+pub struct LawLanes<const L: usize, F: Lanes<L> = V<L>> {
+    delta: F,
+    neg_delta: F,
+    zc: F::Mask,
 }
 
-impl<const L: usize> LawLanes<L> {
+impl<const L: usize, F: Lanes<L>> LawLanes<L, F> {
     /// Lanes of `laws`.
     pub fn new(laws: [Law; L]) -> Self {
-        let delta = V(laws.map(|l| l.params().0));
-        let zc = M(laws.map(|l| if l.params().1 { u64::MAX } else { 0 }));
-        LawLanes { delta, neg_delta: V::splat(0.0) - delta, zc }
+        let delta = F::from_array(laws.map(|l| l.params().0));
+        let zc = F::Mask::from_fn(|l| laws[l].params().1);
+        LawLanes { delta, neg_delta: F::splat(0.0) - delta, zc }
     }
 
     /// Lane-wise: does the law fire for `(e_prev, e)`?
     #[inline(always)]
-    pub fn fires(&self, e_prev: V<L>, e: V<L>) -> M<L> {
-        band(e_prev, e, self.delta, self.neg_delta).or(self.zc.and(e.eq(V::splat(0.0))))
+    pub fn fires(&self, e_prev: F, e: F) -> F::Mask {
+        band(e_prev, e, self.delta, self.neg_delta).or(self.zc.and(e.eq(F::splat(0.0))))
     }
 }
 
 /// `e_prev < -delta <= e` or `e_prev > delta >= e`, lane-wise.
 #[inline(always)]
-fn band<const L: usize>(e_prev: V<L>, e: V<L>, delta: V<L>, neg_delta: V<L>) -> M<L> {
+fn band<const L: usize, F: Lanes<L>>(e_prev: F, e: F, delta: F, neg_delta: F) -> F::Mask {
     let from_below = e_prev.lt(neg_delta).and(neg_delta.le(e));
     let from_above = delta.lt(e_prev).and(e.le(delta));
     from_below.or(from_above)
 }
 
-fn mask<const L: usize>(f: impl Fn(usize) -> bool) -> M<L> {
-    M(std::array::from_fn(|l| if f(l) { u64::MAX } else { 0 }))
-}
-
 /// The extended laws of `L` lanes for one chunk (the triggers in force), with the per-run state carried across
 /// chunks in [`TriggerState`].
 #[derive(Debug, Clone)]
-pub struct TriggerLanes<const L: usize> {
-    base: LawLanes<L>,
-    hysteresis: M<L>,
-    off: V<L>,
-    adaptive: M<L>,
-    kappa: V<L>,
-    varying: M<L>,
-    dwell: V<L>,
-    shaped: M<L>,
-    observed: M<L>,
+pub struct TriggerLanes<const L: usize, F: Lanes<L> = V<L>> {
+    base: LawLanes<L, F>,
+    hysteresis: F::Mask,
+    off: F,
+    adaptive: F::Mask,
+    kappa: F,
+    varying: F::Mask,
+    dwell: F,
+    shaped: F::Mask,
+    observed: F::Mask,
     window: [usize; L],
 }
 
 /// The state of the extended laws of `L` runs.
 #[derive(Debug, Clone)]
-pub struct TriggerState<const L: usize> {
-    pub(crate) armed: M<L>,
-    pub(crate) last_reset: V<L>,
+pub struct TriggerState<const L: usize, F: Lanes<L> = V<L>> {
+    pub(crate) armed: F::Mask,
+    pub(crate) last_reset: F,
     /// Per lane: the `(sample, h)` candidates for the running maximum of the adaptive band, decreasing in h.
     pub(crate) history: Option<[VecDeque<(usize, f64)>; L]>,
 }
 
-impl<const L: usize> TriggerState<L> {
+impl<const L: usize, F: Lanes<L>> TriggerState<L, F> {
     /// Armed, no reset yet; `adaptive`: keep the history the adaptive band needs.
     pub fn new(adaptive: bool) -> Self {
         TriggerState {
-            armed: !M::none(),
-            last_reset: V::splat(f64::NEG_INFINITY),
+            armed: !F::Mask::none(),
+            last_reset: F::splat(f64::NEG_INFINITY),
             history: adaptive.then(|| std::array::from_fn(|_| VecDeque::new())),
         }
     }
 }
 
-impl<const L: usize> TriggerLanes<L> {
+impl<const L: usize, F: Lanes<L>> TriggerLanes<L, F> {
     /// Lanes of `triggers`.
     pub fn new(triggers: [Trigger; L]) -> Self {
         let law = |l: usize| triggers[l].law;
+        let mask = |f: &dyn Fn(usize) -> bool| F::Mask::from_fn(f);
         TriggerLanes {
             base: LawLanes::new(triggers.map(|t| t.law)),
-            hysteresis: mask(|l| matches!(law(l), Law::Hysteresis { .. })),
-            off: V(std::array::from_fn(|l| match law(l) {
+            hysteresis: mask(&|l| matches!(law(l), Law::Hysteresis { .. })),
+            off: F::from_array(std::array::from_fn(|l| match law(l) {
                 Law::Hysteresis { off, .. } => off,
                 _ => f64::INFINITY,
             })),
-            adaptive: mask(|l| matches!(law(l), Law::Adaptive { .. })),
-            kappa: V(std::array::from_fn(|l| match law(l) {
+            adaptive: mask(&|l| matches!(law(l), Law::Adaptive { .. })),
+            kappa: F::from_array(std::array::from_fn(|l| match law(l) {
                 Law::Adaptive { kappa, .. } => kappa,
                 _ => 0.0,
             })),
-            varying: mask(|l| law(l) == Law::VaryingBand),
-            dwell: V(triggers.map(|t| t.dwell as f64)),
-            shaped: mask(|l| triggers[l].source == Source::Shaped),
-            observed: mask(|l| triggers[l].source == Source::Observer),
+            varying: mask(&|l| law(l) == Law::VaryingBand),
+            dwell: F::from_array(triggers.map(|t| t.dwell as f64)),
+            shaped: mask(&|l| triggers[l].source == Source::Shaped),
+            observed: mask(&|l| triggers[l].source == Source::Observer),
             window: std::array::from_fn(|l| match law(l) {
                 Law::Adaptive { window, .. } => window,
                 _ => 0,
@@ -252,21 +249,21 @@ impl<const L: usize> TriggerLanes<L> {
 
     /// The first round's laws of these triggers (their static part).
     #[inline(always)]
-    pub fn basic(&self) -> &LawLanes<L> {
+    pub fn basic(&self) -> &LawLanes<L, F> {
         &self.base
     }
 
     /// `(s_prev, s)` of each lane from the candidate decision signals.
     #[inline(always)]
-    pub fn pick(&self, error: V<L>, shaped: V<L>, observed: V<L>) -> V<L> {
-        V::select(self.observed, observed, V::select(self.shaped, shaped, error))
+    pub fn pick(&self, error: F, shaped: F, observed: F) -> F {
+        F::select(self.observed, observed, F::select(self.shaped, shaped, error))
     }
 
     /// Lane-wise: does the trigger carry out a reset at sample `k` for `(s_prev, s)`? `band_signal` is the varying
     /// band's half-width at `k`. Updates the state.
     #[inline(always)]
-    pub fn fires(&self, k: usize, s_prev: V<L>, s: V<L>, band_signal: V<L>, state: &mut TriggerState<L>) -> M<L> {
-        let mut delta = V::select(self.varying, band_signal, self.base.delta);
+    pub fn fires(&self, k: usize, s_prev: F, s: F, band_signal: F, state: &mut TriggerState<L, F>) -> F::Mask {
+        let mut delta = F::select(self.varying, band_signal, self.base.delta);
         if let Some(history) = &mut state.history {
             let mut peak = [0.0; L];
             for l in 0..L {
@@ -276,23 +273,24 @@ impl<const L: usize> TriggerLanes<L> {
                 }
                 peak[l] = h.front().map_or(0.0, |&(_, v)| v);
             }
-            delta = V::select(self.adaptive, (self.kappa * V(peak)).max(self.base.delta), delta);
+            delta = F::select(self.adaptive, (self.kappa * F::from_array(peak)).max(self.base.delta), delta);
             let outside = s.abs();
-            let h_k = V::select(delta.lt(outside), outside, V::splat(0.0));
+            let h_k = F::select(delta.lt(outside), outside, F::splat(0.0)).to_array();
             for l in 0..L {
                 let h = &mut history[l];
-                while h.back().is_some_and(|&(_, v)| v <= h_k.0[l]) {
+                while h.back().is_some_and(|&(_, v)| v <= h_k[l]) {
                     h.pop_back();
                 }
-                h.push_back((k, h_k.0[l]));
+                h.push_back((k, h_k[l]));
             }
         }
-        let neg = V::splat(0.0) - delta;
-        let fired = band(s_prev, s, delta, neg).or(self.base.zc.and(s.eq(V::splat(0.0)))).and(state.armed);
-        state.armed = M::select(self.hysteresis, state.armed.and(!fired).or(self.off.lt(s.abs())), !M::none());
-        let now = V::splat(k as f64);
+        let neg = F::splat(0.0) - delta;
+        let fired = band(s_prev, s, delta, neg).or(self.base.zc.and(s.eq(F::splat(0.0)))).and(state.armed);
+        state.armed =
+            F::Mask::select(self.hysteresis, state.armed.and(!fired).or(self.off.lt(s.abs())), !F::Mask::none());
+        let now = F::splat(k as f64);
         let carried = fired.and(self.dwell.le(now - state.last_reset));
-        state.last_reset = V::select(carried, now, state.last_reset);
+        state.last_reset = F::select(carried, now, state.last_reset);
         carried
     }
 }

@@ -5,7 +5,7 @@
 //! relative without a `sin` call per sample.
 
 use crate::error::{Error, Result, finite};
-use crate::simd::V;
+use crate::simd::{Lanes, V};
 use std::sync::Arc;
 
 /// Samples between exact re-anchoring of the sine phasors.
@@ -90,25 +90,25 @@ impl Signal {
 
 /// One sine component across lanes.
 #[derive(Debug, Clone)]
-struct SineLanes<const L: usize> {
-    amplitude: V<L>,
+struct SineLanes<const L: usize, F: Lanes<L>> {
+    amplitude: F,
     omega: [f64; L],
     phase: [f64; L],
-    cos_step: V<L>,
-    sin_step: V<L>,
-    sin: V<L>,
-    cos: V<L>,
+    cos_step: F,
+    sin_step: F,
+    sin: F,
+    cos: F,
 }
 
 /// The signals of `L` independent runs, advanced together one sample at a time.
 #[derive(Debug, Clone)]
-pub struct SignalLanes<const L: usize> {
-    sines: Vec<SineLanes<L>>,
+pub struct SignalLanes<const L: usize, F: Lanes<L> = V<L>> {
+    sines: Vec<SineLanes<L, F>>,
     samples: Option<[Arc<[f64]>; L]>,
     ts: f64,
 }
 
-impl<const L: usize> SignalLanes<L> {
+impl<const L: usize, F: Lanes<L>> SignalLanes<L, F> {
     /// Lanes of `signals` (one per lane, all sines or all sampled or zero; shorter sums are padded with zero
     /// amplitude), sampled every `ts` seconds.
     pub fn new(signals: [&Signal; L], ts: f64) -> Self {
@@ -126,13 +126,13 @@ impl<const L: usize> SignalLanes<L> {
                 };
                 let omega = pick(|s| s.omega);
                 SineLanes {
-                    amplitude: V(pick(|s| s.amplitude)),
+                    amplitude: F::from_array(pick(|s| s.amplitude)),
                     omega,
                     phase: pick(|s| s.phase),
-                    cos_step: V(omega.map(|w| (w * ts).cos())),
-                    sin_step: V(omega.map(|w| (w * ts).sin())),
-                    sin: V::splat(0.0),
-                    cos: V::splat(1.0),
+                    cos_step: F::from_array(omega.map(|w| (w * ts).cos())),
+                    sin_step: F::from_array(omega.map(|w| (w * ts).sin())),
+                    sin: F::splat(0.0),
+                    cos: F::splat(1.0),
                 }
             })
             .collect();
@@ -145,22 +145,20 @@ impl<const L: usize> SignalLanes<L> {
     pub fn resync(&mut self, k: usize) {
         let t = k as f64 * self.ts;
         for s in &mut self.sines {
-            for i in 0..L {
-                let theta = s.omega[i] * t + s.phase[i];
-                s.sin.0[i] = theta.sin();
-                s.cos.0[i] = theta.cos();
-            }
+            let theta: [f64; L] = std::array::from_fn(|i| s.omega[i] * t + s.phase[i]);
+            s.sin = F::from_array(theta.map(f64::sin));
+            s.cos = F::from_array(theta.map(f64::cos));
         }
     }
 
     /// The value at sample `k`; advances the phasors to `k + 1` (call with consecutive `k`).
     #[inline(always)]
-    pub fn next(&mut self, k: usize) -> V<L> {
+    pub fn next(&mut self, k: usize) -> F {
         if let Some(x) = &self.samples {
             // A lane past its own end (shorter run in a batch) reads 0; its samples are no longer used.
-            return V(std::array::from_fn(|i| x[i].get(k).copied().unwrap_or(0.0)));
+            return F::from_array(std::array::from_fn(|i| x[i].get(k).copied().unwrap_or(0.0)));
         }
-        let mut acc = V::splat(0.0);
+        let mut acc = F::splat(0.0);
         for s in &mut self.sines {
             acc = acc + s.amplitude * s.sin;
             let sin = s.sin * s.cos_step + s.cos * s.sin_step;

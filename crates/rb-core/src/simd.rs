@@ -1,8 +1,89 @@
-//! Lane vectors for the batched kernel: `V<L>` holds one `f64` per independent run and every operation is
-//! element-wise, so a loop over runs compiles to SIMD. `V<1>` is the plain scalar kernel: the same source
-//! serves a single trajectory and a batch, so both give bit-identical results (no FMA contraction in Rust).
+//! Lane vectors for the kernels: one `f64` per independent run, every operation element-wise, so that `L` runs
+//! advance side by side. [`Lanes`] is the kernels' vocabulary; its implementations give the same bits:
+//!
+//! - [`V<L>`] (with masks [`M<L>`]): plain arrays, any width, any target (the steppable controller, the
+//!   baseline batch);
+//! - `f64` (masks `bool`): one trajectory;
+//! - on x86-64, explicit AVX-512 (8 lanes in a `zmm` register, masks in a `k` register) and AVX2 (8 lanes in two
+//!   `ymm` registers): the batches of the kernels compiled for those instruction sets ([`crate::isa`]), so that
+//!   the compiler cannot regroup the lanes (it did: the array form's 4x4 matrix products became gathers).
+//!
+//! Every operation is IEEE-exact and none is fused (no FMA contraction in Rust), so a run gives the same bits on
+//! every implementation and in every lane.
 
-use std::ops::{Add, Div, Mul, Sub};
+use std::fmt::Debug;
+use std::ops::{Add, Div, Mul, Not, Sub};
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod x86;
+
+/// `L` lanes of `f64` with element-wise arithmetic, comparisons and selects.
+pub trait Lanes<const L: usize>:
+    Copy + Debug + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
+{
+    /// A per-lane boolean.
+    type Mask: Mask<L>;
+    /// Every lane set to `x`.
+    fn splat(x: f64) -> Self;
+    /// The lanes of an array.
+    fn from_array(a: [f64; L]) -> Self;
+    /// The lanes as an array.
+    fn to_array(self) -> [f64; L];
+    /// Lane-wise `|x|`.
+    fn abs(self) -> Self;
+    /// Lane-wise `if rhs > self { rhs } else { self }`.
+    fn max(self, rhs: Self) -> Self;
+    /// Lane-wise `self < rhs` (false if either is NaN).
+    fn lt(self, rhs: Self) -> Self::Mask;
+    /// Lane-wise `self <= rhs` (false if either is NaN).
+    fn le(self, rhs: Self) -> Self::Mask;
+    /// Lane-wise `self == rhs` (false if either is NaN).
+    fn eq(self, rhs: Self) -> Self::Mask;
+    /// Lane-wise `mask ? a : b`.
+    fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+
+    /// Lane `i`.
+    #[inline(always)]
+    fn lane(self, i: usize) -> f64 {
+        self.to_array()[i]
+    }
+
+    /// Lane-wise: is the value finite?
+    #[inline(always)]
+    fn finite(self) -> Self::Mask {
+        self.abs().lt(Self::splat(f64::INFINITY))
+    }
+
+    /// Sets lanes with `|x| < tiny` to zero (guard against subnormal slow-downs).
+    #[inline(always)]
+    fn flush(self, tiny: f64) -> Self {
+        Self::select(self.abs().lt(Self::splat(tiny)), Self::splat(0.0), self)
+    }
+
+    /// 1.0 where `mask` is true, 0.0 elsewhere.
+    #[inline(always)]
+    fn ones(mask: Self::Mask) -> Self {
+        Self::select(mask, Self::splat(1.0), Self::splat(0.0))
+    }
+}
+
+/// `L` per-lane booleans.
+pub trait Mask<const L: usize>: Copy + Debug + Not<Output = Self> {
+    /// All lanes false.
+    fn none() -> Self;
+    /// Lane `i` is `f(i)`.
+    fn from_fn(f: impl FnMut(usize) -> bool) -> Self;
+    /// Lane-wise and.
+    fn and(self, rhs: Self) -> Self;
+    /// Lane-wise or.
+    fn or(self, rhs: Self) -> Self;
+    /// Lane-wise `mask ? a : b`.
+    fn select(mask: Self, a: Self, b: Self) -> Self;
+    /// True if any lane is true.
+    fn any(self) -> bool;
+    /// Lane `i`.
+    fn get(self, i: usize) -> bool;
+}
 
 /// One `f64` per lane.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -117,7 +198,66 @@ impl<const L: usize> V<L> {
     }
 }
 
-impl<const L: usize> std::ops::Not for M<L> {
+impl<const L: usize> Lanes<L> for V<L> {
+    type Mask = M<L>;
+
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        V::splat(x)
+    }
+
+    #[inline(always)]
+    fn from_array(a: [f64; L]) -> Self {
+        V(a)
+    }
+
+    #[inline(always)]
+    fn to_array(self) -> [f64; L] {
+        self.0
+    }
+
+    #[inline(always)]
+    fn abs(self) -> Self {
+        V::abs(self)
+    }
+
+    #[inline(always)]
+    fn max(self, rhs: Self) -> Self {
+        V::max(self, rhs)
+    }
+
+    #[inline(always)]
+    fn lt(self, rhs: Self) -> M<L> {
+        V::lt(self, rhs)
+    }
+
+    #[inline(always)]
+    fn le(self, rhs: Self) -> M<L> {
+        V::le(self, rhs)
+    }
+
+    #[inline(always)]
+    fn eq(self, rhs: Self) -> M<L> {
+        V::eq(self, rhs)
+    }
+
+    #[inline(always)]
+    fn select(mask: M<L>, a: Self, b: Self) -> Self {
+        V::select(mask, a, b)
+    }
+
+    #[inline(always)]
+    fn finite(self) -> M<L> {
+        V::finite(self)
+    }
+
+    #[inline(always)]
+    fn flush(self, tiny: f64) -> Self {
+        V::flush(self, tiny)
+    }
+}
+
+impl<const L: usize> Not for M<L> {
     type Output = Self;
     #[inline(always)]
     fn not(self) -> Self {
@@ -181,9 +321,139 @@ impl<const L: usize> M<L> {
     }
 }
 
+impl<const L: usize> Mask<L> for M<L> {
+    #[inline(always)]
+    fn none() -> Self {
+        M::none()
+    }
+
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        M(std::array::from_fn(|l| if f(l) { u64::MAX } else { 0 }))
+    }
+
+    #[inline(always)]
+    fn and(self, rhs: Self) -> Self {
+        M::and(self, rhs)
+    }
+
+    #[inline(always)]
+    fn or(self, rhs: Self) -> Self {
+        M::or(self, rhs)
+    }
+
+    #[inline(always)]
+    fn select(mask: Self, a: Self, b: Self) -> Self {
+        M::select(mask, a, b)
+    }
+
+    #[inline(always)]
+    fn any(self) -> bool {
+        M::any(self)
+    }
+
+    #[inline(always)]
+    fn get(self, i: usize) -> bool {
+        M::get(self, i)
+    }
+}
+
+/// One trajectory as plain scalars: the compiler sees ordinary `f64` code (no lane arrays to regroup).
+impl Lanes<1> for f64 {
+    type Mask = bool;
+
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        x
+    }
+
+    #[inline(always)]
+    fn from_array(a: [f64; 1]) -> Self {
+        a[0]
+    }
+
+    #[inline(always)]
+    fn to_array(self) -> [f64; 1] {
+        [self]
+    }
+
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+
+    #[inline(always)]
+    fn max(self, rhs: Self) -> Self {
+        if rhs > self { rhs } else { self }
+    }
+
+    #[inline(always)]
+    fn lt(self, rhs: Self) -> bool {
+        self < rhs
+    }
+
+    #[inline(always)]
+    fn le(self, rhs: Self) -> bool {
+        self <= rhs
+    }
+
+    #[inline(always)]
+    fn eq(self, rhs: Self) -> bool {
+        self == rhs
+    }
+
+    #[inline(always)]
+    fn select(mask: bool, a: Self, b: Self) -> Self {
+        if mask { a } else { b }
+    }
+}
+
+impl Mask<1> for bool {
+    #[inline(always)]
+    fn none() -> Self {
+        false
+    }
+
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        f(0)
+    }
+
+    #[inline(always)]
+    fn and(self, rhs: Self) -> Self {
+        self & rhs
+    }
+
+    #[inline(always)]
+    fn or(self, rhs: Self) -> Self {
+        self | rhs
+    }
+
+    #[inline(always)]
+    fn select(mask: Self, a: Self, b: Self) -> Self {
+        if mask { a } else { b }
+    }
+
+    #[inline(always)]
+    fn any(self) -> bool {
+        self
+    }
+
+    #[inline(always)]
+    fn get(self, _: usize) -> bool {
+        self
+    }
+}
+
+/// The lanes `f(0), .., f(L - 1)`.
+#[inline(always)]
+pub fn from_lanes<const L: usize, F: Lanes<L>>(f: impl FnMut(usize) -> f64) -> F {
+    F::from_array(std::array::from_fn(f))
+}
+
 /// `sum_j m[j] * x[j]` with the terms added left to right (the same order in every kernel).
 #[inline(always)]
-pub fn dot<const N: usize, const L: usize>(m: &[V<L>; N], x: &[V<L>; N]) -> V<L> {
+pub fn dot<const N: usize, const L: usize, F: Lanes<L>>(m: &[F; N], x: &[F; N]) -> F {
     let mut acc = m[0] * x[0];
     for j in 1..N {
         acc = acc + m[j] * x[j];
@@ -193,8 +463,10 @@ pub fn dot<const N: usize, const L: usize>(m: &[V<L>; N], x: &[V<L>; N]) -> V<L>
 
 /// `m x + g s` for an `N x N` matrix `m`, vector `g` and scalar-per-lane `s`.
 #[inline(always)]
-pub fn affine<const N: usize, const L: usize>(m: &[[V<L>; N]; N], x: &[V<L>; N], g: &[V<L>; N], s: V<L>) -> [V<L>; N] {
-    let mut out = [V::splat(0.0); N];
+pub fn affine<const N: usize, const L: usize, F: Lanes<L>>(m: &[[F; N]; N], x: &[F; N], g: &[F; N], s: F) -> [F; N] {
+    // A loop, not `array::from_fn`: every call between a kernel and the lane operations must inline, so that the
+    // explicit AVX lanes' intrinsics land in the kernel compiled for them.
+    let mut out = [F::splat(0.0); N];
     for i in 0..N {
         out[i] = dot(&m[i], x) + g[i] * s;
     }
@@ -219,5 +491,91 @@ mod tests {
     fn flush_zeroes_tiny_lanes_only() {
         let x = V([1e-300, -1e-180, 1.0, f64::MIN_POSITIVE / 4.0]);
         assert_eq!(x.flush(1e-200).0, [0.0, -1e-180, 1.0, 0.0]);
+    }
+
+    /// Values where the implementations could part: signed zeros, NaN, infinities, subnormals, ties.
+    pub(crate) fn awkward() -> [f64; 16] {
+        [
+            0.0,
+            -0.0,
+            1.0,
+            -1.5,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            5e-324,
+            -1e-151,
+            1e-149,
+            2.5,
+            -2.5,
+            1e300,
+            0.1,
+            -7.0,
+            3.0,
+        ]
+    }
+
+    /// Every operation of `F` against the plain arrays, bit for bit (NaNs aside), on all pairs of awkward values.
+    pub(crate) fn same_bits_as_arrays<F: Lanes<8>>() {
+        let w = awkward();
+        for shift in 0..w.len() {
+            let a: [f64; 8] = std::array::from_fn(|i| w[i]);
+            let b: [f64; 8] = std::array::from_fn(|i| w[(i + shift) % w.len()]);
+            let (va, vb, fa, fb) = (V(a), V(b), F::from_array(a), F::from_array(b));
+            // NaN's sign and payload are not specified (LLVM folds constants its own way): any NaN equals any NaN.
+            let bits = |x: [f64; 8]| x.map(|v| if v.is_nan() { u64::MAX } else { v.to_bits() });
+            let masks = |m: F::Mask| std::array::from_fn::<bool, 8, _>(|i| m.get(i));
+            let plain = |m: M<8>| std::array::from_fn::<bool, 8, _>(|i| m.get(i));
+            assert_eq!(bits((fa + fb).to_array()), bits((va + vb).0));
+            assert_eq!(bits((fa - fb).to_array()), bits((va - vb).0));
+            assert_eq!(bits((fa * fb).to_array()), bits((va * vb).0));
+            assert_eq!(bits((fa / fb).to_array()), bits((va / vb).0));
+            assert_eq!(bits(fa.abs().to_array()), bits(va.abs().0));
+            assert_eq!(bits(fa.max(fb).to_array()), bits(va.max(vb).0));
+            assert_eq!(bits(fa.flush(1e-150).to_array()), bits(va.flush(1e-150).0));
+            assert_eq!(masks(fa.lt(fb)), plain(va.lt(vb)));
+            assert_eq!(masks(fa.le(fb)), plain(va.le(vb)));
+            assert_eq!(masks(fa.eq(fb)), plain(va.eq(vb)));
+            assert_eq!(masks(fa.finite()), plain(va.finite()));
+            let (m, pm) = (fa.lt(fb), va.lt(vb));
+            assert_eq!(bits(F::select(m, fa, fb).to_array()), bits(V::select(pm, va, vb).0));
+            assert_eq!(bits(F::ones(m).to_array()), bits(pm.ones().0));
+            let (n, pn) = (fa.eq(fa), va.eq(va));
+            assert_eq!(masks(m.and(n)), plain(pm.and(pn)));
+            assert_eq!(masks(m.or(!n)), plain(pm.or(!pn)));
+            assert_eq!(masks(F::Mask::select(n, m, !m)), plain(M::select(pn, pm, !pm)));
+            assert_eq!(m.any(), pm.any());
+            assert_eq!(masks(F::Mask::from_fn(|i| i % 3 == 0)), plain(M::from_fn(|i| i % 3 == 0)));
+            assert!(!F::Mask::none().any());
+            assert_eq!(F::splat(a[1]).lane(5).to_bits(), a[1].to_bits());
+            assert_eq!(fa.lane(3).to_bits(), a[3].to_bits());
+        }
+    }
+
+    #[test]
+    fn scalars_give_the_bits_of_one_lane() {
+        let w = awkward();
+        for &a in &w {
+            for &b in &w {
+                let (va, vb) = (V([a]), V([b]));
+                assert_eq!(Lanes::max(a, b).to_bits(), va.max(vb).0[0].to_bits());
+                assert_eq!(Lanes::flush(a, 1e-150).to_bits(), va.flush(1e-150).0[0].to_bits());
+                assert_eq!(Lanes::lt(a, b), va.lt(vb).get(0));
+                assert_eq!(Lanes::le(a, b), va.le(vb).get(0));
+                assert_eq!(Lanes::eq(a, b), va.eq(vb).get(0));
+                assert_eq!(Lanes::finite(a), va.finite().get(0));
+                assert_eq!(<f64 as Lanes<1>>::ones(a < b).to_bits(), va.lt(vb).ones().0[0].to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn dot_adds_left_to_right() {
+        let m = [V([1e16]), V([1.0]), V([-1e16])];
+        let x = [V([1.0]), V([1.0]), V([1.0])];
+        // (1e16 + 1) rounds to 1e16, so left to right gives 0 (another order would give 1).
+        assert_eq!(dot(&m, &x).0[0], 0.0);
+        let s = [1e16, 1.0, -1e16];
+        assert_eq!(dot(&s, &[1.0; 3]), 0.0);
     }
 }

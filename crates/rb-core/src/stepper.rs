@@ -20,7 +20,7 @@ use crate::controller::{DiscreteResetController, FoldedOutput};
 use crate::error::{Error, Result, finite};
 use crate::reset::{Law, Schedule, Source, Trigger, TriggerLanes, TriggerState};
 use crate::signal::{Signal, SignalLanes};
-use crate::simd::{M, V, affine, dot};
+use crate::simd::{Lanes, M, Mask, V, affine, dot, from_lanes};
 use crate::trigger::{Observer, ObserverLanes, Shaping, ShapingLanes};
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -28,33 +28,34 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The reset controllers of `L` runs, zero-padded to `NC` states, with their decision signals and law states.
 /// `EXT`: the extended triggers (hysteresis, adaptive and varying bands, dwell, shaped and observer signals).
+/// `F`: the lane type ([`Lanes`]; the same bits with every one).
 #[derive(Debug, Clone)]
-pub struct ControllerLanes<const NC: usize, const L: usize, const EXT: bool> {
-    phi: [[V<L>; NC]; NC],
-    gamma: [V<L>; NC],
-    phi_jump: [[V<L>; NC]; NC],
-    gamma_jump: [V<L>; NC],
-    cu: [V<L>; NC],
-    gu_prev: V<L>,
-    gu: V<L>,
-    cu_jump: [V<L>; NC],
-    gu_prev_jump: V<L>,
-    gu_jump: V<L>,
-    x: [V<L>; NC],
-    e_prev: V<L>,
+pub struct ControllerLanes<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L> = V<L>> {
+    phi: [[F; NC]; NC],
+    gamma: [F; NC],
+    phi_jump: [[F; NC]; NC],
+    gamma_jump: [F; NC],
+    cu: [F; NC],
+    gu_prev: F,
+    gu: F,
+    cu_jump: [F; NC],
+    gu_prev_jump: F,
+    gu_jump: F,
+    x: [F; NC],
+    e_prev: F,
     shaping_on: bool,
     observer_on: bool,
     varying_on: bool,
-    shaping: ShapingLanes<L>,
-    observer: ObserverLanes<L>,
-    band: SignalLanes<L>,
-    state: TriggerState<L>,
-    es_prev: V<L>,
-    obs_prev: V<L>,
-    y_hat: V<L>,
+    shaping: ShapingLanes<L, F>,
+    observer: ObserverLanes<L, F>,
+    band: SignalLanes<L, F>,
+    state: TriggerState<L, F>,
+    es_prev: F,
+    obs_prev: F,
+    y_hat: F,
 }
 
-impl<const NC: usize, const L: usize, const EXT: bool> ControllerLanes<NC, L, EXT> {
+impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLanes<NC, L, EXT, F> {
     /// At rest: `controllers` (order <= NC) with the shaping filters, observers and varying bands their
     /// `schedules` use, sampled every `ts` seconds.
     pub fn new(
@@ -65,19 +66,31 @@ impl<const NC: usize, const L: usize, const EXT: bool> ControllerLanes<NC, L, EX
         bands: [&Signal; L],
         ts: f64,
     ) -> Self {
-        let z = V::splat(0.0);
+        let z = F::splat(0.0);
         let uses = |f: &dyn Fn(&Trigger) -> bool| EXT && schedules.iter().any(|s| s.any(f));
-        let mut c = ControllerLanes {
-            phi: [[z; NC]; NC],
-            gamma: [z; NC],
-            phi_jump: [[z; NC]; NC],
-            gamma_jump: [z; NC],
-            cu: [z; NC],
-            gu_prev: z,
-            gu: z,
-            cu_jump: [z; NC],
-            gu_prev_jump: z,
-            gu_jump: z,
+        let folded: [FoldedOutput; L] = controllers.map(DiscreteResetController::folded);
+        let n = |l: usize| controllers[l].order();
+        // Lane l's entry i of `f`, zero past its order.
+        let vector = |f: &dyn Fn(usize, usize) -> f64| -> [F; NC] {
+            std::array::from_fn(|i| from_lanes(|l| if i < n(l) { f(l, i) } else { 0.0 }))
+        };
+        let matrix = |f: &dyn Fn(usize, usize, usize) -> f64| -> [[F; NC]; NC] {
+            std::array::from_fn(|i| {
+                std::array::from_fn(|j| from_lanes(|l| if i < n(l) && j < n(l) { f(l, i, j) } else { 0.0 }))
+            })
+        };
+        let scalar = |f: &dyn Fn(&FoldedOutput) -> f64| from_lanes(|l| f(&folded[l]));
+        ControllerLanes {
+            phi: matrix(&|l, i, j| controllers[l].phi[(i, j)]),
+            gamma: vector(&|l, i| controllers[l].gamma[i]),
+            phi_jump: matrix(&|l, i, j| controllers[l].phi_jump[(i, j)]),
+            gamma_jump: vector(&|l, i| controllers[l].gamma_jump[i]),
+            cu: vector(&|l, i| folded[l].cu[i]),
+            gu_prev: scalar(&|f| f.gu_prev),
+            gu: scalar(&|f| f.gu),
+            cu_jump: vector(&|l, i| folded[l].cu_jump[i]),
+            gu_prev_jump: scalar(&|f| f.gu_prev_jump),
+            gu_jump: scalar(&|f| f.gu_jump),
             x: [z; NC],
             e_prev: z,
             shaping_on: uses(&|t| t.source == Source::Shaped),
@@ -90,23 +103,7 @@ impl<const NC: usize, const L: usize, const EXT: bool> ControllerLanes<NC, L, EX
             es_prev: z,
             obs_prev: z,
             y_hat: z,
-        };
-        for (l, ctrl) in controllers.iter().enumerate() {
-            let f: FoldedOutput = ctrl.folded();
-            for i in 0..ctrl.order() {
-                for j in 0..ctrl.order() {
-                    c.phi[i][j].0[l] = ctrl.phi[(i, j)];
-                    c.phi_jump[i][j].0[l] = ctrl.phi_jump[(i, j)];
-                }
-                c.gamma[i].0[l] = ctrl.gamma[i];
-                c.gamma_jump[i].0[l] = ctrl.gamma_jump[i];
-                c.cu[i].0[l] = f.cu[i];
-                c.cu_jump[i].0[l] = f.cu_jump[i];
-            }
-            (c.gu_prev.0[l], c.gu.0[l]) = (f.gu_prev, f.gu);
-            (c.gu_prev_jump.0[l], c.gu_jump.0[l]) = (f.gu_prev_jump, f.gu_jump);
         }
-        c
     }
 
     /// Sets the states below the kernel's subnormal guard to zero (at every [`CHUNK`]-th sample).
@@ -126,7 +123,7 @@ impl<const NC: usize, const L: usize, const EXT: bool> ControllerLanes<NC, L, EX
 
     /// Sample `k` with the trigger `law` in force: reference `r`, measured output `y_q`; returns `(u_k, fired)`.
     #[inline(always)]
-    pub fn step(&mut self, k: usize, law: &TriggerLanes<L>, r: V<L>, y_q: V<L>) -> (V<L>, M<L>) {
+    pub fn step(&mut self, k: usize, law: &TriggerLanes<L, F>, r: F, y_q: F) -> (F, F::Mask) {
         let e_q = r - y_q;
         let e_prev = self.e_prev;
         let fire = if EXT {
@@ -137,7 +134,7 @@ impl<const NC: usize, const L: usize, const EXT: bool> ControllerLanes<NC, L, EX
             let e_o = r - self.y_hat;
             let s_prev = law.pick(e_prev, self.es_prev, self.obs_prev);
             let s_now = law.pick(e_q, e_s, e_o);
-            let delta = if self.varying_on { self.band.next(k) } else { V::splat(0.0) };
+            let delta = if self.varying_on { self.band.next(k) } else { F::splat(0.0) };
             (self.es_prev, self.obs_prev) = (e_s, e_o);
             law.fires(k, s_prev, s_now, delta, &mut self.state)
         } else {
@@ -150,9 +147,9 @@ impl<const NC: usize, const L: usize, const EXT: bool> ControllerLanes<NC, L, EX
             let u_jump = (dot(&self.cu_jump, &self.x) + self.gu_prev_jump * e_prev) + self.gu_jump * e_q;
             let jump = affine(&self.phi_jump, &self.x, &self.gamma_jump, s);
             for i in 0..NC {
-                self.x[i] = V::select(fire, jump[i], flow[i]);
+                self.x[i] = F::select(fire, jump[i], flow[i]);
             }
-            V::select(fire, u_jump, u_flow)
+            F::select(fire, u_jump, u_flow)
         } else {
             self.x = flow;
             u_flow
@@ -163,7 +160,7 @@ impl<const NC: usize, const L: usize, const EXT: bool> ControllerLanes<NC, L, EX
 
     /// The observer's update from `v_k`, the input the plant receives at sample k, and `y_q` (after [`Self::step`]).
     #[inline(always)]
-    pub fn observe(&mut self, v: V<L>, y_q: V<L>) {
+    pub fn observe(&mut self, v: F, y_q: F) {
         if EXT && self.observer_on {
             self.observer.update(v, y_q, self.y_hat);
         }

@@ -10,7 +10,7 @@
 use crate::controller::DiscreteResetController;
 use crate::error::{Error, Result};
 use crate::lti::{ContinuousSs, DiscreteSs};
-use crate::simd::{V, affine, dot};
+use crate::simd::{Lanes, V, affine, dot, from_lanes};
 
 /// Largest order of a shaping filter.
 pub const MAX_FILTER_ORDER: usize = 4;
@@ -80,33 +80,30 @@ impl Observer {
 
 /// The shaping filters of `L` lanes (zero where a lane has none) and their states.
 #[derive(Debug, Clone)]
-pub struct ShapingLanes<const L: usize> {
-    phi: [[V<L>; MAX_FILTER_ORDER]; MAX_FILTER_ORDER],
-    gamma: [V<L>; MAX_FILTER_ORDER],
-    c: [V<L>; MAX_FILTER_ORDER],
-    d: V<L>,
-    pub(crate) x: [V<L>; MAX_FILTER_ORDER],
+pub struct ShapingLanes<const L: usize, F: Lanes<L> = V<L>> {
+    phi: [[F; MAX_FILTER_ORDER]; MAX_FILTER_ORDER],
+    gamma: [F; MAX_FILTER_ORDER],
+    c: [F; MAX_FILTER_ORDER],
+    d: F,
+    pub(crate) x: [F; MAX_FILTER_ORDER],
 }
 
-impl<const L: usize> ShapingLanes<L> {
+impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
     /// Lanes of `filters`, at rest.
     pub fn new(filters: [Option<&Shaping>; L]) -> Self {
-        let z = V::splat(0.0);
-        let mut p =
-            ShapingLanes { phi: [[z; MAX_FILTER_ORDER]; MAX_FILTER_ORDER], gamma: [z; 4], c: [z; 4], d: z, x: [z; 4] };
-        for (l, f) in filters.iter().enumerate() {
-            let Some(f) = f else { continue };
-            let c = &f.flow;
-            for i in 0..c.order() {
-                for j in 0..c.order() {
-                    p.phi[i][j].0[l] = c.phi[(i, j)];
-                }
-                p.gamma[i].0[l] = c.gamma[i];
-                p.c[i].0[l] = c.c[i];
-            }
-            p.d.0[l] = c.d;
+        let n = |l: usize| filters[l].map_or(0, |f| f.flow.order());
+        let at = |l: usize, i: usize, f: &dyn Fn(&DiscreteResetController) -> f64| {
+            filters[l].filter(|_| i < n(l)).map_or(0.0, |s| f(&s.flow))
+        };
+        ShapingLanes {
+            phi: std::array::from_fn(|i| {
+                std::array::from_fn(|j| from_lanes(|l| if j < n(l) { at(l, i, &|c| c.phi[(i, j)]) } else { 0.0 }))
+            }),
+            gamma: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|c| c.gamma[i]))),
+            c: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|c| c.c[i]))),
+            d: from_lanes(|l| filters[l].map_or(0.0, |f| f.flow.d)),
+            x: [F::splat(0.0); MAX_FILTER_ORDER],
         }
-        p
     }
 
     /// Sets states below `tiny` to zero (the kernel's subnormal guard).
@@ -119,7 +116,7 @@ impl<const L: usize> ShapingLanes<L> {
 
     /// `e_s,k` from `(e_q,k-1, e_q,k)`; advances the state.
     #[inline(always)]
-    pub fn step(&mut self, e_prev: V<L>, e: V<L>) -> V<L> {
+    pub fn step(&mut self, e_prev: F, e: F) -> F {
         self.x = affine(&self.phi, &self.x, &self.gamma, e_prev + e);
         dot(&self.c, &self.x) + self.d * e
     }
@@ -127,33 +124,31 @@ impl<const L: usize> ShapingLanes<L> {
 
 /// The observers of `L` lanes (zero where a lane has none) and their estimates.
 #[derive(Debug, Clone)]
-pub struct ObserverLanes<const L: usize> {
-    a: [[V<L>; MAX_OBSERVER_ORDER]; MAX_OBSERVER_ORDER],
-    b: [V<L>; MAX_OBSERVER_ORDER],
-    c: [V<L>; MAX_OBSERVER_ORDER],
-    l: [V<L>; MAX_OBSERVER_ORDER],
-    pub(crate) x: [V<L>; MAX_OBSERVER_ORDER],
+pub struct ObserverLanes<const L: usize, F: Lanes<L> = V<L>> {
+    a: [[F; MAX_OBSERVER_ORDER]; MAX_OBSERVER_ORDER],
+    b: [F; MAX_OBSERVER_ORDER],
+    c: [F; MAX_OBSERVER_ORDER],
+    l: [F; MAX_OBSERVER_ORDER],
+    pub(crate) x: [F; MAX_OBSERVER_ORDER],
 }
 
-impl<const L: usize> ObserverLanes<L> {
+impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
     /// Lanes of `observers`, with zero initial estimates.
     pub fn new(observers: [Option<&Observer>; L]) -> Self {
-        const N: usize = MAX_OBSERVER_ORDER;
-        let z = V::splat(0.0);
-        let mut p = ObserverLanes { a: [[z; N]; N], b: [z; N], c: [z; N], l: [z; N], x: [z; N] };
-        for (lane, o) in observers.iter().enumerate() {
-            let Some(o) = o else { continue };
-            let m = &o.model;
-            for i in 0..m.order() {
-                for j in 0..m.order() {
-                    p.a[i][j].0[lane] = m.a[(i, j)];
-                }
-                p.b[i].0[lane] = m.b[i];
-                p.c[i].0[lane] = m.c[i];
-                p.l[i].0[lane] = o.gain[i];
-            }
+        let at = |lane: usize, i: usize, f: &dyn Fn(&Observer) -> f64| {
+            observers[lane].filter(|o| i < o.model.order()).map_or(0.0, f)
+        };
+        ObserverLanes {
+            a: std::array::from_fn(|i| {
+                std::array::from_fn(|j| {
+                    from_lanes(|l| at(l, i, &|o| if j < o.model.order() { o.model.a[(i, j)] } else { 0.0 }))
+                })
+            }),
+            b: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.model.b[i]))),
+            c: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.model.c[i]))),
+            l: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.gain[i]))),
+            x: [F::splat(0.0); MAX_OBSERVER_ORDER],
         }
-        p
     }
 
     /// Sets states below `tiny` to zero (the kernel's subnormal guard).
@@ -166,13 +161,13 @@ impl<const L: usize> ObserverLanes<L> {
 
     /// The estimate `y_hat_k = C x_hat_k`.
     #[inline(always)]
-    pub fn estimate(&self) -> V<L> {
+    pub fn estimate(&self) -> F {
         dot(&self.c, &self.x)
     }
 
     /// `x_hat_k+1 = A x_hat_k + B v_k + L (y_q,k - y_hat_k)`.
     #[inline(always)]
-    pub fn update(&mut self, v: V<L>, y_q: V<L>, y_hat: V<L>) {
+    pub fn update(&mut self, v: F, y_q: F, y_hat: F) {
         let innovation = y_q - y_hat;
         let mut next = affine(&self.a, &self.x, &self.b, v);
         for i in 0..MAX_OBSERVER_ORDER {

@@ -1,0 +1,507 @@
+//! Eight lanes in AVX-512 (`zmm`, masks in `k` registers), in AVX2 (two `ymm`, masks as all-ones lanes) and in
+//! SSE2 (four `xmm`, the x86-64 baseline).
+//!
+//! Invariant of the AVX types: a value exists only in code running on a CPU with the instruction set, because
+//! only the kernels compiled for it ([`crate::isa`], after [`crate::isa::Isa::check`]) build them; the types are
+//! private to the crate. That is what makes the intrinsic calls below sound. SSE2 is part of every x86-64 CPU.
+
+use super::{Lanes, Mask};
+use std::arch::x86_64::{
+    __m128d, _mm_add_pd, _mm_and_pd, _mm_andnot_pd, _mm_castsi128_pd, _mm_cmpeq_pd, _mm_cmple_pd, _mm_cmplt_pd,
+    _mm_div_pd, _mm_loadu_pd, _mm_max_pd, _mm_movemask_pd, _mm_mul_pd, _mm_or_pd, _mm_set1_epi64x, _mm_set1_pd,
+    _mm_setzero_pd, _mm_sub_pd, _mm_xor_pd,
+};
+use std::arch::x86_64::{
+    __m256d, __m512d, _CMP_EQ_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _mm256_add_pd, _mm256_and_pd, _mm256_blendv_pd,
+    _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_div_pd, _mm256_loadu_pd, _mm256_max_pd, _mm256_movemask_pd,
+    _mm256_mul_pd, _mm256_or_pd, _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_pd, _mm256_sub_pd, _mm256_xor_pd,
+    _mm512_abs_pd, _mm512_add_pd, _mm512_cmp_pd_mask, _mm512_div_pd, _mm512_loadu_pd, _mm512_mask_blend_pd,
+    _mm512_maskz_mov_pd, _mm512_max_pd, _mm512_mul_pd, _mm512_set1_pd, _mm512_sub_pd,
+};
+use std::ops::{Add, Div, Mul, Not, Sub};
+
+/// Eight lanes in one AVX-512 register.
+#[derive(Debug, Clone, Copy)]
+#[repr(transparent)]
+pub(crate) struct Avx512(__m512d);
+
+/// Eight per-lane booleans in an AVX-512 mask register (bit `i`: lane `i`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(transparent)]
+pub(crate) struct K8(u8);
+
+/// `$op` of two lane vectors through the intrinsic `$f`.
+macro_rules! binary {
+    ($ty:ident, $trait:ident, $method:ident, |$a:ident, $b:ident| $body:expr) => {
+        impl $trait for $ty {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, rhs: Self) -> Self {
+                let ($a, $b) = (self, rhs);
+                // SAFETY: values of this type exist only on CPUs with its instruction set (module invariant).
+                unsafe { $body }
+            }
+        }
+    };
+}
+
+binary!(Avx512, Add, add, |a, b| Avx512(_mm512_add_pd(a.0, b.0)));
+binary!(Avx512, Sub, sub, |a, b| Avx512(_mm512_sub_pd(a.0, b.0)));
+binary!(Avx512, Mul, mul, |a, b| Avx512(_mm512_mul_pd(a.0, b.0)));
+binary!(Avx512, Div, div, |a, b| Avx512(_mm512_div_pd(a.0, b.0)));
+
+impl Lanes<8> for Avx512 {
+    type Mask = K8;
+
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        // SAFETY: module invariant (AVX-512 present).
+        Avx512(unsafe { _mm512_set1_pd(x) })
+    }
+
+    #[inline(always)]
+    fn from_array(a: [f64; 8]) -> Self {
+        // SAFETY: module invariant; `a` is 8 readable f64 (unaligned load).
+        Avx512(unsafe { _mm512_loadu_pd(a.as_ptr()) })
+    }
+
+    #[inline(always)]
+    fn to_array(self) -> [f64; 8] {
+        // SAFETY: __m512d and [f64; 8] have the same size and every bit pattern is valid for both.
+        unsafe { std::mem::transmute::<__m512d, [f64; 8]>(self.0) }
+    }
+
+    #[inline(always)]
+    fn abs(self) -> Self {
+        // SAFETY: module invariant.
+        Avx512(unsafe { _mm512_abs_pd(self.0) })
+    }
+
+    #[inline(always)]
+    fn max(self, rhs: Self) -> Self {
+        // MAXPD returns its first operand where it is greater, else the second (also for NaN and signed zeros):
+        // `if rhs > self { rhs } else { self }`.
+        // SAFETY: module invariant.
+        Avx512(unsafe { _mm512_max_pd(rhs.0, self.0) })
+    }
+
+    #[inline(always)]
+    fn lt(self, rhs: Self) -> K8 {
+        // SAFETY: module invariant.
+        K8(unsafe { _mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, rhs.0) })
+    }
+
+    #[inline(always)]
+    fn le(self, rhs: Self) -> K8 {
+        // SAFETY: module invariant.
+        K8(unsafe { _mm512_cmp_pd_mask::<_CMP_LE_OQ>(self.0, rhs.0) })
+    }
+
+    #[inline(always)]
+    fn eq(self, rhs: Self) -> K8 {
+        // SAFETY: module invariant.
+        K8(unsafe { _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(self.0, rhs.0) })
+    }
+
+    #[inline(always)]
+    fn select(mask: K8, a: Self, b: Self) -> Self {
+        // The blend takes its second vector where the mask bit is set.
+        // SAFETY: module invariant.
+        Avx512(unsafe { _mm512_mask_blend_pd(mask.0, b.0, a.0) })
+    }
+
+    #[inline(always)]
+    fn ones(mask: K8) -> Self {
+        // SAFETY: module invariant.
+        Avx512(unsafe { _mm512_maskz_mov_pd(mask.0, _mm512_set1_pd(1.0)) })
+    }
+}
+
+impl Not for K8 {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        K8(!self.0)
+    }
+}
+
+impl Mask<8> for K8 {
+    #[inline(always)]
+    fn none() -> Self {
+        K8(0)
+    }
+
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        K8((0..8).fold(0, |m, i| m | (u8::from(f(i)) << i)))
+    }
+
+    #[inline(always)]
+    fn and(self, rhs: Self) -> Self {
+        K8(self.0 & rhs.0)
+    }
+
+    #[inline(always)]
+    fn or(self, rhs: Self) -> Self {
+        K8(self.0 | rhs.0)
+    }
+
+    #[inline(always)]
+    fn select(mask: Self, a: Self, b: Self) -> Self {
+        K8((a.0 & mask.0) | (b.0 & !mask.0))
+    }
+
+    #[inline(always)]
+    fn any(self) -> bool {
+        self.0 != 0
+    }
+
+    #[inline(always)]
+    fn get(self, i: usize) -> bool {
+        (self.0 >> i) & 1 != 0
+    }
+}
+
+/// Eight lanes in two AVX2 registers.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Avx2([__m256d; 2]);
+
+/// Eight per-lane booleans as two AVX2 registers of all-ones or all-zeros lanes.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct M256([__m256d; 2]);
+
+/// `f` on both halves.
+macro_rules! halves {
+    ($wrap:ident, |$i:ident| $body:expr) => {
+        // SAFETY: values of this type exist only on CPUs with AVX2 (module invariant).
+        $wrap(unsafe {
+            [
+                {
+                    let $i = 0;
+                    $body
+                },
+                {
+                    let $i = 1;
+                    $body
+                },
+            ]
+        })
+    };
+}
+
+binary!(Avx2, Add, add, |a, b| Avx2([_mm256_add_pd(a.0[0], b.0[0]), _mm256_add_pd(a.0[1], b.0[1])]));
+binary!(Avx2, Sub, sub, |a, b| Avx2([_mm256_sub_pd(a.0[0], b.0[0]), _mm256_sub_pd(a.0[1], b.0[1])]));
+binary!(Avx2, Mul, mul, |a, b| Avx2([_mm256_mul_pd(a.0[0], b.0[0]), _mm256_mul_pd(a.0[1], b.0[1])]));
+binary!(Avx2, Div, div, |a, b| Avx2([_mm256_div_pd(a.0[0], b.0[0]), _mm256_div_pd(a.0[1], b.0[1])]));
+
+impl Lanes<8> for Avx2 {
+    type Mask = M256;
+
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        halves!(Avx2, |_i| _mm256_set1_pd(x))
+    }
+
+    #[inline(always)]
+    fn from_array(a: [f64; 8]) -> Self {
+        // `a` holds 8 readable f64: two unaligned loads of 4.
+        halves!(Avx2, |i| _mm256_loadu_pd(a[4 * i..].as_ptr()))
+    }
+
+    #[inline(always)]
+    fn to_array(self) -> [f64; 8] {
+        // SAFETY: [__m256d; 2] and [f64; 8] have the same size and every bit pattern is valid for both.
+        unsafe { std::mem::transmute::<[__m256d; 2], [f64; 8]>(self.0) }
+    }
+
+    #[inline(always)]
+    fn abs(self) -> Self {
+        halves!(Avx2, |i| _mm256_and_pd(self.0[i], _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX))))
+    }
+
+    #[inline(always)]
+    fn max(self, rhs: Self) -> Self {
+        // As for AVX-512: `if rhs > self { rhs } else { self }`.
+        halves!(Avx2, |i| _mm256_max_pd(rhs.0[i], self.0[i]))
+    }
+
+    #[inline(always)]
+    fn lt(self, rhs: Self) -> M256 {
+        halves!(M256, |i| _mm256_cmp_pd::<_CMP_LT_OQ>(self.0[i], rhs.0[i]))
+    }
+
+    #[inline(always)]
+    fn le(self, rhs: Self) -> M256 {
+        halves!(M256, |i| _mm256_cmp_pd::<_CMP_LE_OQ>(self.0[i], rhs.0[i]))
+    }
+
+    #[inline(always)]
+    fn eq(self, rhs: Self) -> M256 {
+        halves!(M256, |i| _mm256_cmp_pd::<_CMP_EQ_OQ>(self.0[i], rhs.0[i]))
+    }
+
+    #[inline(always)]
+    fn select(mask: M256, a: Self, b: Self) -> Self {
+        // The blend takes its second vector where the mask lane's sign bit is set.
+        halves!(Avx2, |i| _mm256_blendv_pd(b.0[i], a.0[i], mask.0[i]))
+    }
+
+    #[inline(always)]
+    fn ones(mask: M256) -> Self {
+        halves!(Avx2, |i| _mm256_and_pd(mask.0[i], _mm256_set1_pd(1.0)))
+    }
+}
+
+impl Not for M256 {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        halves!(M256, |i| _mm256_xor_pd(self.0[i], _mm256_castsi256_pd(_mm256_set1_epi64x(-1))))
+    }
+}
+
+impl Mask<8> for M256 {
+    #[inline(always)]
+    fn none() -> Self {
+        halves!(M256, |_i| _mm256_setzero_pd())
+    }
+
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        let bits: [u64; 8] = std::array::from_fn(|l| if f(l) { u64::MAX } else { 0 });
+        // SAFETY: [u64; 8] and [__m256d; 2] have the same size and every bit pattern is valid for both.
+        M256(unsafe { std::mem::transmute::<[u64; 8], [__m256d; 2]>(bits) })
+    }
+
+    #[inline(always)]
+    fn and(self, rhs: Self) -> Self {
+        halves!(M256, |i| _mm256_and_pd(self.0[i], rhs.0[i]))
+    }
+
+    #[inline(always)]
+    fn or(self, rhs: Self) -> Self {
+        halves!(M256, |i| _mm256_or_pd(self.0[i], rhs.0[i]))
+    }
+
+    #[inline(always)]
+    fn select(mask: Self, a: Self, b: Self) -> Self {
+        halves!(M256, |i| _mm256_blendv_pd(b.0[i], a.0[i], mask.0[i]))
+    }
+
+    #[inline(always)]
+    fn any(self) -> bool {
+        // SAFETY: module invariant.
+        unsafe { _mm256_movemask_pd(_mm256_or_pd(self.0[0], self.0[1])) != 0 }
+    }
+
+    #[inline(always)]
+    fn get(self, i: usize) -> bool {
+        // SAFETY: module invariant.
+        unsafe { (_mm256_movemask_pd(self.0[i / 4]) >> (i % 4)) & 1 != 0 }
+    }
+}
+
+/// Eight lanes in four SSE2 registers (every x86-64 CPU).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Sse2([__m128d; 4]);
+
+/// Eight per-lane booleans as four SSE2 registers of all-ones or all-zeros lanes.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct M128([__m128d; 4]);
+
+/// `$body` on the four quarters.
+macro_rules! quarters {
+    ($wrap:ident, |$i:ident| $body:expr) => {
+        // SAFETY: SSE2 is part of the x86-64 baseline, which every x86-64 CPU has and the target enables.
+        $wrap(unsafe {
+            [
+                {
+                    let $i = 0;
+                    $body
+                },
+                {
+                    let $i = 1;
+                    $body
+                },
+                {
+                    let $i = 2;
+                    $body
+                },
+                {
+                    let $i = 3;
+                    $body
+                },
+            ]
+        })
+    };
+}
+
+macro_rules! sse2_binary {
+    ($trait:ident, $method:ident, $f:ident) => {
+        impl $trait for Sse2 {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, rhs: Self) -> Self {
+                quarters!(Sse2, |i| $f(self.0[i], rhs.0[i]))
+            }
+        }
+    };
+}
+sse2_binary!(Add, add, _mm_add_pd);
+sse2_binary!(Sub, sub, _mm_sub_pd);
+sse2_binary!(Mul, mul, _mm_mul_pd);
+sse2_binary!(Div, div, _mm_div_pd);
+
+/// `(a & m) | (b & !m)`: SSE2 has no blend.
+#[inline]
+#[target_feature(enable = "sse2")]
+fn blend(m: __m128d, a: __m128d, b: __m128d) -> __m128d {
+    _mm_or_pd(_mm_and_pd(m, a), _mm_andnot_pd(m, b))
+}
+
+impl Lanes<8> for Sse2 {
+    type Mask = M128;
+
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        quarters!(Sse2, |_i| _mm_set1_pd(x))
+    }
+
+    #[inline(always)]
+    fn from_array(a: [f64; 8]) -> Self {
+        // `a` holds 8 readable f64: four unaligned loads of 2.
+        quarters!(Sse2, |i| _mm_loadu_pd(a[2 * i..].as_ptr()))
+    }
+
+    #[inline(always)]
+    fn to_array(self) -> [f64; 8] {
+        // SAFETY: [__m128d; 4] and [f64; 8] have the same size and every bit pattern is valid for both.
+        unsafe { std::mem::transmute::<[__m128d; 4], [f64; 8]>(self.0) }
+    }
+
+    #[inline(always)]
+    fn abs(self) -> Self {
+        quarters!(Sse2, |i| _mm_and_pd(self.0[i], _mm_castsi128_pd(_mm_set1_epi64x(i64::MAX))))
+    }
+
+    #[inline(always)]
+    fn max(self, rhs: Self) -> Self {
+        // As for AVX-512: `if rhs > self { rhs } else { self }`.
+        quarters!(Sse2, |i| _mm_max_pd(rhs.0[i], self.0[i]))
+    }
+
+    #[inline(always)]
+    fn lt(self, rhs: Self) -> M128 {
+        quarters!(M128, |i| _mm_cmplt_pd(self.0[i], rhs.0[i]))
+    }
+
+    #[inline(always)]
+    fn le(self, rhs: Self) -> M128 {
+        quarters!(M128, |i| _mm_cmple_pd(self.0[i], rhs.0[i]))
+    }
+
+    #[inline(always)]
+    fn eq(self, rhs: Self) -> M128 {
+        quarters!(M128, |i| _mm_cmpeq_pd(self.0[i], rhs.0[i]))
+    }
+
+    #[inline(always)]
+    fn select(mask: M128, a: Self, b: Self) -> Self {
+        quarters!(Sse2, |i| blend(mask.0[i], a.0[i], b.0[i]))
+    }
+
+    #[inline(always)]
+    fn ones(mask: M128) -> Self {
+        quarters!(Sse2, |i| _mm_and_pd(mask.0[i], _mm_set1_pd(1.0)))
+    }
+}
+
+impl Not for M128 {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        quarters!(M128, |i| _mm_xor_pd(self.0[i], _mm_castsi128_pd(_mm_set1_epi64x(-1))))
+    }
+}
+
+impl Mask<8> for M128 {
+    #[inline(always)]
+    fn none() -> Self {
+        quarters!(M128, |_i| _mm_setzero_pd())
+    }
+
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        let bits: [u64; 8] = std::array::from_fn(|l| if f(l) { u64::MAX } else { 0 });
+        // SAFETY: [u64; 8] and [__m128d; 4] have the same size and every bit pattern is valid for both.
+        M128(unsafe { std::mem::transmute::<[u64; 8], [__m128d; 4]>(bits) })
+    }
+
+    #[inline(always)]
+    fn and(self, rhs: Self) -> Self {
+        quarters!(M128, |i| _mm_and_pd(self.0[i], rhs.0[i]))
+    }
+
+    #[inline(always)]
+    fn or(self, rhs: Self) -> Self {
+        quarters!(M128, |i| _mm_or_pd(self.0[i], rhs.0[i]))
+    }
+
+    #[inline(always)]
+    fn select(mask: Self, a: Self, b: Self) -> Self {
+        quarters!(M128, |i| blend(mask.0[i], a.0[i], b.0[i]))
+    }
+
+    #[inline(always)]
+    fn any(self) -> bool {
+        // SAFETY: SSE2 is part of the x86-64 baseline.
+        unsafe { _mm_movemask_pd(_mm_or_pd(_mm_or_pd(self.0[0], self.0[1]), _mm_or_pd(self.0[2], self.0[3]))) != 0 }
+    }
+
+    #[inline(always)]
+    fn get(self, i: usize) -> bool {
+        // SAFETY: SSE2 is part of the x86-64 baseline.
+        unsafe { (_mm_movemask_pd(self.0[i / 2]) >> (i % 2)) & 1 != 0 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::isa::Isa;
+
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx2,fma")]
+    fn on_avx512() {
+        crate::simd::tests::same_bits_as_arrays::<Avx512>();
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    fn on_avx2() {
+        crate::simd::tests::same_bits_as_arrays::<Avx2>();
+    }
+
+    #[test]
+    fn sse2_lanes_give_the_bits_of_the_arrays() {
+        crate::simd::tests::same_bits_as_arrays::<Sse2>();
+    }
+
+    #[test]
+    fn avx512_lanes_give_the_bits_of_the_arrays() {
+        if Isa::Avx512.available() {
+            // SAFETY: checked just above.
+            unsafe { on_avx512() }
+        } else {
+            eprintln!("skipped: this CPU lacks AVX-512");
+        }
+    }
+
+    #[test]
+    fn avx2_lanes_give_the_bits_of_the_arrays() {
+        if Isa::Avx2.available() {
+            // SAFETY: checked just above.
+            unsafe { on_avx2() }
+        } else {
+            eprintln!("skipped: this CPU lacks AVX2");
+        }
+    }
+}
