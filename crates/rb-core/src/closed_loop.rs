@@ -501,6 +501,7 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
         let in_window = F::Mask::from_fn(|l| k >= win_start[l]);
         let running = F::Mask::from_fn(|l| k < n_end[l]);
         let (counted, active) = (in_window.and(running).and(alive), running.and(alive));
+        let counting = counted.any();
         while k < end {
             let r = reference.next(k);
             let d = disturbance.next(k);
@@ -528,14 +529,16 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
                     break;
                 }
             }
-            let fired = F::ones(fire);
-            let win = counted.and(ok);
-            resets_all = resets_all + F::select(active.and(ok), fired, zero);
-            resets_win = resets_win + F::select(win, fired, zero);
-            max_e = F::select(win, max_e.max(e.abs()), max_e);
-            max_eq = F::select(win, max_eq.max(e_q.abs()), max_eq);
-            sum_e2 = sum_e2 + F::select(win, e * e, zero);
-            sum_eq2 = sum_eq2 + F::select(win, e_q * e_q, zero);
+            resets_all = resets_all + F::ones(fire.and(active).and(ok));
+            // Before every lane's window (half of a typical run) the window's metrics would add zeros.
+            if counting {
+                let win = counted.and(ok);
+                resets_win = resets_win + F::ones(fire.and(win));
+                max_e = F::select(win, max_e.max(e.abs()), max_e);
+                max_eq = F::select(win, max_eq.max(e_q.abs()), max_eq);
+                sum_e2 = sum_e2 + F::select(win, e * e, zero);
+                sum_eq2 = sum_eq2 + F::select(win, e_q * e_q, zero);
+            }
 
             let v = actuator.apply(u);
             ctrl.observe(v, y_q);

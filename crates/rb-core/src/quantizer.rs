@@ -52,6 +52,10 @@ pub struct Quantizer {
 /// `2^51`: below it, `(v + 1.5 * 2^52) - 1.5 * 2^52` rounds `v` to the nearest integer, ties to even.
 const MAGIC_LIMIT: f64 = 2_251_799_813_685_248.0;
 const MAGIC: f64 = 6_755_399_441_055_744.0;
+/// `2^38`: below it `x * (1/q)` and `x / q` differ by less than `1 - 2 NEAR_HALF` (see [`QuantizerLanes`]).
+const ROUND_LIMIT: f64 = 274_877_906_944.0;
+/// Round mode takes `x * (1/q)` where it lies at most this far from its nearest integer.
+const NEAR_HALF: f64 = 0.4999;
 
 /// Rounds to the nearest integer with ties to even, using only additions where `|v| < 2^51`
 /// (`f64::round_ties_even` is a library call on the baseline x86-64 target).
@@ -120,9 +124,10 @@ impl Quantizer {
 /// The quantizers of `L` lanes sharing one mode (steps and saturation may differ per lane), applied lane-wise.
 ///
 /// Speed without changing a single result: `x / q` is computed as `x * (1/q)`, which is within 2.3e-16
-/// relative of the quotient. The directed modes then decide on `q n` exactly as above, so they need the
-/// quotient only to within half a level. Round mode falls back to the true quotient whenever `x * (1/q)` lies
-/// within 1e-15 relative of a half-integer, where the two could round differently.
+/// relative of the quotient (both within 3.4e-16 of each other). The directed modes then decide on `q n` exactly
+/// as above, so they need the quotient only to within half a level. Round mode falls back to the true quotient
+/// where `x * (1/q)` lies within 1e-4 of a half-integer or beyond 2^38 in magnitude: elsewhere the two are less
+/// than 3.4e-16 * 2^38 < 1e-4 apart, so they round to the same integer.
 #[derive(Debug, Clone, Copy)]
 pub struct QuantizerLanes<const L: usize, F: Lanes<L> = V<L>> {
     q: F,
@@ -152,11 +157,10 @@ impl<const L: usize, F: Lanes<L>> QuantizerLanes<L, F> {
     pub fn level(&self, x: F) -> F {
         let v = x * self.inv_q;
         let mut r = (v + F::splat(MAGIC)) - F::splat(MAGIC);
-        let huge = !v.abs().lt(F::splat(MAGIC_LIMIT));
         let risky = if self.mode == Mode::Round {
-            ((v - r).abs() - F::splat(0.5)).abs().le(v.abs() * F::splat(1e-15)).or(huge)
+            !(v - r).abs().le(F::splat(NEAR_HALF)).and(v.abs().lt(F::splat(ROUND_LIMIT)))
         } else {
-            huge
+            !v.abs().lt(F::splat(MAGIC_LIMIT))
         };
         if risky.any() {
             let (xs, qs, mut rs) = (x.to_array(), self.q.to_array(), r.to_array());
@@ -243,6 +247,29 @@ mod tests {
         assert!(Quantizer::new(1.0, Mode::Round, Some((1.0, -1.0))).is_err());
         assert!(Mode::parse("nearest").is_err());
         assert!(Quantizer::from_range(1.0, 63, Mode::Round, None).is_err());
+    }
+
+    #[test]
+    fn round_mode_equals_the_rounded_true_quotient_next_to_every_half_level() {
+        // x a few ulps around (n + 1/2) q: where x * (1/q) and x / q can round to different levels.
+        let mut parted = 0;
+        for q in [5e-3 / 512.0, 0.1, 0.37, 1e-9, 3.0, 7.7e-6] {
+            let quantizer = Quantizer::new(q, Mode::Round, None).unwrap();
+            for n in (-3000i64..3000).chain([1 << 20, -(1 << 30), 1 << 37, (1 << 38) + 5, 1 << 45]) {
+                let half = (n as f64 + 0.5) * q;
+                let mut x = half;
+                for _ in 0..4 {
+                    x = x.next_down();
+                }
+                for _ in 0..9 {
+                    let want = (x / q).round_ties_even();
+                    parted += usize::from((x * (1.0 / q)).round_ties_even() != want);
+                    assert_eq!(quantizer.level(x), want, "q = {q:e}, x = {x:e}");
+                    x = x.next_up();
+                }
+            }
+        }
+        assert!(parted > 0, "the test must reach values where the fast quotient alone rounds wrongly");
     }
 
     proptest! {

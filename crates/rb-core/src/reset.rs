@@ -158,6 +158,8 @@ pub struct LawLanes<const L: usize, F: Lanes<L> = V<L>> {
     delta: F,
     neg_delta: F,
     zc: F::Mask,
+    /// Whether any lane has the zero-crossing term (else its comparison is skipped: it could only add false).
+    any_zc: bool,
 }
 
 impl<const L: usize, F: Lanes<L>> LawLanes<L, F> {
@@ -165,13 +167,14 @@ impl<const L: usize, F: Lanes<L>> LawLanes<L, F> {
     pub fn new(laws: [Law; L]) -> Self {
         let delta = F::from_array(laws.map(|l| l.params().0));
         let zc = F::Mask::from_fn(|l| laws[l].params().1);
-        LawLanes { delta, neg_delta: F::splat(0.0) - delta, zc }
+        LawLanes { delta, neg_delta: F::splat(0.0) - delta, zc, any_zc: zc.any() }
     }
 
     /// Lane-wise: does the law fire for `(e_prev, e)`?
     #[inline(always)]
     pub fn fires(&self, e_prev: F, e: F) -> F::Mask {
-        band(e_prev, e, self.delta, self.neg_delta).or(self.zc.and(e.eq(F::splat(0.0))))
+        let entered = band(e_prev, e, self.delta, self.neg_delta);
+        if self.any_zc { entered.or(self.zc.and(e.eq(F::splat(0.0)))) } else { entered }
     }
 }
 

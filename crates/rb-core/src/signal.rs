@@ -100,10 +100,25 @@ struct SineLanes<const L: usize, F: Lanes<L>> {
     cos: F,
 }
 
+impl<const L: usize, F: Lanes<L>> SineLanes<L, F> {
+    /// `acc + a sin θ_k`; rotates the phasor to `θ_k+1`.
+    #[inline(always)]
+    fn advance(&mut self, acc: F) -> F {
+        let out = acc + self.amplitude * self.sin;
+        let sin = self.sin * self.cos_step + self.cos * self.sin_step;
+        self.cos = self.cos * self.cos_step - self.sin * self.sin_step;
+        self.sin = sin;
+        out
+    }
+}
+
 /// The signals of `L` independent runs, advanced together one sample at a time.
 #[derive(Debug, Clone)]
 pub struct SignalLanes<const L: usize, F: Lanes<L> = V<L>> {
-    sines: Vec<SineLanes<L, F>>,
+    /// The first sine component, kept inline (its phasor can stay in registers): most signals are one sine.
+    first: Option<SineLanes<L, F>>,
+    /// The further components.
+    rest: Vec<SineLanes<L, F>>,
     samples: Option<[Arc<[f64]>; L]>,
     ts: f64,
 }
@@ -119,24 +134,21 @@ impl<const L: usize, F: Lanes<L>> SignalLanes<L, F> {
             })
         });
         let count = signals.iter().map(|s| s.sines().len()).max().unwrap_or(0);
-        let sines = (0..count)
-            .map(|c| {
-                let pick = |f: fn(&Sine) -> f64| -> [f64; L] {
-                    std::array::from_fn(|i| signals[i].sines().get(c).map_or(0.0, f))
-                };
-                let omega = pick(|s| s.omega);
-                SineLanes {
-                    amplitude: F::from_array(pick(|s| s.amplitude)),
-                    omega,
-                    phase: pick(|s| s.phase),
-                    cos_step: F::from_array(omega.map(|w| (w * ts).cos())),
-                    sin_step: F::from_array(omega.map(|w| (w * ts).sin())),
-                    sin: F::splat(0.0),
-                    cos: F::splat(1.0),
-                }
-            })
-            .collect();
-        let mut lanes = SignalLanes { sines, samples, ts };
+        let mut sines = (0..count).map(|c| {
+            let pick =
+                |f: fn(&Sine) -> f64| -> [f64; L] { std::array::from_fn(|i| signals[i].sines().get(c).map_or(0.0, f)) };
+            let omega = pick(|s| s.omega);
+            SineLanes {
+                amplitude: F::from_array(pick(|s| s.amplitude)),
+                omega,
+                phase: pick(|s| s.phase),
+                cos_step: F::from_array(omega.map(|w| (w * ts).cos())),
+                sin_step: F::from_array(omega.map(|w| (w * ts).sin())),
+                sin: F::splat(0.0),
+                cos: F::splat(1.0),
+            }
+        });
+        let mut lanes = SignalLanes { first: sines.next(), rest: sines.collect(), samples, ts };
         lanes.resync(0);
         lanes
     }
@@ -144,7 +156,7 @@ impl<const L: usize, F: Lanes<L>> SignalLanes<L, F> {
     /// Re-anchors the phasors exactly at sample `k`.
     pub fn resync(&mut self, k: usize) {
         let t = k as f64 * self.ts;
-        for s in &mut self.sines {
+        for s in self.first.iter_mut().chain(&mut self.rest) {
             let theta: [f64; L] = std::array::from_fn(|i| s.omega[i] * t + s.phase[i]);
             s.sin = F::from_array(theta.map(f64::sin));
             s.cos = F::from_array(theta.map(f64::cos));
@@ -159,11 +171,11 @@ impl<const L: usize, F: Lanes<L>> SignalLanes<L, F> {
             return F::from_array(std::array::from_fn(|i| x[i].get(k).copied().unwrap_or(0.0)));
         }
         let mut acc = F::splat(0.0);
-        for s in &mut self.sines {
-            acc = acc + s.amplitude * s.sin;
-            let sin = s.sin * s.cos_step + s.cos * s.sin_step;
-            s.cos = s.cos * s.cos_step - s.sin * s.sin_step;
-            s.sin = sin;
+        if let Some(s) = &mut self.first {
+            acc = s.advance(acc);
+        }
+        for s in &mut self.rest {
+            acc = s.advance(acc);
         }
         acc
     }
