@@ -24,7 +24,7 @@ use crate::reset::{Cursor, Law, Schedule, Source, TriggerLanes};
 use crate::signal::{RESYNC, Signal, SignalLanes};
 #[cfg(target_arch = "x86_64")]
 use crate::simd::x86;
-use crate::simd::{Lanes, Mask, V, affine, dot, from_lanes};
+use crate::simd::{Lanes, Mask, Matrix, V, affine, dot, from_lanes};
 use crate::stepper::ControllerLanes;
 use crate::trigger::{Observer, Shaping};
 use std::sync::Arc;
@@ -410,7 +410,7 @@ impl Trajectory {
 /// that the loop-carried chain `y -> y_q -> e_q -> u -> y` is as short as possible (the controller's output is
 /// folded likewise, [`crate::controller::FoldedOutput`]): `y_k+1 = (C_p A_d) x_p,k + (C_p B_d) d_k + (C_p B_d) v_k`.
 struct PlantLanes<const NP: usize, const L: usize, F: Lanes<L>> {
-    ad: [[F; NP]; NP],
+    ad: Matrix<NP, L, F>,
     bd: [F; NP],
     cy: [F; NP],
     gy: F,
@@ -422,9 +422,9 @@ impl<const NP: usize, const L: usize, F: Lanes<L>> PlantLanes<NP, L, F> {
         let cy: [nalgebra::RowDVector<f64>; L] = std::array::from_fn(|l| &plant(l).c * &plant(l).a);
         let n = |l: usize| plant(l).order();
         PlantLanes {
-            ad: std::array::from_fn(|i| {
+            ad: Matrix::from_rows(std::array::from_fn(|i| {
                 std::array::from_fn(|j| from_lanes(|l| if i < n(l) && j < n(l) { plant(l).a[(i, j)] } else { 0.0 }))
-            }),
+            })),
             bd: std::array::from_fn(|i| from_lanes(|l| if i < n(l) { plant(l).b[i] } else { 0.0 })),
             cy: std::array::from_fn(|i| from_lanes(|l| if i < n(l) { cy[l][i] } else { 0.0 })),
             gy: from_lanes(|l| plant(l).c.dot(&plant(l).b.transpose())),
@@ -442,9 +442,12 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
 ) -> Result<[Metrics; L]> {
     let p = PlantLanes::<NP, L, F>::new(lanes);
     let ts = lanes[0].model.ts();
-    let quantizer = lanes[0].quantizer.map(|_| {
-        QuantizerLanes::<L, F>::new(std::array::from_fn(|l| lanes[l].quantizer.as_ref().expect("one kernel key")))
-    });
+    let quantizer = match lanes[0].quantizer {
+        Some(_) => QuantizerLanes::<L, F>::new(std::array::from_fn(|l| {
+            lanes[l].quantizer.as_ref().expect("one kernel key: all quantized")
+        })),
+        None => QuantizerLanes::ideal(),
+    };
     let noise = lanes[0].noise_std > 0.0;
     let noise_std = F::from_array(lanes.map(|s| s.noise_std));
     let mut gauss: [Gaussian; L] = std::array::from_fn(|l| Gaussian::new(lanes[l].seed));
@@ -506,17 +509,14 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             let r = reference.next(k);
             let d = disturbance.next(k);
             let y_m = if noise { y + noise_std * from_lanes(|l| gauss[l].sample()) } else { y };
-            let y_q = match &quantizer {
-                Some(q) => q.apply(y_m),
-                None => y_m,
-            };
-            let e = r - y;
+            let y_q = quantizer.apply(y_m);
             let e_q = r - y_q;
             let (u, fire) = ctrl.step(k, &law, r, y_q);
-            rec.record(r.lane(0), y.lane(0), y_q.lane(0), e.lane(0), e_q.lane(0), u.lane(0), fire.get(0));
+            rec.record(r.lane(0), y.lane(0), y_q.lane(0), (r - y).lane(0), e_q.lane(0), u.lane(0), fire.get(0));
 
             let ok = y.abs().le(bound).and(u.finite());
             if (!ok).and(alive).any() {
+                crate::simd::cold_path();
                 let (ys, us, bounds) = (y.to_array(), u.to_array(), bound.to_array());
                 for l in 0..L {
                     if alive.get(l) && !ok.get(l) && k < n_end[l] {
@@ -532,6 +532,8 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             resets_all = resets_all + F::ones(fire.and(active).and(ok));
             // Before every lane's window (half of a typical run) the window's metrics would add zeros.
             if counting {
+                // The true error only here: computed beside e_q, it was packed with it into the loop's chain.
+                let e = r - y;
                 let win = counted.and(ok);
                 resets_win = resets_win + F::ones(fire.and(win));
                 max_e = F::select(win, max_e.max(e.abs()), max_e);
@@ -620,7 +622,8 @@ fn on_avx2<const NP: usize, const NC: usize, const L: usize, R: Recorder, F: Lan
     by_key::<NP, NC, L, R, F>(lanes, rec, stop)
 }
 
-/// One run on one-lane arrays, compiled for `isa` (which the CPU must have).
+/// One run compiled for `isa` (which the CPU must have): scalars, with the matrix products four rows per AVX
+/// register where the CPU has AVX2.
 fn single<const NP: usize, const NC: usize, R: Recorder>(
     isa: Isa,
     s: &Scenario,
@@ -632,21 +635,19 @@ fn single<const NP: usize, const NC: usize, R: Recorder>(
     let m = match isa {
         // SAFETY: every caller passes a level the CPU has (`Isa::check`ed).
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { on_avx512::<NP, NC, 1, R, V<1>>(&lanes, rec, stop) },
+        Isa::Avx512 => unsafe { on_avx512::<NP, NC, 1, R, x86::Avx1>(&lanes, rec, stop) },
         // SAFETY: as above.
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { on_avx2::<NP, NC, 1, R, V<1>>(&lanes, rec, stop) },
-        _ => by_key::<NP, NC, 1, R, V<1>>(&lanes, rec, stop),
+        Isa::Avx2 => unsafe { on_avx2::<NP, NC, 1, R, x86::Avx1>(&lanes, rec, stop) },
+        _ => by_key::<NP, NC, 1, R, f64>(&lanes, rec, stop),
     }?;
     Ok(m[0])
 }
 
 /// Simulates one scenario; stores the trajectory when `record` is set. A diverging loop is an
-/// [`Error::Divergence`]. `stop` is polled and ends the run with [`Error::Interrupted`]. One trajectory runs the
-/// baseline kernel: for a single lane the wider encodings measured slower (8.2e7, 7.1e7 and 6.6e7 steps/s on
-/// baseline, AVX2 and AVX-512, mass example, quantized band).
+/// [`Error::Divergence`]. `stop` is polled and ends the run with [`Error::Interrupted`].
 pub fn simulate(s: &Scenario, record: bool, stop: &AtomicBool) -> Result<(Metrics, Option<Trajectory>)> {
-    simulate_on(Isa::Baseline, s, record, stop)
+    simulate_on(Isa::selected(), s, record, stop)
 }
 
 /// [`simulate`] on the kernel compiled for `isa` (an error if this CPU lacks it); the results are the same bits

@@ -134,7 +134,8 @@ pub struct QuantizerLanes<const L: usize, F: Lanes<L> = V<L>> {
     inv_q: F,
     lo: F,
     hi: F,
-    mode: Mode,
+    /// None: an ideal sensor ([`QuantizerLanes::ideal`]).
+    mode: Option<Mode>,
     saturate: bool,
 }
 
@@ -147,43 +148,65 @@ impl<const L: usize, F: Lanes<L>> QuantizerLanes<L, F> {
             inv_q: F::splat(1.0) / q,
             lo: F::from_array(quantizers.map(|q| q.lo)),
             hi: F::from_array(quantizers.map(|q| q.hi)),
-            mode: quantizers[0].mode,
+            mode: Some(quantizers[0].mode),
             saturate: quantizers.iter().any(|q| q.saturation().is_some()),
         }
     }
 
-    /// Lane-wise [`Quantizer::level`].
+    /// An ideal sensor: [`QuantizerLanes::apply`] returns its input (and [`QuantizerLanes::level`] too).
+    pub fn ideal() -> Self {
+        let one = F::splat(1.0);
+        QuantizerLanes { q: one, inv_q: one, lo: one, hi: one, mode: None, saturate: false }
+    }
+
+    /// `r`, with the lanes of `risky` replaced by the rounded true quotient `x / q`.
     #[inline(always)]
-    pub fn level(&self, x: F) -> F {
-        let v = x * self.inv_q;
-        let mut r = (v + F::splat(MAGIC)) - F::splat(MAGIC);
-        let risky = if self.mode == Mode::Round {
-            !(v - r).abs().le(F::splat(NEAR_HALF)).and(v.abs().lt(F::splat(ROUND_LIMIT)))
-        } else {
-            !v.abs().lt(F::splat(MAGIC_LIMIT))
-        };
-        if risky.any() {
-            let (xs, qs, mut rs) = (x.to_array(), self.q.to_array(), r.to_array());
-            for i in 0..L {
-                if risky.get(i) {
-                    rs[i] = round_ties_even(xs[i] / qs[i]);
-                }
-            }
-            r = F::from_array(rs);
+    fn exact(&self, x: F, r: F, risky: F::Mask) -> F {
+        if !risky.any() {
+            return r;
         }
+        // About one sample in 5000 per lane: marked cold so that it does not shape the kernel's registers.
+        crate::simd::cold_path();
+        let (xs, qs, mut rs) = (x.to_array(), self.q.to_array(), r.to_array());
+        for i in 0..L {
+            if risky.get(i) {
+                rs[i] = round_ties_even(xs[i] / qs[i]);
+            }
+        }
+        F::from_array(rs)
+    }
+
+    /// The level index of `x` in `mode`.
+    #[inline(always)]
+    fn level_in(&self, x: F, mode: Mode) -> F {
+        let v = x * self.inv_q;
+        let r = (v + F::splat(MAGIC)) - F::splat(MAGIC);
+        if mode == Mode::Round {
+            return self.exact(x, r, !(v - r).abs().le(F::splat(NEAR_HALF)).and(v.abs().lt(F::splat(ROUND_LIMIT))));
+        }
+        let r = self.exact(x, r, !v.abs().lt(F::splat(MAGIC_LIMIT)));
         let level = r * self.q;
-        match self.mode {
-            Mode::Round => r,
+        match mode {
             Mode::Floor => r - F::ones(x.lt(level)),
             Mode::Ceil => r + F::ones(level.lt(x)),
-            Mode::Trunc => F::select(F::splat(0.0).le(x), r - F::ones(x.lt(level)), r + F::ones(level.lt(x))),
+            _ => F::select(F::splat(0.0).le(x), r - F::ones(x.lt(level)), r + F::ones(level.lt(x))),
         }
     }
 
-    /// Lane-wise [`Quantizer::apply`].
+    /// Lane-wise [`Quantizer::level`] (the input itself for an ideal sensor).
+    #[inline(always)]
+    pub fn level(&self, x: F) -> F {
+        match self.mode {
+            None => x,
+            Some(mode) => self.level_in(x, mode),
+        }
+    }
+
+    /// Lane-wise [`Quantizer::apply`] (the input itself for an ideal sensor).
     #[inline(always)]
     pub fn apply(&self, x: F) -> F {
-        let y = self.level(x) * self.q;
+        let Some(mode) = self.mode else { return x };
+        let y = self.level_in(x, mode) * self.q;
         if self.saturate { F::select(y.lt(self.lo), self.lo, F::select(self.hi.lt(y), self.hi, y)) } else { y }
     }
 }

@@ -112,14 +112,26 @@ impl<const L: usize, F: Lanes<L>> SineLanes<L, F> {
     }
 }
 
+/// What a [`SignalLanes`] evaluates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Zero,
+    OneSine,
+    Sines,
+    Samples,
+}
+
 /// The signals of `L` independent runs, advanced together one sample at a time.
 #[derive(Debug, Clone)]
 pub struct SignalLanes<const L: usize, F: Lanes<L> = V<L>> {
-    /// The first sine component, kept inline (its phasor can stay in registers): most signals are one sine.
-    first: Option<SineLanes<L, F>>,
+    /// One dispatch per sample on what the lanes hold.
+    kind: Kind,
+    /// The first sine component (zero amplitude if none), kept inline so that its phasor can stay in registers.
+    first: SineLanes<L, F>,
     /// The further components.
     rest: Vec<SineLanes<L, F>>,
-    samples: Option<[Arc<[f64]>; L]>,
+    /// The lanes' samples (empty unless every lane is sampled).
+    samples: [Arc<[f64]>; L],
     ts: f64,
 }
 
@@ -127,14 +139,13 @@ impl<const L: usize, F: Lanes<L>> SignalLanes<L, F> {
     /// Lanes of `signals` (one per lane, all sines or all sampled or zero; shorter sums are padded with zero
     /// amplitude), sampled every `ts` seconds.
     pub fn new(signals: [&Signal; L], ts: f64) -> Self {
-        let samples = signals.iter().all(|s| matches!(s, Signal::Samples(_))).then(|| {
-            std::array::from_fn(|i| match signals[i] {
-                Signal::Samples(x) => Arc::clone(x),
-                _ => unreachable!("checked above"),
-            })
+        let sampled = signals.iter().all(|s| matches!(s, Signal::Samples(_)));
+        let samples = std::array::from_fn(|i| match signals[i] {
+            Signal::Samples(x) if sampled => Arc::clone(x),
+            _ => Arc::from([]),
         });
         let count = signals.iter().map(|s| s.sines().len()).max().unwrap_or(0);
-        let mut sines = (0..count).map(|c| {
+        let component = |c: usize| {
             let pick =
                 |f: fn(&Sine) -> f64| -> [f64; L] { std::array::from_fn(|i| signals[i].sines().get(c).map_or(0.0, f)) };
             let omega = pick(|s| s.omega);
@@ -147,16 +158,26 @@ impl<const L: usize, F: Lanes<L>> SignalLanes<L, F> {
                 sin: F::splat(0.0),
                 cos: F::splat(1.0),
             }
-        });
-        let mut lanes = SignalLanes { first: sines.next(), rest: sines.collect(), samples, ts };
+        };
+        let kind = match (sampled, count) {
+            (true, _) => Kind::Samples,
+            (false, 0) => Kind::Zero,
+            (false, 1) => Kind::OneSine,
+            _ => Kind::Sines,
+        };
+        let mut lanes =
+            SignalLanes { kind, first: component(0), rest: (1..count).map(component).collect(), samples, ts };
         lanes.resync(0);
         lanes
     }
 
     /// Re-anchors the phasors exactly at sample `k`.
     pub fn resync(&mut self, k: usize) {
+        if !matches!(self.kind, Kind::OneSine | Kind::Sines) {
+            return;
+        }
         let t = k as f64 * self.ts;
-        for s in self.first.iter_mut().chain(&mut self.rest) {
+        for s in std::iter::once(&mut self.first).chain(&mut self.rest) {
             let theta: [f64; L] = std::array::from_fn(|i| s.omega[i] * t + s.phase[i]);
             s.sin = F::from_array(theta.map(f64::sin));
             s.cos = F::from_array(theta.map(f64::cos));
@@ -166,18 +187,19 @@ impl<const L: usize, F: Lanes<L>> SignalLanes<L, F> {
     /// The value at sample `k`; advances the phasors to `k + 1` (call with consecutive `k`).
     #[inline(always)]
     pub fn next(&mut self, k: usize) -> F {
-        if let Some(x) = &self.samples {
+        match self.kind {
+            Kind::Zero => F::splat(0.0),
+            Kind::OneSine => self.first.advance(F::splat(0.0)),
+            Kind::Sines => {
+                let mut acc = self.first.advance(F::splat(0.0));
+                for s in &mut self.rest {
+                    acc = s.advance(acc);
+                }
+                acc
+            }
             // A lane past its own end (shorter run in a batch) reads 0; its samples are no longer used.
-            return F::from_array(std::array::from_fn(|i| x[i].get(k).copied().unwrap_or(0.0)));
+            Kind::Samples => F::from_array(std::array::from_fn(|i| self.samples[i].get(k).copied().unwrap_or(0.0))),
         }
-        let mut acc = F::splat(0.0);
-        if let Some(s) = &mut self.first {
-            acc = s.advance(acc);
-        }
-        for s in &mut self.rest {
-            acc = s.advance(acc);
-        }
-        acc
     }
 }
 

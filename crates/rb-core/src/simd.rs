@@ -65,6 +65,19 @@ pub trait Lanes<const L: usize>:
     fn ones(mask: Self::Mask) -> Self {
         Self::select(mask, Self::splat(1.0), Self::splat(0.0))
     }
+
+    /// How [`Matrix`] stores `rows` for [`Lanes::affine`] (the rows themselves unless a lane type says otherwise).
+    #[inline(always)]
+    fn layout<const N: usize>(rows: [[Self; N]; N]) -> [[Self; N]; N] {
+        rows
+    }
+
+    /// `m x + g s` ([`affine`]) for `m` in this type's [`Lanes::layout`]: row `i` is
+    /// `((m[i][0] x[0] + m[i][1] x[1]) + ..) + g[i] s` in every implementation.
+    #[inline(always)]
+    fn affine<const N: usize>(m: &[[Self; N]; N], x: &[Self; N], g: &[Self; N], s: Self) -> [Self; N] {
+        affine_rows(m, x, g, s)
+    }
 }
 
 /// `L` per-lane booleans.
@@ -445,6 +458,12 @@ impl Mask<1> for bool {
     }
 }
 
+/// Marks the path that calls it as rare, so that it does not shape a kernel's registers (as
+/// `std::hint::cold_path`, which needs Rust 1.95).
+#[cold]
+#[inline(never)]
+pub fn cold_path() {}
+
 /// The lanes `f(0), .., f(L - 1)`.
 #[inline(always)]
 pub fn from_lanes<const L: usize, F: Lanes<L>>(f: impl FnMut(usize) -> f64) -> F {
@@ -461,11 +480,40 @@ pub fn dot<const N: usize, const L: usize, F: Lanes<L>>(m: &[F; N], x: &[F; N]) 
     acc
 }
 
-/// `m x + g s` for an `N x N` matrix `m`, vector `g` and scalar-per-lane `s`.
+/// An `N x N` matrix of lanes, stored as its lane type multiplies it ([`Lanes::layout`]).
+#[derive(Debug, Clone)]
+#[repr(C, align(64))]
+pub struct Matrix<const N: usize, const L: usize, F: Lanes<L>>([[F; N]; N]);
+
+impl<const N: usize, const L: usize, F: Lanes<L>> Matrix<N, L, F> {
+    /// The matrix whose row `i` is `rows[i]`.
+    pub fn from_rows(rows: [[F; N]; N]) -> Self {
+        Matrix(F::layout(rows))
+    }
+}
+
+/// `m x + g s` for an `N x N` matrix `m`, vector `g` and scalar-per-lane `s`: row `i` is
+/// `dot(m[i], x) + g[i] s`, its terms added left to right ([`Lanes::affine`], which a lane type may compute its
+/// own way in the same order).
 #[inline(always)]
-pub fn affine<const N: usize, const L: usize, F: Lanes<L>>(m: &[[F; N]; N], x: &[F; N], g: &[F; N], s: F) -> [F; N] {
-    // A loop, not `array::from_fn`: every call between a kernel and the lane operations must inline, so that the
-    // explicit AVX lanes' intrinsics land in the kernel compiled for them.
+pub fn affine<const N: usize, const L: usize, F: Lanes<L>>(
+    m: &Matrix<N, L, F>,
+    x: &[F; N],
+    g: &[F; N],
+    s: F,
+) -> [F; N] {
+    F::affine(&m.0, x, g, s)
+}
+
+/// [`affine`] row by row (a loop, not `array::from_fn`: every call between a kernel and the lane operations must
+/// inline, so that the explicit AVX lanes' intrinsics land in the kernel compiled for them).
+#[inline(always)]
+pub fn affine_rows<const N: usize, const L: usize, F: Lanes<L>>(
+    m: &[[F; N]; N],
+    x: &[F; N],
+    g: &[F; N],
+    s: F,
+) -> [F; N] {
     let mut out = [F::splat(0.0); N];
     for i in 0..N {
         out[i] = dot(&m[i], x) + g[i] * s;

@@ -20,7 +20,7 @@ use crate::controller::{DiscreteResetController, FoldedOutput};
 use crate::error::{Error, Result, finite};
 use crate::reset::{Law, Schedule, Source, Trigger, TriggerLanes, TriggerState};
 use crate::signal::{Signal, SignalLanes};
-use crate::simd::{Lanes, M, Mask, V, affine, dot, from_lanes};
+use crate::simd::{Lanes, M, Mask, Matrix, V, affine, dot, from_lanes};
 use crate::trigger::{Observer, ObserverLanes, Shaping, ShapingLanes};
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -31,9 +31,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// `F`: the lane type ([`Lanes`]; the same bits with every one).
 #[derive(Debug, Clone)]
 pub struct ControllerLanes<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L> = V<L>> {
-    phi: [[F; NC]; NC],
+    phi: Matrix<NC, L, F>,
     gamma: [F; NC],
-    phi_jump: [[F; NC]; NC],
+    phi_jump: Matrix<NC, L, F>,
     gamma_jump: [F; NC],
     cu: [F; NC],
     gu_prev: F,
@@ -74,10 +74,10 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
         let vector = |f: &dyn Fn(usize, usize) -> f64| -> [F; NC] {
             std::array::from_fn(|i| from_lanes(|l| if i < n(l) { f(l, i) } else { 0.0 }))
         };
-        let matrix = |f: &dyn Fn(usize, usize, usize) -> f64| -> [[F; NC]; NC] {
-            std::array::from_fn(|i| {
+        let matrix = |f: &dyn Fn(usize, usize, usize) -> f64| {
+            Matrix::from_rows(std::array::from_fn(|i| {
                 std::array::from_fn(|j| from_lanes(|l| if i < n(l) && j < n(l) { f(l, i, j) } else { 0.0 }))
-            })
+            }))
         };
         let scalar = |f: &dyn Fn(&FoldedOutput) -> f64| from_lanes(|l| f(&folded[l]));
         ControllerLanes {

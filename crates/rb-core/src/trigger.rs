@@ -10,7 +10,7 @@
 use crate::controller::DiscreteResetController;
 use crate::error::{Error, Result};
 use crate::lti::{ContinuousSs, DiscreteSs};
-use crate::simd::{Lanes, V, affine, dot, from_lanes};
+use crate::simd::{Lanes, Matrix, V, affine, dot, from_lanes};
 
 /// Largest order of a shaping filter.
 pub const MAX_FILTER_ORDER: usize = 4;
@@ -81,7 +81,7 @@ impl Observer {
 /// The shaping filters of `L` lanes (zero where a lane has none) and their states.
 #[derive(Debug, Clone)]
 pub struct ShapingLanes<const L: usize, F: Lanes<L> = V<L>> {
-    phi: [[F; MAX_FILTER_ORDER]; MAX_FILTER_ORDER],
+    phi: Matrix<MAX_FILTER_ORDER, L, F>,
     gamma: [F; MAX_FILTER_ORDER],
     c: [F; MAX_FILTER_ORDER],
     d: F,
@@ -96,9 +96,9 @@ impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
             filters[l].filter(|_| i < n(l)).map_or(0.0, |s| f(&s.flow))
         };
         ShapingLanes {
-            phi: std::array::from_fn(|i| {
+            phi: Matrix::from_rows(std::array::from_fn(|i| {
                 std::array::from_fn(|j| from_lanes(|l| if j < n(l) { at(l, i, &|c| c.phi[(i, j)]) } else { 0.0 }))
-            }),
+            })),
             gamma: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|c| c.gamma[i]))),
             c: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|c| c.c[i]))),
             d: from_lanes(|l| filters[l].map_or(0.0, |f| f.flow.d)),
@@ -125,7 +125,7 @@ impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
 /// The observers of `L` lanes (zero where a lane has none) and their estimates.
 #[derive(Debug, Clone)]
 pub struct ObserverLanes<const L: usize, F: Lanes<L> = V<L>> {
-    a: [[F; MAX_OBSERVER_ORDER]; MAX_OBSERVER_ORDER],
+    a: Matrix<MAX_OBSERVER_ORDER, L, F>,
     b: [F; MAX_OBSERVER_ORDER],
     c: [F; MAX_OBSERVER_ORDER],
     l: [F; MAX_OBSERVER_ORDER],
@@ -139,11 +139,11 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
             observers[lane].filter(|o| i < o.model.order()).map_or(0.0, f)
         };
         ObserverLanes {
-            a: std::array::from_fn(|i| {
+            a: Matrix::from_rows(std::array::from_fn(|i| {
                 std::array::from_fn(|j| {
                     from_lanes(|l| at(l, i, &|o| if j < o.model.order() { o.model.a[(i, j)] } else { 0.0 }))
                 })
-            }),
+            })),
             b: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.model.b[i]))),
             c: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.model.c[i]))),
             l: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.gain[i]))),

@@ -301,6 +301,7 @@ pub fn simulate<'py>(
         let one = pyo3::types::PyList::new(py, [scenario])?;
         let s = inputs(py, std::slice::from_ref(&r#loop), &signals, one.as_any())?.remove(0);
         let (metrics, traj) = detached(py, long(&s), |stop| core_simulate(&s, record, stop))?;
+        warn_pool_size(py)?;
         let traj = traj
             .map(|t| -> PyResult<Bound<'py, PyDict>> {
                 let d = PyDict::new(py);

@@ -5,7 +5,7 @@
 //! only the kernels compiled for it ([`crate::isa`], after [`crate::isa::Isa::check`]) build them; the types are
 //! private to the crate. That is what makes the intrinsic calls below sound. SSE2 is part of every x86-64 CPU.
 
-use super::{Lanes, Mask};
+use super::{Lanes, Mask, affine_rows};
 use std::arch::x86_64::{
     __m128d, _mm_add_pd, _mm_and_pd, _mm_andnot_pd, _mm_castsi128_pd, _mm_cmpeq_pd, _mm_cmple_pd, _mm_cmplt_pd,
     _mm_div_pd, _mm_loadu_pd, _mm_max_pd, _mm_movemask_pd, _mm_mul_pd, _mm_or_pd, _mm_set1_epi64x, _mm_set1_pd,
@@ -14,9 +14,9 @@ use std::arch::x86_64::{
 use std::arch::x86_64::{
     __m256d, __m512d, _CMP_EQ_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _mm256_add_pd, _mm256_and_pd, _mm256_blendv_pd,
     _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_div_pd, _mm256_loadu_pd, _mm256_max_pd, _mm256_movemask_pd,
-    _mm256_mul_pd, _mm256_or_pd, _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_pd, _mm256_sub_pd, _mm256_xor_pd,
-    _mm512_abs_pd, _mm512_add_pd, _mm512_cmp_pd_mask, _mm512_div_pd, _mm512_loadu_pd, _mm512_mask_blend_pd,
-    _mm512_maskz_mov_pd, _mm512_max_pd, _mm512_mul_pd, _mm512_set1_pd, _mm512_sub_pd,
+    _mm256_mul_pd, _mm256_or_pd, _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd,
+    _mm256_sub_pd, _mm256_xor_pd, _mm512_abs_pd, _mm512_add_pd, _mm512_cmp_pd_mask, _mm512_div_pd, _mm512_loadu_pd,
+    _mm512_mask_blend_pd, _mm512_maskz_mov_pd, _mm512_max_pd, _mm512_mul_pd, _mm512_set1_pd, _mm512_sub_pd,
 };
 use std::ops::{Add, Div, Mul, Not, Sub};
 
@@ -301,6 +301,110 @@ impl Mask<8> for M256 {
     }
 }
 
+/// One lane (one trajectory) on a CPU with AVX2: scalar arithmetic, except that [`Lanes::affine`] computes four
+/// rows per register, broadcasting `x[j]` against column `j` (matrices stored by columns, [`Lanes::layout`]), so
+/// that each row still adds its terms left to right.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(transparent)]
+pub(crate) struct Avx1(f64);
+
+macro_rules! scalar_binary {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl $trait for Avx1 {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, rhs: Self) -> Self {
+                Avx1(self.0 $op rhs.0)
+            }
+        }
+    };
+}
+scalar_binary!(Add, add, +);
+scalar_binary!(Sub, sub, -);
+scalar_binary!(Mul, mul, *);
+scalar_binary!(Div, div, /);
+
+impl Lanes<1> for Avx1 {
+    type Mask = bool;
+
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        Avx1(x)
+    }
+
+    #[inline(always)]
+    fn from_array(a: [f64; 1]) -> Self {
+        Avx1(a[0])
+    }
+
+    #[inline(always)]
+    fn to_array(self) -> [f64; 1] {
+        [self.0]
+    }
+
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Avx1(self.0.abs())
+    }
+
+    #[inline(always)]
+    fn max(self, rhs: Self) -> Self {
+        if rhs.0 > self.0 { rhs } else { self }
+    }
+
+    #[inline(always)]
+    fn lt(self, rhs: Self) -> bool {
+        self.0 < rhs.0
+    }
+
+    #[inline(always)]
+    fn le(self, rhs: Self) -> bool {
+        self.0 <= rhs.0
+    }
+
+    #[inline(always)]
+    fn eq(self, rhs: Self) -> bool {
+        self.0 == rhs.0
+    }
+
+    #[inline(always)]
+    fn select(mask: bool, a: Self, b: Self) -> Self {
+        if mask { a } else { b }
+    }
+
+    /// Columns for sizes of four rows or more per register, else rows.
+    #[inline(always)]
+    fn layout<const N: usize>(rows: [[Self; N]; N]) -> [[Self; N]; N] {
+        if N.is_multiple_of(4) { std::array::from_fn(|j| std::array::from_fn(|i| rows[i][j])) } else { rows }
+    }
+
+    #[inline(always)]
+    fn affine<const N: usize>(m: &[[Self; N]; N], x: &[Self; N], g: &[Self; N], s: Self) -> [Self; N] {
+        if !N.is_multiple_of(4) {
+            return affine_rows(m, x, g, s);
+        }
+        // `m[j]` is column j; rows r..r + 4 of it are contiguous.
+        let mut out = [Avx1(0.0); N];
+        let mut r = 0;
+        while r < N {
+            // SAFETY: module invariant (AVX2); `m[j][r..r + 4]`, `g[r..r + 4]` are four readable and
+            // `out[r..r + 4]` four writable f64 (`Avx1` is a transparent f64).
+            unsafe {
+                let mut acc = _mm256_mul_pd(_mm256_loadu_pd(m[0][r..].as_ptr().cast()), _mm256_set1_pd(x[0].0));
+                for j in 1..N {
+                    let column = _mm256_loadu_pd(m[j][r..].as_ptr().cast());
+                    acc = _mm256_add_pd(acc, _mm256_mul_pd(column, _mm256_set1_pd(x[j].0)));
+                }
+                let g = _mm256_loadu_pd(g[r..].as_ptr().cast::<f64>());
+                acc = _mm256_add_pd(acc, _mm256_mul_pd(g, _mm256_set1_pd(s.0)));
+                _mm256_storeu_pd(out[r..].as_mut_ptr().cast::<f64>(), acc);
+            }
+            r += 4;
+        }
+        out
+    }
+}
+
 /// Eight lanes in four SSE2 registers (every x86-64 CPU).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Sse2([__m128d; 4]);
@@ -483,6 +587,30 @@ mod tests {
     #[test]
     fn sse2_lanes_give_the_bits_of_the_arrays() {
         crate::simd::tests::same_bits_as_arrays::<Sse2>();
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    fn avx1_affine() {
+        let w = crate::simd::tests::awkward();
+        for n in 0..w.len() {
+            let pick = |i: usize| w[(i * 7 + n) % w.len()] * if i.is_multiple_of(3) { 1e-3 } else { 1.0 };
+            let m: [[Avx1; 8]; 8] = std::array::from_fn(|i| std::array::from_fn(|j| Avx1(pick(8 * i + j))));
+            let x: [Avx1; 8] = std::array::from_fn(|j| Avx1(pick(j + 3)));
+            let g: [Avx1; 8] = std::array::from_fn(|j| Avx1(pick(2 * j + 1)));
+            let bits = |v: [Avx1; 8]| v.map(|a| if a.0.is_nan() { u64::MAX } else { a.0.to_bits() });
+            let fast = Avx1::affine(&Avx1::layout(m), &x, &g, Avx1(pick(5)));
+            assert_eq!(bits(fast), bits(affine_rows(&m, &x, &g, Avx1(pick(5)))));
+        }
+    }
+
+    #[test]
+    fn one_avx2_lane_multiplies_matrices_in_the_row_order() {
+        if Isa::Avx2.available() {
+            // SAFETY: checked just above.
+            unsafe { avx1_affine() }
+        } else {
+            eprintln!("skipped: this CPU lacks AVX2");
+        }
     }
 
     #[test]
