@@ -10,7 +10,7 @@
 use crate::controller::DiscreteResetController;
 use crate::error::{Error, Result};
 use crate::lti::{ContinuousSs, DiscreteSs};
-use crate::simd::{Lanes, Matrix, V, affine, dot, from_lanes};
+use crate::simd::{Lanes, Mask, Matrix, V, affine, dot, from_lanes};
 
 /// Largest order of a shaping filter.
 pub const MAX_FILTER_ORDER: usize = 4;
@@ -122,14 +122,59 @@ impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
     }
 }
 
-/// The observers of `L` lanes (zero where a lane has none) and their estimates.
+/// The observers of `L` lanes (zero where a lane has none) and their estimates, zero-padded to
+/// [`MAX_OBSERVER_ORDER`] states.
+///
+/// The products run over the smallest size class (2, 4 or 8 states) that holds every lane's observer: the terms
+/// beyond it are zeros times zeros. That changes no estimate (at most the sign of an exact zero inside the
+/// observer, which no law can see: they compare magnitudes) until an input turns non-finite, where the padding's
+/// `0 x inf = NaN` is part of the full products' result: from that sample on the products run over every state.
 #[derive(Debug, Clone)]
 pub struct ObserverLanes<const L: usize, F: Lanes<L> = V<L>> {
     a: Matrix<MAX_OBSERVER_ORDER, L, F>,
+    a2: Matrix<2, L, F>,
+    a4: Matrix<4, L, F>,
     b: [F; MAX_OBSERVER_ORDER],
     c: [F; MAX_OBSERVER_ORDER],
     l: [F; MAX_OBSERVER_ORDER],
     pub(crate) x: [F; MAX_OBSERVER_ORDER],
+    /// 2, 4 or [`MAX_OBSERVER_ORDER`]: the states the products run over.
+    class: usize,
+}
+
+/// The leading `N` entries of `y`.
+#[inline(always)]
+fn lead<const N: usize, const L: usize, F: Lanes<L>>(y: &[F; MAX_OBSERVER_ORDER]) -> &[F; N] {
+    y.first_chunk::<N>().expect("a size class within the padding")
+}
+
+/// `x[..N] = A x[..N] + B v + L innovation` for the leading `N` states; false (and nothing done) if `v`, the
+/// innovation or a state is not finite in some lane while `N` is below the padding.
+#[inline(always)]
+fn observe_in<const N: usize, const L: usize, F: Lanes<L>>(
+    a: &Matrix<N, L, F>,
+    b: &[F; MAX_OBSERVER_ORDER],
+    l: &[F; MAX_OBSERVER_ORDER],
+    x: &mut [F; MAX_OBSERVER_ORDER],
+    v: F,
+    innovation: F,
+) -> bool {
+    if N < MAX_OBSERVER_ORDER {
+        let mut finite = v.finite().and(innovation.finite());
+        for x in lead::<N, L, F>(x) {
+            finite = finite.and(x.finite());
+        }
+        if (!finite).any() {
+            crate::simd::cold_path();
+            return false;
+        }
+    }
+    let mut next = affine(a, lead(x), lead(b), v);
+    for i in 0..N {
+        next[i] = next[i] + l[i] * innovation;
+    }
+    x[..N].copy_from_slice(&next);
+    true
 }
 
 impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
@@ -138,16 +183,19 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
         let at = |lane: usize, i: usize, f: &dyn Fn(&Observer) -> f64| {
             observers[lane].filter(|o| i < o.model.order()).map_or(0.0, f)
         };
+        let a = |i: usize, j: usize| {
+            from_lanes(|l| at(l, i, &|o| if j < o.model.order() { o.model.a[(i, j)] } else { 0.0 }))
+        };
+        let order = observers.iter().map(|o| o.map_or(0, |o| o.model.order())).max().unwrap_or(0);
         ObserverLanes {
-            a: Matrix::from_rows(std::array::from_fn(|i| {
-                std::array::from_fn(|j| {
-                    from_lanes(|l| at(l, i, &|o| if j < o.model.order() { o.model.a[(i, j)] } else { 0.0 }))
-                })
-            })),
+            a: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| a(i, j)))),
+            a2: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| a(i, j)))),
+            a4: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| a(i, j)))),
             b: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.model.b[i]))),
             c: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.model.c[i]))),
             l: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.gain[i]))),
             x: [F::splat(0.0); MAX_OBSERVER_ORDER],
+            class: [2, 4].into_iter().find(|&c| order <= c).unwrap_or(MAX_OBSERVER_ORDER),
         }
     }
 
@@ -162,17 +210,92 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
     /// The estimate `y_hat_k = C x_hat_k`.
     #[inline(always)]
     pub fn estimate(&self) -> F {
-        dot(&self.c, &self.x)
+        match self.class {
+            2 => dot::<2, L, F>(lead(&self.c), lead(&self.x)),
+            4 => dot::<4, L, F>(lead(&self.c), lead(&self.x)),
+            _ => dot(&self.c, &self.x),
+        }
     }
 
     /// `x_hat_k+1 = A x_hat_k + B v_k + L (y_q,k - y_hat_k)`.
     #[inline(always)]
     pub fn update(&mut self, v: F, y_q: F, y_hat: F) {
         let innovation = y_q - y_hat;
-        let mut next = affine(&self.a, &self.x, &self.b, v);
-        for i in 0..MAX_OBSERVER_ORDER {
-            next[i] = next[i] + self.l[i] * innovation;
+        let (b, l, x) = (&self.b, &self.l, &mut self.x);
+        let done = match self.class {
+            2 => observe_in(&self.a2, b, l, x, v, innovation),
+            4 => observe_in(&self.a4, b, l, x, v, innovation),
+            _ => observe_in(&self.a, b, l, x, v, innovation),
+        };
+        if !done {
+            self.class = MAX_OBSERVER_ORDER;
+            observe_in(&self.a, &self.b, &self.l, &mut self.x, v, innovation);
         }
-        self.x = next;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The observer as the padded products compute it: every row and column of the 8 states.
+    struct Padded {
+        a: [[f64; MAX_OBSERVER_ORDER]; MAX_OBSERVER_ORDER],
+        b: [f64; MAX_OBSERVER_ORDER],
+        c: [f64; MAX_OBSERVER_ORDER],
+        l: [f64; MAX_OBSERVER_ORDER],
+        x: [f64; MAX_OBSERVER_ORDER],
+    }
+
+    impl Padded {
+        fn new(o: &Observer) -> Self {
+            let n = o.model.order();
+            let mut p = Padded { a: [[0.0; 8]; 8], b: [0.0; 8], c: [0.0; 8], l: [0.0; 8], x: [0.0; 8] };
+            for i in 0..n {
+                for j in 0..n {
+                    p.a[i][j] = o.model.a[(i, j)];
+                }
+                (p.b[i], p.c[i], p.l[i]) = (o.model.b[i], o.model.c[i], o.gain[i]);
+            }
+            p
+        }
+
+        fn estimate(&self) -> f64 {
+            (1..8).fold(self.c[0] * self.x[0], |acc, j| acc + self.c[j] * self.x[j])
+        }
+
+        fn update(&mut self, v: f64, y_q: f64, y_hat: f64) {
+            let innovation = y_q - y_hat;
+            let x = self.x;
+            for i in 0..8 {
+                let dot = (1..8).fold(self.a[i][0] * x[0], |acc, j| acc + self.a[i][j] * x[j]);
+                self.x[i] = (dot + self.b[i] * v) + self.l[i] * innovation;
+            }
+        }
+    }
+
+    /// Equal as a law sees them: the same number, or both NaN (the sign of an exact zero aside).
+    fn same(a: f64, b: f64) -> bool {
+        a == b || (a.is_nan() && b.is_nan())
+    }
+
+    #[test]
+    fn sized_observer_estimates_as_the_padded_products_through_overflow() {
+        let plant = ContinuousSs::new(&[0.0, 0.0, 1.0, 0.0], &[1.0, 0.0], &[0.0, 1.0], 0.0).unwrap();
+        for gain in [vec![0.3, 0.02], vec![-60.0, 3.5]] {
+            let o = Observer::new(plant.zoh(1e-4).unwrap(), gain.clone()).unwrap();
+            let (mut sized, mut padded) = (ObserverLanes::<1, f64>::new([Some(&o)]), Padded::new(&o));
+            assert_eq!(sized.class, 2);
+            let mut overflowed = false;
+            for k in 0..3000 {
+                let (y_hat, want) = (sized.estimate(), padded.estimate());
+                assert!(same(y_hat, want), "gain {gain:?}, sample {k}: {y_hat} vs {want}");
+                overflowed |= !want.is_finite();
+                let (v, y_q) = ((k as f64 * 0.01).sin(), 1e-3 * (k as f64 * 0.003).cos());
+                sized.update(v, y_q, y_hat);
+                padded.update(v, y_q, want);
+            }
+            assert_eq!(overflowed, gain[0] < 0.0, "the unstable gain must overflow, the stable one not");
+        }
     }
 }

@@ -187,6 +187,20 @@ fn variants() -> Vec<Variant> {
         ("dwell", Box::new(law(trig(Law::ZeroCrossing, 20, Source::Error)))),
         ("hysteresis", Box::new(law(Law::Hysteresis { on: 10e-6, off: 40e-6 }.into()))),
         ("adaptive", Box::new(law(Law::Adaptive { kappa: 0.5, window: 50, delta_min: 2e-6 }.into()))),
+        ("adaptive_short_window", Box::new(law(Law::Adaptive { kappa: 0.8, window: 7, delta_min: 1e-6 }.into()))),
+        ("adaptive_switches", {
+            Box::new(|s: &mut Scenario| {
+                let adaptive = |window| Law::Adaptive { kappa: 0.5, window, delta_min: 2e-6 };
+                s.schedule = Schedule::new(vec![
+                    (0, Law::ZeroCrossing),
+                    (1500, adaptive(30)),
+                    (3000, adaptive(80)),
+                    (4000, adaptive(10)),
+                    (5000, Law::Band(20e-6)),
+                ])
+                .unwrap();
+            })
+        }),
         ("varying_band", {
             Box::new(move |s: &mut Scenario| {
                 s.band_signal = Signal::Samples(Arc::clone(&band));
@@ -205,6 +219,22 @@ fn variants() -> Vec<Variant> {
             Box::new(move |s: &mut Scenario| {
                 s.observer = Some(Arc::clone(&observer));
                 s.schedule = Schedule::constant(trig(Law::Band(2e-6), 10, Source::Observer)).unwrap();
+            })
+        }),
+        ("observer_diverging", {
+            // An unstable observer: its estimate overflows to inf and NaN within the run.
+            let wild = Arc::new(Observer::new(mass_plant().zoh(ts).unwrap(), vec![-60.0, 3.5]).unwrap());
+            Box::new(move |s: &mut Scenario| {
+                s.observer = Some(Arc::clone(&wild));
+                s.schedule = Schedule::constant(trig(Law::ZeroCrossing, 0, Source::Observer)).unwrap();
+            })
+        }),
+        ("observer_of_order_4", {
+            let model = mass_plant().series(&lowpass(3e4)).series(&lowpass(5e4)).zoh(ts).unwrap();
+            let big = Arc::new(Observer::new(model, vec![0.3, 0.02, 0.01, 0.005]).unwrap());
+            Box::new(move |s: &mut Scenario| {
+                s.observer = Some(Arc::clone(&big));
+                s.schedule = Schedule::constant(trig(Law::Band(3e-6), 0, Source::Observer)).unwrap();
             })
         }),
         ("mixed_schedule", {
@@ -293,6 +323,8 @@ const PINNED: &[(&str, u64)] = &[
     ("adaptive/0", 0x5f04_ab5b_5b0e_119a), // 500 resets, max |e| 5.486e-5
     ("adaptive/1", 0x4eab_4ad6_3492_6cdc), // 339 resets, max |e| 1.066e-4
     ("adaptive/2", 0x4c2e_d5e3_21ea_eedf), // 273 resets, max |e| 2.107e-4
+    ("adaptive_short_window/0", 0xe2ac_d60f_a651_a086), // 826 resets, max |e| 7.234e-5
+    ("adaptive_switches/0", 0xacf5_8fb8_f79c_b17d), // 418 resets, max |e| 5.382e-5
     ("varying_band/0", 0x440c_32a3_d31d_7f1b), // 155 resets, max |e| 5.270e-5
     ("shaped/0", 0x13e5_05c8_314e_957b), // 45 resets, max |e| 1.818e-5
     ("shaped/1", 0xe0c7_d5d3_8ce0_4dd8), // 43 resets, max |e| 2.844e-5
@@ -300,6 +332,8 @@ const PINNED: &[(&str, u64)] = &[
     ("observer/0", 0xed25_182d_ac6e_919f), // 57 resets, max |e| 1.974e-5
     ("observer/1", 0xecc4_073e_b198_480b), // 64 resets, max |e| 4.915e-5
     ("observer/2", 0x4b2e_13d3_c65b_7309), // 69 resets, max |e| 9.298e-5
+    ("observer_diverging/0", 0xa246_4695_69d5_3731), // 780 resets, max |e| 1.217e-5
+    ("observer_of_order_4/0", 0x037a_a374_8eed_cccd), // 157 resets, max |e| 3.619e-5
     ("mixed_schedule/0", 0xb164_d53a_88f6_f7b3), // 172 resets, max |e| 6.758e-5
     ("diverging/0", 0xcb61_2957_e9b6_fca0), // diverged at 0.0223 s
 ];
