@@ -291,7 +291,7 @@ mod tests {
                 let (y_hat, want) = (sized.estimate(), padded.estimate());
                 assert!(same(y_hat, want), "gain {gain:?}, sample {k}: {y_hat} vs {want}");
                 overflowed |= !want.is_finite();
-                let (v, y_q) = ((k as f64 * 0.01).sin(), 1e-3 * (k as f64 * 0.003).cos());
+                let (v, y_q) = ((f64::from(k) * 0.01).sin(), 1e-3 * (f64::from(k) * 0.003).cos());
                 sized.update(v, y_q, y_hat);
                 padded.update(v, y_q, want);
             }
