@@ -209,6 +209,57 @@ pub struct TriggerState<const L: usize, F: Lanes<L> = V<L>> {
     pub(crate) last_reset: F,
     /// Per lane: the `(sample, h)` candidates for the running maximum of the adaptive band, decreasing in h.
     pub(crate) history: Option<[VecDeque<(usize, f64)>; L]>,
+    /// The same maximum for runs whose one law uses one window ([`TriggerState::slide`]); replaces `history`.
+    sliding: Option<SlidingPeak<L, F>>,
+}
+
+/// Longest window [`SlidingPeak`] takes (its memory: two of them per lane).
+const SLIDING_WINDOW_MAX: usize = 4096;
+
+/// `max_{k-W <= j < k} h_j` (0 before any sample) for all lanes at once, by blocks of `W` samples (van Herk,
+/// Gil and Werman): the window is the tail of the previous block, whose suffix maxima are taken once per block, and
+/// the head of the current one, whose running maximum is kept. Constant work per sample; the same values as the
+/// history's front (a maximum of the same numbers, `h >= 0`, never NaN).
+#[derive(Debug, Clone)]
+struct SlidingPeak<const L: usize, F: Lanes<L>> {
+    window: usize,
+    /// `k mod W`.
+    pos: usize,
+    /// `h_j` of the current block at `j mod W`.
+    block: Vec<F>,
+    /// `max(h_j, .., end of block)` of the previous block at `j mod W`.
+    suffix: Vec<F>,
+    /// `max(h_j)` over the current block so far.
+    prefix: F,
+}
+
+impl<const L: usize, F: Lanes<L>> SlidingPeak<L, F> {
+    fn new(window: usize) -> Self {
+        let z = F::splat(0.0);
+        SlidingPeak { window, pos: 0, block: vec![z; window], suffix: vec![z; window], prefix: z }
+    }
+
+    /// The maximum over the `W` samples before this one.
+    #[inline(always)]
+    fn peak(&mut self) -> F {
+        if self.pos == 0 {
+            let mut acc = F::splat(0.0);
+            for (s, h) in self.suffix.iter_mut().zip(&self.block).rev() {
+                acc = acc.max(*h);
+                *s = acc;
+            }
+            self.prefix = F::splat(0.0);
+        }
+        self.suffix[self.pos].max(self.prefix)
+    }
+
+    /// This sample's `h`.
+    #[inline(always)]
+    fn push(&mut self, h: F) {
+        self.block[self.pos] = h;
+        self.prefix = self.prefix.max(h);
+        self.pos = if self.pos + 1 == self.window { 0 } else { self.pos + 1 };
+    }
 }
 
 impl<const L: usize, F: Lanes<L>> TriggerState<L, F> {
@@ -218,6 +269,25 @@ impl<const L: usize, F: Lanes<L>> TriggerState<L, F> {
             armed: !F::Mask::none(),
             last_reset: F::splat(f64::NEG_INFINITY),
             history: adaptive.then(|| std::array::from_fn(|_| VecDeque::new())),
+            sliding: None,
+        }
+    }
+
+    /// Keeps the adaptive band's maximum in a [`SlidingPeak`] instead of the history where that gives the same
+    /// numbers: a history is kept, every lane's schedule is one law for the whole run, and the adaptive ones share
+    /// one window (of at most [`SLIDING_WINDOW_MAX`] samples); then a sample's window holds every sample of the
+    /// last `W` (a switch of law or window would drop the history's older entries).
+    pub(crate) fn slide(&mut self, schedules: [&Schedule; L]) {
+        if self.history.is_none() || schedules.iter().any(|s| s.segments().len() != 1) {
+            return;
+        }
+        let mut windows = schedules.iter().filter_map(|s| match s.law_at(0).law {
+            Law::Adaptive { window, .. } => Some(window),
+            _ => None,
+        });
+        let Some(window) = windows.next() else { return };
+        if windows.all(|w| w == window) && window <= SLIDING_WINDOW_MAX {
+            (self.history, self.sliding) = (None, Some(SlidingPeak::new(window)));
         }
     }
 }
@@ -267,7 +337,11 @@ impl<const L: usize, F: Lanes<L>> TriggerLanes<L, F> {
     #[inline(always)]
     pub fn fires(&self, k: usize, s_prev: F, s: F, band_signal: F, state: &mut TriggerState<L, F>) -> F::Mask {
         let mut delta = F::select(self.varying, band_signal, self.base.delta);
-        if let Some(history) = &mut state.history {
+        if let Some(sliding) = &mut state.sliding {
+            delta = F::select(self.adaptive, (self.kappa * sliding.peak()).max(self.base.delta), delta);
+            let outside = s.abs();
+            sliding.push(F::select(delta.lt(outside), outside, F::splat(0.0)));
+        } else if let Some(history) = &mut state.history {
             let mut peak = [0.0; L];
             for l in 0..L {
                 let h = &mut history[l];
@@ -423,6 +497,22 @@ mod tests {
     }
 
     proptest! {
+        #[test]
+        fn sliding_peak_is_the_maximum_of_the_last_window(
+            h in proptest::collection::vec(prop_oneof![Just(0.0), 0.0f64..1e-3, Just(f64::INFINITY)], 1..300),
+            window in 1usize..40,
+        ) {
+            let mut sliding = SlidingPeak::<2, V<2>>::new(window);
+            for (k, &hk) in h.iter().enumerate() {
+                // Brute force over the same samples; lane 1 sees h reversed in sign of zero-ness: 1e-3 - h.
+                let want = |f: &dyn Fn(f64) -> f64| h[k.saturating_sub(window)..k].iter().map(|&v| f(v)).fold(0.0, f64::max);
+                let other = |v: f64| if v.is_finite() { 1e-3 - v } else { 0.0 };
+                let got = sliding.peak();
+                prop_assert_eq!(got.0, [want(&|v| v), want(&other)], "sample {}", k);
+                sliding.push(V([hk, other(hk)]));
+            }
+        }
+
         #[test]
         fn lane_formula_equals_reference(ep in -3.0f64..3.0, e in -3.0f64..3.0, d in 0.0f64..2.0, pick in 0usize..3) {
             let ep = if pick == 0 { 0.0 } else { ep };

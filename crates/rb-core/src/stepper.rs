@@ -106,6 +106,12 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
         }
     }
 
+    /// Runs of the closed-loop kernel: the adaptive band's maximum slides over a fixed window where the `schedules`
+    /// allow it ([`TriggerState::slide`]; a stepped [`Controller`] keeps its history, which its state words hold).
+    pub(crate) fn slide_adaptive_peak(&mut self, schedules: [&Schedule; L]) {
+        self.state.slide(schedules);
+    }
+
     /// Sets the states below the kernel's subnormal guard to zero (at every [`CHUNK`]-th sample).
     #[inline(always)]
     pub fn flush(&mut self) {

@@ -78,14 +78,46 @@ impl Observer {
     }
 }
 
-/// The shaping filters of `L` lanes (zero where a lane has none) and their states.
+/// The shaping filters of `L` lanes (zero where a lane has none) and their states, zero-padded to
+/// [`MAX_FILTER_ORDER`] states. As the observers ([`ObserverLanes`]), the products run over the smallest class
+/// (2 or 4 states) holding every lane's filter until an input turns non-finite.
 #[derive(Debug, Clone)]
 pub struct ShapingLanes<const L: usize, F: Lanes<L> = V<L>> {
     phi: Matrix<MAX_FILTER_ORDER, L, F>,
+    phi2: Matrix<2, L, F>,
     gamma: [F; MAX_FILTER_ORDER],
     c: [F; MAX_FILTER_ORDER],
     d: F,
     pub(crate) x: [F; MAX_FILTER_ORDER],
+    /// 2 or [`MAX_FILTER_ORDER`]: the states the products run over.
+    class: usize,
+}
+
+/// `x[..N] = Φ x[..N] + Γ s`, then `e_s = C x[..N] + D e`; None (and nothing done) if `s` or a state is not
+/// finite in some lane while `N` is below the padding.
+#[inline(always)]
+fn shape_in<const N: usize, const L: usize, F: Lanes<L>>(
+    phi: &Matrix<N, L, F>,
+    gamma: &[F; MAX_FILTER_ORDER],
+    c: &[F; MAX_FILTER_ORDER],
+    d: F,
+    x: &mut [F; MAX_FILTER_ORDER],
+    s: F,
+    e: F,
+) -> Option<F> {
+    if N < MAX_FILTER_ORDER {
+        let mut finite = s.finite();
+        for x in lead::<N, MAX_FILTER_ORDER, L, F>(x) {
+            finite = finite.and(x.finite());
+        }
+        if (!finite).any() {
+            crate::simd::cold_path();
+            return None;
+        }
+    }
+    let next = affine(phi, lead(x), lead(gamma), s);
+    x[..N].copy_from_slice(&next);
+    Some(dot(lead(c), &next) + d * e)
 }
 
 impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
@@ -95,14 +127,16 @@ impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
         let at = |l: usize, i: usize, f: &dyn Fn(&DiscreteResetController) -> f64| {
             filters[l].filter(|_| i < n(l)).map_or(0.0, |s| f(&s.flow))
         };
+        let phi = |i: usize, j: usize| from_lanes(|l| if j < n(l) { at(l, i, &|c| c.phi[(i, j)]) } else { 0.0 });
+        let order = (0..L).map(n).max().unwrap_or(0);
         ShapingLanes {
-            phi: Matrix::from_rows(std::array::from_fn(|i| {
-                std::array::from_fn(|j| from_lanes(|l| if j < n(l) { at(l, i, &|c| c.phi[(i, j)]) } else { 0.0 }))
-            })),
+            phi: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| phi(i, j)))),
+            phi2: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| phi(i, j)))),
             gamma: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|c| c.gamma[i]))),
             c: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|c| c.c[i]))),
             d: from_lanes(|l| filters[l].map_or(0.0, |f| f.flow.d)),
             x: [F::splat(0.0); MAX_FILTER_ORDER],
+            class: if order <= 2 { 2 } else { MAX_FILTER_ORDER },
         }
     }
 
@@ -117,8 +151,14 @@ impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
     /// `e_s,k` from `(e_q,k-1, e_q,k)`; advances the state.
     #[inline(always)]
     pub fn step(&mut self, e_prev: F, e: F) -> F {
-        self.x = affine(&self.phi, &self.x, &self.gamma, e_prev + e);
-        dot(&self.c, &self.x) + self.d * e
+        let s = e_prev + e;
+        if self.class == 2 {
+            if let Some(shaped) = shape_in(&self.phi2, &self.gamma, &self.c, self.d, &mut self.x, s, e) {
+                return shaped;
+            }
+            self.class = MAX_FILTER_ORDER;
+        }
+        shape_in(&self.phi, &self.gamma, &self.c, self.d, &mut self.x, s, e).expect("the full products always run")
     }
 }
 
@@ -144,7 +184,7 @@ pub struct ObserverLanes<const L: usize, F: Lanes<L> = V<L>> {
 
 /// The leading `N` entries of `y`.
 #[inline(always)]
-fn lead<const N: usize, const L: usize, F: Lanes<L>>(y: &[F; MAX_OBSERVER_ORDER]) -> &[F; N] {
+fn lead<const N: usize, const M: usize, const L: usize, F: Lanes<L>>(y: &[F; M]) -> &[F; N] {
     y.first_chunk::<N>().expect("a size class within the padding")
 }
 
@@ -161,7 +201,7 @@ fn observe_in<const N: usize, const L: usize, F: Lanes<L>>(
 ) -> bool {
     if N < MAX_OBSERVER_ORDER {
         let mut finite = v.finite().and(innovation.finite());
-        for x in lead::<N, L, F>(x) {
+        for x in lead::<N, MAX_OBSERVER_ORDER, L, F>(x) {
             finite = finite.and(x.finite());
         }
         if (!finite).any() {
@@ -277,6 +317,33 @@ mod tests {
     /// Equal as a law sees them: the same number, or both NaN (the sign of an exact zero aside).
     fn same(a: f64, b: f64) -> bool {
         a == b || (a.is_nan() && b.is_nan())
+    }
+
+    #[test]
+    fn sized_shaping_filter_gives_the_padded_products_through_overflow() {
+        let lowpass = ContinuousSs::new(&[-1000.0], &[1000.0], &[1.0], 0.0).unwrap();
+        let f = Shaping::new(&lowpass, 1e-4).unwrap();
+        let c = f.discrete();
+        let mut sized = ShapingLanes::<1, f64>::new([Some(&f)]);
+        assert_eq!(sized.class, 2);
+        let (mut x, mut e_prev) = ([0.0f64; MAX_FILTER_ORDER], 0.0);
+        // The first-order filter padded to 4 states.
+        let row = |i: usize, j: usize| if i < 1 && j < 1 { c.phi[(i, j)] } else { 0.0 };
+        let gamma = |i: usize| if i < 1 { c.gamma[i] } else { 0.0 };
+        let out = |j: usize| if j < 1 { c.c[j] } else { 0.0 };
+        for k in 0..400 {
+            // The error grows until it overflows: inf, then NaN.
+            let e = (f64::from(k) * 0.37).sin() * 10f64.powi(k * 2);
+            let s = e_prev + e;
+            let next: [f64; 4] =
+                std::array::from_fn(|i| (1..4).fold(row(i, 0) * x[0], |acc, j| acc + row(i, j) * x[j]) + gamma(i) * s);
+            x = next;
+            let want = (1..4).fold(out(0) * x[0], |acc, j| acc + out(j) * x[j]) + c.d * e;
+            let got = sized.step(e_prev, e);
+            assert!(same(got, want), "sample {k}: {got} vs {want}");
+            e_prev = e;
+        }
+        assert_eq!(sized.class, MAX_FILTER_ORDER, "the overflow switches to the full products");
     }
 
     #[test]
