@@ -247,13 +247,31 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
         }
     }
 
-    /// The estimate `y_hat_k = C x_hat_k`.
+    /// The estimate `y_hat_k = C x_hat_k` (over every state where a leading one is not finite: the padding may
+    /// then hold NaN, as it does in a state restored from a run that overflowed).
     #[inline(always)]
     pub fn estimate(&self) -> F {
-        match self.class {
-            2 => dot::<2, L, F>(lead(&self.c), lead(&self.x)),
-            4 => dot::<4, L, F>(lead(&self.c), lead(&self.x)),
-            _ => dot(&self.c, &self.x),
+        #[inline(always)]
+        fn sized<const N: usize, const L: usize, F: Lanes<L>>(o: &ObserverLanes<L, F>) -> Option<F> {
+            let x = lead::<N, MAX_OBSERVER_ORDER, L, F>(&o.x);
+            let mut finite = x[0].finite();
+            for v in &x[1..] {
+                finite = finite.and(v.finite());
+            }
+            if (!finite).any() {
+                crate::simd::cold_path();
+                return None;
+            }
+            Some(dot(lead(&o.c), x))
+        }
+        let y_hat = match self.class {
+            2 => sized::<2, L, F>(self),
+            4 => sized::<4, L, F>(self),
+            _ => None,
+        };
+        match y_hat {
+            Some(y_hat) => y_hat,
+            None => dot(&self.c, &self.x),
         }
     }
 
