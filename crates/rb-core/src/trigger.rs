@@ -10,7 +10,7 @@
 use crate::controller::DiscreteResetController;
 use crate::error::{Error, Result};
 use crate::lti::{ContinuousSs, DiscreteSs};
-use crate::simd::{Lanes, V, affine, dot, from_lanes};
+use crate::simd::{Lanes, Mask, Matrix, V, affine, dot, from_lanes};
 
 /// Largest order of a shaping filter.
 pub const MAX_FILTER_ORDER: usize = 4;
@@ -78,14 +78,46 @@ impl Observer {
     }
 }
 
-/// The shaping filters of `L` lanes (zero where a lane has none) and their states.
+/// The shaping filters of `L` lanes (zero where a lane has none) and their states, zero-padded to
+/// [`MAX_FILTER_ORDER`] states. As the observers ([`ObserverLanes`]), the products run over the smallest class
+/// (2 or 4 states) holding every lane's filter until an input turns non-finite.
 #[derive(Debug, Clone)]
 pub struct ShapingLanes<const L: usize, F: Lanes<L> = V<L>> {
-    phi: [[F; MAX_FILTER_ORDER]; MAX_FILTER_ORDER],
+    phi: Matrix<MAX_FILTER_ORDER, L, F>,
+    phi2: Matrix<2, L, F>,
     gamma: [F; MAX_FILTER_ORDER],
     c: [F; MAX_FILTER_ORDER],
     d: F,
     pub(crate) x: [F; MAX_FILTER_ORDER],
+    /// 2 or [`MAX_FILTER_ORDER`]: the states the products run over.
+    class: usize,
+}
+
+/// `x[..N] = Φ x[..N] + Γ s`, then `e_s = C x[..N] + D e`; None (and nothing done) if `s` or a state is not
+/// finite in some lane while `N` is below the padding.
+#[inline(always)]
+fn shape_in<const N: usize, const L: usize, F: Lanes<L>>(
+    phi: &Matrix<N, L, F>,
+    gamma: &[F; MAX_FILTER_ORDER],
+    c: &[F; MAX_FILTER_ORDER],
+    d: F,
+    x: &mut [F; MAX_FILTER_ORDER],
+    s: F,
+    e: F,
+) -> Option<F> {
+    if N < MAX_FILTER_ORDER {
+        let mut finite = s.finite();
+        for x in lead::<N, MAX_FILTER_ORDER, L, F>(x) {
+            finite = finite.and(x.finite());
+        }
+        if (!finite).any() {
+            crate::simd::cold_path();
+            return None;
+        }
+    }
+    let next = affine(phi, lead(x), lead(gamma), s);
+    x[..N].copy_from_slice(&next);
+    Some(dot(lead(c), &next) + d * e)
 }
 
 impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
@@ -95,14 +127,16 @@ impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
         let at = |l: usize, i: usize, f: &dyn Fn(&DiscreteResetController) -> f64| {
             filters[l].filter(|_| i < n(l)).map_or(0.0, |s| f(&s.flow))
         };
+        let phi = |i: usize, j: usize| from_lanes(|l| if j < n(l) { at(l, i, &|c| c.phi[(i, j)]) } else { 0.0 });
+        let order = (0..L).map(n).max().unwrap_or(0);
         ShapingLanes {
-            phi: std::array::from_fn(|i| {
-                std::array::from_fn(|j| from_lanes(|l| if j < n(l) { at(l, i, &|c| c.phi[(i, j)]) } else { 0.0 }))
-            }),
+            phi: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| phi(i, j)))),
+            phi2: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| phi(i, j)))),
             gamma: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|c| c.gamma[i]))),
             c: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|c| c.c[i]))),
             d: from_lanes(|l| filters[l].map_or(0.0, |f| f.flow.d)),
             x: [F::splat(0.0); MAX_FILTER_ORDER],
+            class: if order <= 2 { 2 } else { MAX_FILTER_ORDER },
         }
     }
 
@@ -117,19 +151,70 @@ impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
     /// `e_s,k` from `(e_q,k-1, e_q,k)`; advances the state.
     #[inline(always)]
     pub fn step(&mut self, e_prev: F, e: F) -> F {
-        self.x = affine(&self.phi, &self.x, &self.gamma, e_prev + e);
-        dot(&self.c, &self.x) + self.d * e
+        let s = e_prev + e;
+        if self.class == 2 {
+            if let Some(shaped) = shape_in(&self.phi2, &self.gamma, &self.c, self.d, &mut self.x, s, e) {
+                return shaped;
+            }
+            self.class = MAX_FILTER_ORDER;
+        }
+        shape_in(&self.phi, &self.gamma, &self.c, self.d, &mut self.x, s, e).expect("the full products always run")
     }
 }
 
-/// The observers of `L` lanes (zero where a lane has none) and their estimates.
+/// The observers of `L` lanes (zero where a lane has none) and their estimates, zero-padded to
+/// [`MAX_OBSERVER_ORDER`] states.
+///
+/// The products run over the smallest size class (2, 4 or 8 states) that holds every lane's observer: the terms
+/// beyond it are zeros times zeros. That changes no estimate (at most the sign of an exact zero inside the
+/// observer, which no law can see: they compare magnitudes) until an input turns non-finite, where the padding's
+/// `0 x inf = NaN` is part of the full products' result: from that sample on the products run over every state.
 #[derive(Debug, Clone)]
 pub struct ObserverLanes<const L: usize, F: Lanes<L> = V<L>> {
-    a: [[F; MAX_OBSERVER_ORDER]; MAX_OBSERVER_ORDER],
+    a: Matrix<MAX_OBSERVER_ORDER, L, F>,
+    a2: Matrix<2, L, F>,
+    a4: Matrix<4, L, F>,
     b: [F; MAX_OBSERVER_ORDER],
     c: [F; MAX_OBSERVER_ORDER],
     l: [F; MAX_OBSERVER_ORDER],
     pub(crate) x: [F; MAX_OBSERVER_ORDER],
+    /// 2, 4 or [`MAX_OBSERVER_ORDER`]: the states the products run over.
+    class: usize,
+}
+
+/// The leading `N` entries of `y`.
+#[inline(always)]
+fn lead<const N: usize, const M: usize, const L: usize, F: Lanes<L>>(y: &[F; M]) -> &[F; N] {
+    y.first_chunk::<N>().expect("a size class within the padding")
+}
+
+/// `x[..N] = A x[..N] + B v + L innovation` for the leading `N` states; false (and nothing done) if `v`, the
+/// innovation or a state is not finite in some lane while `N` is below the padding.
+#[inline(always)]
+fn observe_in<const N: usize, const L: usize, F: Lanes<L>>(
+    a: &Matrix<N, L, F>,
+    b: &[F; MAX_OBSERVER_ORDER],
+    l: &[F; MAX_OBSERVER_ORDER],
+    x: &mut [F; MAX_OBSERVER_ORDER],
+    v: F,
+    innovation: F,
+) -> bool {
+    if N < MAX_OBSERVER_ORDER {
+        let mut finite = v.finite().and(innovation.finite());
+        for x in lead::<N, MAX_OBSERVER_ORDER, L, F>(x) {
+            finite = finite.and(x.finite());
+        }
+        if (!finite).any() {
+            crate::simd::cold_path();
+            return false;
+        }
+    }
+    let mut next = affine(a, lead(x), lead(b), v);
+    for i in 0..N {
+        next[i] = next[i] + l[i] * innovation;
+    }
+    x[..N].copy_from_slice(&next);
+    true
 }
 
 impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
@@ -138,16 +223,19 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
         let at = |lane: usize, i: usize, f: &dyn Fn(&Observer) -> f64| {
             observers[lane].filter(|o| i < o.model.order()).map_or(0.0, f)
         };
+        let a = |i: usize, j: usize| {
+            from_lanes(|l| at(l, i, &|o| if j < o.model.order() { o.model.a[(i, j)] } else { 0.0 }))
+        };
+        let order = observers.iter().map(|o| o.map_or(0, |o| o.model.order())).max().unwrap_or(0);
         ObserverLanes {
-            a: std::array::from_fn(|i| {
-                std::array::from_fn(|j| {
-                    from_lanes(|l| at(l, i, &|o| if j < o.model.order() { o.model.a[(i, j)] } else { 0.0 }))
-                })
-            }),
+            a: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| a(i, j)))),
+            a2: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| a(i, j)))),
+            a4: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| a(i, j)))),
             b: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.model.b[i]))),
             c: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.model.c[i]))),
             l: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.gain[i]))),
             x: [F::splat(0.0); MAX_OBSERVER_ORDER],
+            class: [2, 4].into_iter().find(|&c| order <= c).unwrap_or(MAX_OBSERVER_ORDER),
         }
     }
 
@@ -159,20 +247,140 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
         }
     }
 
-    /// The estimate `y_hat_k = C x_hat_k`.
+    /// The estimate `y_hat_k = C x_hat_k` (over every state where a leading one is not finite: the padding may
+    /// then hold NaN, as it does in a state restored from a run that overflowed).
     #[inline(always)]
     pub fn estimate(&self) -> F {
-        dot(&self.c, &self.x)
+        #[inline(always)]
+        fn sized<const N: usize, const L: usize, F: Lanes<L>>(o: &ObserverLanes<L, F>) -> Option<F> {
+            let x = lead::<N, MAX_OBSERVER_ORDER, L, F>(&o.x);
+            let mut finite = x[0].finite();
+            for v in &x[1..] {
+                finite = finite.and(v.finite());
+            }
+            if (!finite).any() {
+                crate::simd::cold_path();
+                return None;
+            }
+            Some(dot(lead(&o.c), x))
+        }
+        let y_hat = match self.class {
+            2 => sized::<2, L, F>(self),
+            4 => sized::<4, L, F>(self),
+            _ => None,
+        };
+        match y_hat {
+            Some(y_hat) => y_hat,
+            None => dot(&self.c, &self.x),
+        }
     }
 
     /// `x_hat_k+1 = A x_hat_k + B v_k + L (y_q,k - y_hat_k)`.
     #[inline(always)]
     pub fn update(&mut self, v: F, y_q: F, y_hat: F) {
         let innovation = y_q - y_hat;
-        let mut next = affine(&self.a, &self.x, &self.b, v);
-        for i in 0..MAX_OBSERVER_ORDER {
-            next[i] = next[i] + self.l[i] * innovation;
+        let (b, l, x) = (&self.b, &self.l, &mut self.x);
+        let done = match self.class {
+            2 => observe_in(&self.a2, b, l, x, v, innovation),
+            4 => observe_in(&self.a4, b, l, x, v, innovation),
+            _ => observe_in(&self.a, b, l, x, v, innovation),
+        };
+        if !done {
+            self.class = MAX_OBSERVER_ORDER;
+            observe_in(&self.a, &self.b, &self.l, &mut self.x, v, innovation);
         }
-        self.x = next;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The observer as the padded products compute it: every row and column of the 8 states.
+    struct Padded {
+        a: [[f64; MAX_OBSERVER_ORDER]; MAX_OBSERVER_ORDER],
+        b: [f64; MAX_OBSERVER_ORDER],
+        c: [f64; MAX_OBSERVER_ORDER],
+        l: [f64; MAX_OBSERVER_ORDER],
+        x: [f64; MAX_OBSERVER_ORDER],
+    }
+
+    impl Padded {
+        fn new(o: &Observer) -> Self {
+            let n = o.model.order();
+            let mut p = Padded { a: [[0.0; 8]; 8], b: [0.0; 8], c: [0.0; 8], l: [0.0; 8], x: [0.0; 8] };
+            for i in 0..n {
+                for j in 0..n {
+                    p.a[i][j] = o.model.a[(i, j)];
+                }
+                (p.b[i], p.c[i], p.l[i]) = (o.model.b[i], o.model.c[i], o.gain[i]);
+            }
+            p
+        }
+
+        fn estimate(&self) -> f64 {
+            (1..8).fold(self.c[0] * self.x[0], |acc, j| acc + self.c[j] * self.x[j])
+        }
+
+        fn update(&mut self, v: f64, y_q: f64, y_hat: f64) {
+            let innovation = y_q - y_hat;
+            let x = self.x;
+            for i in 0..8 {
+                let dot = (1..8).fold(self.a[i][0] * x[0], |acc, j| acc + self.a[i][j] * x[j]);
+                self.x[i] = (dot + self.b[i] * v) + self.l[i] * innovation;
+            }
+        }
+    }
+
+    /// Equal as a law sees them: the same number, or both NaN (the sign of an exact zero aside).
+    fn same(a: f64, b: f64) -> bool {
+        a == b || (a.is_nan() && b.is_nan())
+    }
+
+    #[test]
+    fn sized_shaping_filter_gives_the_padded_products_through_overflow() {
+        let lowpass = ContinuousSs::new(&[-1000.0], &[1000.0], &[1.0], 0.0).unwrap();
+        let f = Shaping::new(&lowpass, 1e-4).unwrap();
+        let c = f.discrete();
+        let mut sized = ShapingLanes::<1, f64>::new([Some(&f)]);
+        assert_eq!(sized.class, 2);
+        let (mut x, mut e_prev) = ([0.0f64; MAX_FILTER_ORDER], 0.0);
+        // The first-order filter padded to 4 states.
+        let row = |i: usize, j: usize| if i < 1 && j < 1 { c.phi[(i, j)] } else { 0.0 };
+        let gamma = |i: usize| if i < 1 { c.gamma[i] } else { 0.0 };
+        let out = |j: usize| if j < 1 { c.c[j] } else { 0.0 };
+        for k in 0..400 {
+            // The error grows until it overflows: inf, then NaN.
+            let e = (f64::from(k) * 0.37).sin() * 10f64.powi(k * 2);
+            let s = e_prev + e;
+            let next: [f64; 4] =
+                std::array::from_fn(|i| (1..4).fold(row(i, 0) * x[0], |acc, j| acc + row(i, j) * x[j]) + gamma(i) * s);
+            x = next;
+            let want = (1..4).fold(out(0) * x[0], |acc, j| acc + out(j) * x[j]) + c.d * e;
+            let got = sized.step(e_prev, e);
+            assert!(same(got, want), "sample {k}: {got} vs {want}");
+            e_prev = e;
+        }
+        assert_eq!(sized.class, MAX_FILTER_ORDER, "the overflow switches to the full products");
+    }
+
+    #[test]
+    fn sized_observer_estimates_as_the_padded_products_through_overflow() {
+        let plant = ContinuousSs::new(&[0.0, 0.0, 1.0, 0.0], &[1.0, 0.0], &[0.0, 1.0], 0.0).unwrap();
+        for gain in [vec![0.3, 0.02], vec![-60.0, 3.5]] {
+            let o = Observer::new(plant.zoh(1e-4).unwrap(), gain.clone()).unwrap();
+            let (mut sized, mut padded) = (ObserverLanes::<1, f64>::new([Some(&o)]), Padded::new(&o));
+            assert_eq!(sized.class, 2);
+            let mut overflowed = false;
+            for k in 0..3000 {
+                let (y_hat, want) = (sized.estimate(), padded.estimate());
+                assert!(same(y_hat, want), "gain {gain:?}, sample {k}: {y_hat} vs {want}");
+                overflowed |= !want.is_finite();
+                let (v, y_q) = ((f64::from(k) * 0.01).sin(), 1e-3 * (f64::from(k) * 0.003).cos());
+                sized.update(v, y_q, y_hat);
+                padded.update(v, y_q, want);
+            }
+            assert_eq!(overflowed, gain[0] < 0.0, "the unstable gain must overflow, the stable one not");
+        }
     }
 }
