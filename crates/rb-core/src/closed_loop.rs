@@ -478,6 +478,9 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
     let mut divergence: [Option<Divergence>; L] = [None; L];
     let mut alive = !F::Mask::none();
 
+    // The laws in force, rebuilt only where a lane's schedule switches.
+    let (triggers, mut next_switch) = cursor.at(schedules, 0);
+    let mut law = TriggerLanes::<L, F>::new(triggers);
     let mut k = 0;
     while k < n_max {
         if k % RESYNC == 0 {
@@ -496,8 +499,10 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             y = y.flush(TINY);
             ctrl.flush();
         }
-        let (triggers, next_switch) = cursor.at(schedules, k);
-        let law = TriggerLanes::<L, F>::new(triggers);
+        if k >= next_switch {
+            let (triggers, next) = cursor.at(schedules, k);
+            (law, next_switch) = (TriggerLanes::new(triggers), next);
+        }
         // The chunk ends where any lane's law, window or run changes, so the masks below hold throughout it.
         let next_event =
             lanes.iter().flat_map(|s| [s.window_start, s.n_steps]).filter(|&s| s > k).fold(next_switch, usize::min);
