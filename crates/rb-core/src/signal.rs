@@ -179,8 +179,16 @@ impl<const L: usize, F: Lanes<L>> SignalLanes<L, F> {
         let t = k as f64 * self.ts;
         for s in std::iter::once(&mut self.first).chain(&mut self.rest) {
             let theta: [f64; L] = std::array::from_fn(|i| s.omega[i] * t + s.phase[i]);
-            s.sin = F::from_array(theta.map(f64::sin));
-            s.cos = F::from_array(theta.map(f64::cos));
+            // Lanes of one angle (a sweep over anything but the reference) share one library call.
+            let mut sin_cos = [(0.0, 1.0); L];
+            for i in 0..L {
+                sin_cos[i] = match (0..i).find(|&j| theta[j].to_bits() == theta[i].to_bits()) {
+                    Some(j) => sin_cos[j],
+                    None => (theta[i].sin(), theta[i].cos()),
+                };
+            }
+            s.sin = F::from_array(sin_cos.map(|v| v.0));
+            s.cos = F::from_array(sin_cos.map(|v| v.1));
         }
     }
 
