@@ -260,6 +260,11 @@ impl<const L: usize, F: Lanes<L>> ActuatorLanes<L, F> {
         v
     }
 
+    /// No delay and no limit: `v_k = u_k`.
+    pub fn is_direct(&self) -> bool {
+        self.delay == 0 && !self.saturate
+    }
+
     /// Lane 0's limit.
     pub(crate) fn limit(&self) -> Option<(f64, f64)> {
         self.saturate.then_some((self.lo.lane(0), self.hi.lane(0)))
@@ -478,6 +483,12 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
     let mut divergence: [Option<Divergence>; L] = [None; L];
     let mut alive = !F::Mask::none();
 
+    // Most runs (the paper's): one sine, no disturbance, no noise, a round-mode encoder, no delay, no limit.
+    let common = !noise
+        && quantizer.is_plain_round()
+        && reference.is_one_sine()
+        && disturbance.is_zero()
+        && actuator.is_direct();
     // The laws in force, rebuilt only where a lane's schedule switches.
     let (triggers, mut next_switch) = cursor.at(schedules, 0);
     let mut law = TriggerLanes::<L, F>::new(triggers);
@@ -511,48 +522,61 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
         let running = F::Mask::from_fn(|l| k < n_end[l]);
         let (counted, active) = (in_window.and(running).and(alive), running.and(alive));
         let counting = counted.any();
-        while k < end {
-            let r = reference.next(k);
-            let d = disturbance.next(k);
-            let y_m = if noise { y + noise_std * from_lanes(|l| gauss[l].sample()) } else { y };
-            let y_q = quantizer.apply(y_m);
-            let e_q = r - y_q;
-            let (u, fire) = ctrl.step(k, &law, r, y_q);
-            rec.record(r.lane(0), y.lane(0), y_q.lane(0), (r - y).lane(0), e_q.lane(0), u.lane(0), fire.get(0));
+        // The sample loop; `$common` for the configuration of most runs (`common`), whose checks it drops: the
+        // same operations on the same numbers.
+        macro_rules! samples {
+            ($common:expr) => {
+                while k < end {
+                    let r = if $common { reference.next_sine() } else { reference.next(k) };
+                    let d = if $common { zero } else { disturbance.next(k) };
+                    let y_m = if !$common && noise { y + noise_std * from_lanes(|l| gauss[l].sample()) } else { y };
+                    let y_q = if $common { quantizer.apply_round(y_m) } else { quantizer.apply(y_m) };
+                    let e_q = r - y_q;
+                    let (u, fire) = ctrl.step(k, &law, r, y_q);
+                    rec.record(r.lane(0), y.lane(0), y_q.lane(0), (r - y).lane(0), e_q.lane(0), u.lane(0), fire.get(0));
 
-            let ok = y.abs().le(bound).and(u.finite());
-            if (!ok).and(alive).any() {
-                crate::simd::cold_path();
-                let (ys, us, bounds) = (y.to_array(), u.to_array(), bound.to_array());
-                for l in 0..L {
-                    if alive.get(l) && !ok.get(l) && k < n_end[l] {
-                        let (signal, value) = if ys[l].abs() <= bounds[l] { ("u", us[l]) } else { ("y", ys[l]) };
-                        divergence[l] = Some(Divergence { time: k as f64 * ts, signal, value, bound: bounds[l] });
+                    let ok = y.abs().le(bound).and(u.finite());
+                    if (!ok).and(alive).any() {
+                        crate::simd::cold_path();
+                        let (ys, us, bounds) = (y.to_array(), u.to_array(), bound.to_array());
+                        for l in 0..L {
+                            if alive.get(l) && !ok.get(l) && k < n_end[l] {
+                                let (signal, value) =
+                                    if ys[l].abs() <= bounds[l] { ("u", us[l]) } else { ("y", ys[l]) };
+                                divergence[l] =
+                                    Some(Divergence { time: k as f64 * ts, signal, value, bound: bounds[l] });
+                            }
+                        }
+                        alive = alive.and(ok);
+                        if L == 1 {
+                            break;
+                        }
                     }
-                }
-                alive = alive.and(ok);
-                if L == 1 {
-                    break;
-                }
-            }
-            resets_all = resets_all + F::ones(fire.and(active).and(ok));
-            // Before every lane's window (half of a typical run) the window's metrics would add zeros.
-            if counting {
-                // The true error only here: computed beside e_q, it was packed with it into the loop's chain.
-                let e = r - y;
-                let win = counted.and(ok);
-                resets_win = resets_win + F::ones(fire.and(win));
-                max_e = F::select(win, max_e.max(e.abs()), max_e);
-                max_eq = F::select(win, max_eq.max(e_q.abs()), max_eq);
-                sum_e2 = sum_e2 + F::select(win, e * e, zero);
-                sum_eq2 = sum_eq2 + F::select(win, e_q * e_q, zero);
-            }
+                    resets_all = resets_all + F::ones(fire.and(active).and(ok));
+                    // Before every lane's window (half of a typical run) the window's metrics would add zeros.
+                    if counting {
+                        // The true error only here: computed beside e_q, it was packed with it into the loop's chain.
+                        let e = r - y;
+                        let win = counted.and(ok);
+                        resets_win = resets_win + F::ones(fire.and(win));
+                        max_e = F::select(win, max_e.max(e.abs()), max_e);
+                        max_eq = F::select(win, max_eq.max(e_q.abs()), max_eq);
+                        sum_e2 = sum_e2 + F::select(win, e * e, zero);
+                        sum_eq2 = sum_eq2 + F::select(win, e_q * e_q, zero);
+                    }
 
-            let v = actuator.apply(u);
-            ctrl.observe(v, y_q);
-            y = (dot(&p.cy, &xp) + p.gy * d) + p.gy * v;
-            xp = affine(&p.ad, &xp, &p.bd, v + d);
-            k += 1;
+                    let v = if $common { u } else { actuator.apply(u) };
+                    ctrl.observe(v, y_q);
+                    y = (dot(&p.cy, &xp) + p.gy * d) + p.gy * v;
+                    xp = affine(&p.ad, &xp, &p.bd, v + d);
+                    k += 1;
+                }
+            };
+        }
+        if common {
+            samples!(true);
+        } else {
+            samples!(false);
         }
         if !alive.and(running).any() && (L == 1 || !alive.any() || k >= n_max) {
             break;

@@ -202,6 +202,17 @@ impl<const L: usize, F: Lanes<L>> QuantizerLanes<L, F> {
         }
     }
 
+    /// Whether the lanes round (mode round) without saturation ([`QuantizerLanes::apply_round`]).
+    pub fn is_plain_round(&self) -> bool {
+        self.mode == Some(Mode::Round) && !self.saturate
+    }
+
+    /// [`QuantizerLanes::apply`] where [`QuantizerLanes::is_plain_round`], without the dispatch on the mode.
+    #[inline(always)]
+    pub fn apply_round(&self, x: F) -> F {
+        self.level_in(x, Mode::Round) * self.q
+    }
+
     /// Lane-wise [`Quantizer::apply`] (the input itself for an ideal sensor).
     #[inline(always)]
     pub fn apply(&self, x: F) -> F {

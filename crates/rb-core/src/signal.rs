@@ -192,12 +192,28 @@ impl<const L: usize, F: Lanes<L>> SignalLanes<L, F> {
         }
     }
 
+    /// Whether every lane holds one sine ([`SignalLanes::next_sine`]).
+    pub fn is_one_sine(&self) -> bool {
+        self.kind == Kind::OneSine
+    }
+
+    /// Whether every lane holds zero.
+    pub fn is_zero(&self) -> bool {
+        self.kind == Kind::Zero
+    }
+
+    /// [`SignalLanes::next`] where every lane holds one sine, without the dispatch on the kind.
+    #[inline(always)]
+    pub fn next_sine(&mut self) -> F {
+        self.first.advance(F::splat(0.0))
+    }
+
     /// The value at sample `k`; advances the phasors to `k + 1` (call with consecutive `k`).
     #[inline(always)]
     pub fn next(&mut self, k: usize) -> F {
         match self.kind {
             Kind::Zero => F::splat(0.0),
-            Kind::OneSine => self.first.advance(F::splat(0.0)),
+            Kind::OneSine => self.next_sine(),
             Kind::Sines => {
                 let mut acc = self.first.advance(F::splat(0.0));
                 for s in &mut self.rest {
