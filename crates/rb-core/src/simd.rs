@@ -72,6 +72,12 @@ pub trait Lanes<const L: usize>:
         rows
     }
 
+    /// `sum_j m[j] x[j]` ([`dot`]), the terms added left to right in every implementation.
+    #[inline(always)]
+    fn dot<const N: usize>(m: &[Self; N], x: &[Self; N]) -> Self {
+        dot_terms(m, x)
+    }
+
     /// `m x + g s` ([`affine`]) for `m` in this type's [`Lanes::layout`]: row `i` is
     /// `((m[i][0] x[0] + m[i][1] x[1]) + ..) + g[i] s` in every implementation.
     #[inline(always)]
@@ -470,9 +476,15 @@ pub fn from_lanes<const L: usize, F: Lanes<L>>(f: impl FnMut(usize) -> f64) -> F
     F::from_array(std::array::from_fn(f))
 }
 
-/// `sum_j m[j] * x[j]` with the terms added left to right (the same order in every kernel).
+/// `sum_j m[j] * x[j]` with the terms added left to right (the same order in every kernel, [`Lanes::dot`]).
 #[inline(always)]
 pub fn dot<const N: usize, const L: usize, F: Lanes<L>>(m: &[F; N], x: &[F; N]) -> F {
+    F::dot(m, x)
+}
+
+/// [`dot`] term by term (a loop, not an iterator: see [`affine_rows`]).
+#[inline(always)]
+pub fn dot_terms<const N: usize, const L: usize, F: Lanes<L>>(m: &[F; N], x: &[F; N]) -> F {
     let mut acc = m[0] * x[0];
     for j in 1..N {
         acc = acc + m[j] * x[j];

@@ -5,18 +5,19 @@
 //! only the kernels compiled for it ([`crate::isa`], after [`crate::isa::Isa::check`]) build them; the types are
 //! private to the crate. That is what makes the intrinsic calls below sound. SSE2 is part of every x86-64 CPU.
 
-use super::{Lanes, Mask, affine_rows};
+use super::{Lanes, Mask, affine_rows, dot_terms};
 use std::arch::x86_64::{
     __m128d, _mm_add_pd, _mm_and_pd, _mm_andnot_pd, _mm_castsi128_pd, _mm_cmpeq_pd, _mm_cmple_pd, _mm_cmplt_pd,
-    _mm_div_pd, _mm_loadu_pd, _mm_max_pd, _mm_movemask_pd, _mm_mul_pd, _mm_or_pd, _mm_set1_epi64x, _mm_set1_pd,
-    _mm_setzero_pd, _mm_sub_pd, _mm_xor_pd,
+    _mm_cvtsd_f64, _mm_div_pd, _mm_loadu_pd, _mm_max_pd, _mm_movemask_pd, _mm_mul_pd, _mm_or_pd, _mm_set1_epi64x,
+    _mm_set1_pd, _mm_setzero_pd, _mm_sub_pd, _mm_unpackhi_pd, _mm_xor_pd,
 };
 use std::arch::x86_64::{
     __m256d, __m512d, _CMP_EQ_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _mm256_add_pd, _mm256_and_pd, _mm256_blendv_pd,
-    _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_div_pd, _mm256_loadu_pd, _mm256_max_pd, _mm256_movemask_pd,
-    _mm256_mul_pd, _mm256_or_pd, _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd,
-    _mm256_sub_pd, _mm256_xor_pd, _mm512_abs_pd, _mm512_add_pd, _mm512_cmp_pd_mask, _mm512_div_pd, _mm512_loadu_pd,
-    _mm512_mask_blend_pd, _mm512_maskz_mov_pd, _mm512_max_pd, _mm512_mul_pd, _mm512_set1_pd, _mm512_sub_pd,
+    _mm256_castpd256_pd128, _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_div_pd, _mm256_extractf128_pd, _mm256_loadu_pd,
+    _mm256_max_pd, _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd, _mm256_set1_epi64x, _mm256_set1_pd,
+    _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_xor_pd, _mm512_abs_pd, _mm512_add_pd,
+    _mm512_cmp_pd_mask, _mm512_div_pd, _mm512_loadu_pd, _mm512_mask_blend_pd, _mm512_maskz_mov_pd, _mm512_max_pd,
+    _mm512_mul_pd, _mm512_set1_pd, _mm512_sub_pd,
 };
 use std::ops::{Add, Div, Mul, Not, Sub};
 
@@ -378,6 +379,38 @@ impl Lanes<1> for Avx1 {
         if N.is_multiple_of(4) { std::array::from_fn(|j| std::array::from_fn(|i| rows[i][j])) } else { rows }
     }
 
+    /// Four products per register (the vector `x` read as it was stored: a whole register, which the store
+    /// forwards), then added one by one, left to right.
+    #[inline(always)]
+    fn dot<const N: usize>(m: &[Self; N], x: &[Self; N]) -> Self {
+        if !N.is_multiple_of(4) {
+            return dot_terms(m, x);
+        }
+        let mut acc = None;
+        let mut r = 0;
+        while r < N {
+            // SAFETY: module invariant (AVX2); `m[r..r + 4]` and `x[r..r + 4]` are four readable f64 each.
+            let (lo, hi) = unsafe {
+                let p = _mm256_mul_pd(_mm256_loadu_pd(m[r..].as_ptr().cast()), _mm256_loadu_pd(x[r..].as_ptr().cast()));
+                (_mm256_castpd256_pd128(p), _mm256_extractf128_pd::<1>(p))
+            };
+            // SAFETY: SSE2 (part of every x86-64 CPU).
+            let terms = unsafe {
+                [
+                    _mm_cvtsd_f64(lo),
+                    _mm_cvtsd_f64(_mm_unpackhi_pd(lo, lo)),
+                    _mm_cvtsd_f64(hi),
+                    _mm_cvtsd_f64(_mm_unpackhi_pd(hi, hi)),
+                ]
+            };
+            for t in terms {
+                acc = Some(acc.map_or(t, |a| a + t));
+            }
+            r += 4;
+        }
+        Avx1(acc.unwrap_or(0.0))
+    }
+
     #[inline(always)]
     fn affine<const N: usize>(m: &[[Self; N]; N], x: &[Self; N], g: &[Self; N], s: Self) -> [Self; N] {
         if !N.is_multiple_of(4) {
@@ -590,24 +623,42 @@ mod tests {
     }
 
     #[target_feature(enable = "avx2,fma")]
-    fn avx1_affine() {
+    fn avx1_products() {
         let w = crate::simd::tests::awkward();
         for n in 0..w.len() {
             let pick = |i: usize| w[(i * 7 + n) % w.len()] * if i.is_multiple_of(3) { 1e-3 } else { 1.0 };
             let m: [[Avx1; 8]; 8] = std::array::from_fn(|i| std::array::from_fn(|j| Avx1(pick(8 * i + j))));
             let x: [Avx1; 8] = std::array::from_fn(|j| Avx1(pick(j + 3)));
             let g: [Avx1; 8] = std::array::from_fn(|j| Avx1(pick(2 * j + 1)));
-            let bits = |v: [Avx1; 8]| v.map(|a| if a.0.is_nan() { u64::MAX } else { a.0.to_bits() });
+            let bit = |a: Avx1| if a.0.is_nan() { u64::MAX } else { a.0.to_bits() };
+            let bits = |v: [Avx1; 8]| v.map(bit);
             let fast = Avx1::affine(&Avx1::layout(m), &x, &g, Avx1(pick(5)));
             assert_eq!(bits(fast), bits(affine_rows(&m, &x, &g, Avx1(pick(5)))));
+            for i in 0..8 {
+                assert_eq!(bit(Avx1::dot(&m[i], &x)), bit(written_out(&m[i], &x)), "row {i}");
+            }
+            let long: [Avx1; 16] = std::array::from_fn(|j| Avx1(pick(j + 11)));
+            let x16: [Avx1; 16] = std::array::from_fn(|j| Avx1(pick(3 * j)));
+            assert_eq!(bit(Avx1::dot(&long, &x16)), bit(written_out(&long, &x16)));
+            let odd: [Avx1; 3] = std::array::from_fn(|j| Avx1(pick(j + 1)));
+            assert_eq!(bit(Avx1::dot(&odd, &odd)), bit(written_out(&odd, &odd)));
         }
     }
 
+    /// `((m[0] x[0] + m[1] x[1]) + ..)`, one scalar operation at a time.
+    fn written_out<const N: usize>(m: &[Avx1; N], x: &[Avx1; N]) -> Avx1 {
+        let mut acc = m[0].0 * x[0].0;
+        for j in 1..N {
+            acc += m[j].0 * x[j].0;
+        }
+        Avx1(acc)
+    }
+
     #[test]
-    fn one_avx2_lane_multiplies_matrices_in_the_row_order() {
+    fn one_avx2_lane_multiplies_matrices_and_vectors_in_the_row_order() {
         if Isa::Avx2.available() {
             // SAFETY: checked just above.
-            unsafe { avx1_affine() }
+            unsafe { avx1_products() }
         } else {
             eprintln!("skipped: this CPU lacks AVX2");
         }
