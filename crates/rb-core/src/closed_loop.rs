@@ -260,11 +260,6 @@ impl<const L: usize, F: Lanes<L>> ActuatorLanes<L, F> {
         v
     }
 
-    /// No delay and no limit: `v_k = u_k`.
-    pub fn is_direct(&self) -> bool {
-        self.delay == 0 && !self.saturate
-    }
-
     /// Lane 0's limit.
     pub(crate) fn limit(&self) -> Option<(f64, f64)> {
         self.saturate.then_some((self.lo.lane(0), self.hi.lane(0)))
@@ -483,12 +478,8 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
     let mut divergence: [Option<Divergence>; L] = [None; L];
     let mut alive = !F::Mask::none();
 
-    // Most runs (the paper's): one sine, no disturbance, no noise, a round-mode encoder, no delay, no limit.
-    let common = !noise
-        && quantizer.is_plain_round()
-        && reference.is_one_sine()
-        && disturbance.is_zero()
-        && actuator.is_direct();
+    // Most runs (the paper's): one sine, no disturbance, no noise, a round-mode encoder.
+    let common = !noise && quantizer.is_plain_round() && reference.is_one_sine() && disturbance.is_zero();
     // The laws in force, rebuilt only where a lane's schedule switches.
     let (triggers, mut next_switch) = cursor.at(schedules, 0);
     let mut law = TriggerLanes::<L, F>::new(triggers);
@@ -565,7 +556,7 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
                         sum_eq2 = sum_eq2 + F::select(win, e_q * e_q, zero);
                     }
 
-                    let v = if $common { u } else { actuator.apply(u) };
+                    let v = actuator.apply(u);
                     ctrl.observe(v, y_q);
                     y = (dot(&p.cy, &xp) + p.gy * d) + p.gy * v;
                     xp = affine(&p.ad, &xp, &p.bd, v + d);
