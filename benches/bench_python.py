@@ -158,6 +158,71 @@ def _run_many(ad, bd, cp, phi, gam, phij, gamj, cc, dc, r2d, amp, omega, n, q, l
         out[i, 4], out[i, 5], out[i, 6] = res[4], res[5], res[6]
 
 
+@njit
+def _run_tight(ad, bd, cp, phi, gam, phij, gamj, cc, dc, amp, omega, n, q, law, delta, k0, bound):
+    """``_run`` written tighter for the mass loop's sizes (plant 2, controller 4): every state a scalar local, the
+    products unrolled, the sine as a phasor-free ``math.sin``, no arrays touched per step. Same arithmetic, in the
+    same order, as ``_run`` (same reset instants)."""
+    a00, a01, a10, a11 = ad[0, 0], ad[0, 1], ad[1, 0], ad[1, 1]
+    b0, b1, c0, c1 = bd[0], bd[1], cp[0], cp[1]
+    f = phi.copy()
+    j = phij.copy()
+    g0, g1, g2, g3 = gam[0], gam[1], gam[2], gam[3]
+    h0, h1, h2, h3 = gamj[0], gamj[1], gamj[2], gamj[3]
+    k_0, k_1, k_2, k_3 = cc[0], cc[1], cc[2], cc[3]
+    p0, p1 = 0.0, 0.0
+    x0, x1, x2, x3 = 0.0, 0.0, 0.0, 0.0
+    e_prev = 0.0
+    max_e, max_eq, s2, sq2 = 0.0, 0.0, 0.0, 0.0
+    resets, resets_win = 0, 0
+    for k in range(n):
+        rk = amp * math.sin(omega * (k * TS))
+        y = c0 * p0 + c1 * p1
+        y_q = q * np.rint(y / q) if q > 0.0 else y
+        e = rk - y
+        e_q = rk - y_q
+        if law == 1:
+            fire = e_prev * e_q < 0.0 or e_q == 0.0
+        else:
+            fire = (e_prev < -delta and -delta <= e_q) or (e_prev > delta and delta >= e_q)
+        s = e_prev + e_q
+        if fire:
+            n0 = h0 * s + j[0, 0] * x0 + j[0, 1] * x1 + j[0, 2] * x2 + j[0, 3] * x3
+            n1 = h1 * s + j[1, 0] * x0 + j[1, 1] * x1 + j[1, 2] * x2 + j[1, 3] * x3
+            n2 = h2 * s + j[2, 0] * x0 + j[2, 1] * x1 + j[2, 2] * x2 + j[2, 3] * x3
+            n3 = h3 * s + j[3, 0] * x0 + j[3, 1] * x1 + j[3, 2] * x2 + j[3, 3] * x3
+        else:
+            n0 = g0 * s + f[0, 0] * x0 + f[0, 1] * x1 + f[0, 2] * x2 + f[0, 3] * x3
+            n1 = g1 * s + f[1, 0] * x0 + f[1, 1] * x1 + f[1, 2] * x2 + f[1, 3] * x3
+            n2 = g2 * s + f[2, 0] * x0 + f[2, 1] * x1 + f[2, 2] * x2 + f[2, 3] * x3
+            n3 = g3 * s + f[3, 0] * x0 + f[3, 1] * x1 + f[3, 2] * x2 + f[3, 3] * x3
+        x0, x1, x2, x3 = n0, n1, n2, n3
+        u = dc * e_q + k_0 * x0 + k_1 * x1 + k_2 * x2 + k_3 * x3
+        if abs(y) > bound or not math.isfinite(u):
+            return max_e, max_eq, math.nan, math.nan, resets_win, resets, k
+        resets += fire
+        if k >= k0:
+            resets_win += fire
+            max_e = max(max_e, abs(e))
+            max_eq = max(max_eq, abs(e_q))
+            s2 += e * e
+            sq2 += e_q * e_q
+        p0, p1 = b0 * u + a00 * p0 + a01 * p1, b1 * u + a10 * p0 + a11 * p1
+        e_prev = e_q
+    count = n - k0
+    return max_e, max_eq, math.sqrt(s2 / count), math.sqrt(sq2 / count), resets_win, resets, -1
+
+
+@njit(parallel=True)
+def _run_many_tight(ad, bd, cp, phi, gam, phij, gamj, cc, dc, amp, omega, n, q, law, delta, k0, bound, out):
+    """``_run_tight`` for every scenario ``i``."""
+    for i in prange(out.shape[0]):
+        res = _run_tight(ad, bd, cp, phi, gam, phij, gamj, cc, dc, amp[i], omega[i], n[i], q[i], law[i], delta[i],
+                         k0[i], bound)  # fmt: skip
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = res[0], res[1], res[2], res[3]
+        out[i, 4], out[i, 5], out[i, 6] = res[4], res[5], res[6]
+
+
 def numba_one(case: tuple[str, int, float, float], omega: float, n: int, k0: int, r: np.ndarray | None = None,
               record: bool = False) -> tuple[tuple[float, ...], np.ndarray]:  # fmt: skip
     _, law, delta, q = case
@@ -167,14 +232,20 @@ def numba_one(case: tuple[str, int, float, float], omega: float, n: int, k0: int
 
 
 def numba_many(case: tuple[str, int, float, float], omegas: np.ndarray, n: int, k0: np.ndarray,
-               r2d: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+               r2d: np.ndarray | None = None, deltas: np.ndarray | None = None,
+               tight: bool = False) -> np.ndarray:  # fmt: skip
+    """The scenarios of ``case`` at ``omegas`` (and per-scenario band half-widths ``deltas``) with ``_run_many``
+    (``tight``: ``_run_many_tight``, sine reference only)."""
     _, law, delta, q = case
     s = omegas.size
     out = np.zeros((s, 7))
     full = lambda v, dt: np.full(s, v, dtype=dt)  # noqa: E731
-    ref = np.zeros((1, 0)) if r2d is None else r2d
-    _run_many(*MATS, ref, full(AMP, float), omegas, full(n, np.int64), full(q, float), full(law, np.int64),
-              full(delta, float), k0, BOUND, out)  # fmt: skip
+    dl = full(delta, float) if deltas is None else deltas
+    args = (full(AMP, float), omegas, full(n, np.int64), full(q, float), full(law, np.int64), dl, k0, BOUND, out)
+    if tight:
+        _run_many_tight(*MATS, *args)
+    else:
+        _run_many(*MATS, np.zeros((1, 0)) if r2d is None else r2d, *args)
     return out
 
 
@@ -241,6 +312,59 @@ def check_agreement(n: int) -> list[str]:
     return failures
 
 
+def numba_tight_one(case: tuple[str, int, float, float], omega: float, n: int, k0: int) -> tuple[float, ...]:
+    _, law, delta, q = case
+    return _run_tight(*MATS, AMP, omega, n, q, law, delta, k0, BOUND)
+
+
+def issue19(quick: bool, repeats: int) -> list[tuple[str, bool, str]]:
+    """Issue 19's targets on the quantized band case: one trajectory, and a sweep of 640 band values (0 to
+    63.9 um in 0.1 um steps, as ``cargo bench --bench targets``) on every core, against the straightforward numba
+    kernels (``_run``, ``_run_many``: the faster of their reference forms) and the tight ones."""
+    case = CASES[3]
+    loop = rb_loop(case)
+    n_one = 400_000 if quick else 2_000_000
+    n_640 = 10_000 if quick else 50_000
+    deltas = np.arange(640) * 1e-7
+    omegas, k0 = np.full(640, 50.0), np.full(640, n_640 // 2, dtype=np.int64)
+    dur = n_640 / FS
+    r_one = AMP * np.sin(50.0 * np.arange(n_one) * TS)
+    # The tight kernels do what the straightforward ones do, in the same order: the same numbers.
+    straight, tight = (
+        numba_many(case, omegas, n_640, k0, deltas=deltas),
+        numba_many(case, omegas, n_640, k0, deltas=deltas, tight=True),
+    )
+    assert np.array_equal(straight, tight), "the tight numba kernel differs from the straightforward one"
+    got = sweep(loop, delta=deltas, omega=50.0, amplitude=AMP, duration=dur, settle=dur / 2, progress=False)
+    print(f"\nissue 19: band_quantized, sweep of 640 band values x {n_640} steps; one trajectory {n_one} steps")
+    print(f"  640 sweep agreement: {differ(got['max_abs_e'], straight[:, 0], got['resets_total'], straight[:, 5])}")
+
+    t_rb = best_time(lambda: loop.simulate(rb.Sine(AMP, 50.0), n_one / FS, record=False), repeats)
+    t_nb = min(
+        best_time(lambda: numba_one(case, 50.0, n_one, n_one // 2, r=r_one), repeats),
+        best_time(lambda: numba_one(case, 50.0, n_one, n_one // 2), repeats),
+    )
+    t_nbt = best_time(lambda: numba_tight_one(case, 50.0, n_one, n_one // 2), repeats)
+    t_sw = best_time(
+        lambda: sweep(loop, delta=deltas, omega=50.0, amplitude=AMP, duration=dur, settle=dur / 2, progress=False),
+        repeats,
+    )
+    t_nbm = best_time(lambda: numba_many(case, omegas, n_640, k0, deltas=deltas), repeats)
+    t_nbmt = best_time(lambda: numba_many(case, omegas, n_640, k0, deltas=deltas, tight=True), repeats)
+    rb_one, rb_sw = n_one / t_rb, 640 * n_640 / t_sw
+    print(f"  one trajectory (steps/s): rb {rb_one:.3g}, numba njit {n_one / t_nb:.3g}, tight {n_one / t_nbt:.3g}")
+    print(f"  640 sweep (run-steps/s): rb {rb_sw:.3g}, numba prange {640 * n_640 / t_nbm:.3g}, "
+          f"tight {640 * n_640 / t_nbmt:.3g}  (RESETBAND_ISA={os.environ.get('RESETBAND_ISA', 'unset')})")  # fmt: skip
+    return [
+        ("one trajectory >= 1e8 steps/s", rb_one >= 1e8, f"{rb_one:.3g}"),
+        ("one trajectory >= 5x numba njit (straightforward)", t_nb >= 5 * t_rb, f"{t_nb / t_rb:.2f}x"),
+        ("one trajectory vs the tight numba njit (reported)", True, f"{t_nbt / t_rb:.2f}x"),
+        ("sweep of 640 >= 6e8 run-steps/s", rb_sw >= 6e8, f"{rb_sw:.3g}"),
+        ("sweep of 640 >= 15x numba prange (straightforward)", t_nbm >= 15 * t_sw, f"{t_nbm / t_sw:.2f}x"),
+        ("sweep of 640 vs the tight numba prange (reported)", True, f"{t_nbmt / t_sw:.2f}x"),
+    ]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs and fewer repeats")
@@ -266,6 +390,8 @@ def main(argv: list[str] | None = None) -> int:
     numba_one(CASES[0], 50.0, 100, 50, r=np.zeros(100), record=True)
     numba_many(CASES[0], omegas[:2], 100, np.full(2, 50))
     numba_many(CASES[0], omegas[:2], 100, np.full(2, 50), r2d=np.zeros((2, 100)))
+    numba_many(CASES[0], omegas[:2], 100, np.full(2, 50), tight=True)
+    numba_tight_one(CASES[0], 50.0, 100, 50)
     print(f"numba compilation: {time.perf_counter() - t0:.1f} s")
 
     print("agreement, numba vs resetband (10 000 steps, Loop.simulate recorded):")
@@ -401,6 +527,10 @@ def main(argv: list[str] | None = None) -> int:
     ]
     for name, ok, value in targets:
         print(f"  {'met    ' if ok else 'NOT met'}  {name}: {value}")
+    targets19 = issue19(quick, repeats)
+    print("targets (issue 19), on the quantized band case:")
+    for name, ok, value in targets19:
+        print(f"  {'reported' if 'reported' in name else 'met    ' if ok else 'NOT met'}  {name}: {value}")
     return 0
 
 
