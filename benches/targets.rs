@@ -123,17 +123,19 @@ fn main() {
         });
     }
     let selected = Isa::selected();
-    loads.push(Workload {
-        name: format!("sweep of {LANES} band values, {threads} threads, {}", selected.name()),
-        work: (LANES * steps) as f64,
-        threads,
-        call: Box::new(move || {
-            black_box(sweep_on(selected, black_box(sm), st, &AtomicUsize::new(0)).expect("sweep"));
-        }),
-        wall: vec![],
-        cpu: vec![],
-        busy: vec![],
-    });
+    for &isa in &levels {
+        loads.push(Workload {
+            name: format!("sweep of {LANES} band values, {threads} threads, {}", isa.name()),
+            work: (LANES * steps) as f64,
+            threads,
+            call: Box::new(move || {
+                black_box(sweep_on(isa, black_box(sm), st, &AtomicUsize::new(0)).expect("sweep"));
+            }),
+            wall: vec![],
+            cpu: vec![],
+            busy: vec![],
+        });
+    }
     for &isa in &levels {
         let one = &one;
         loads.push(Workload {
@@ -169,11 +171,15 @@ fn main() {
     let find = |prefix: &str, isa: Isa| {
         loads.iter().find(|w| w.name.starts_with(prefix) && w.name.ends_with(isa.name())).map(Workload::best)
     };
-    let small_busy = loads.iter().find(|w| w.name.starts_with("sweep of 8")).map_or(0.0, |w| {
-        let mut b = w.busy.clone();
-        b.sort_by(f64::total_cmp);
-        b[b.len() / 2]
-    });
+    let small_busy = |isa: Isa| {
+        loads.iter().find(|w| w.name.starts_with("sweep of 8 ") && w.name.ends_with(isa.name())).map(|w| {
+            let mut b = w.busy.clone();
+            b.sort_by(f64::total_cmp);
+            b[b.len() / 2]
+        })
+    };
+    // A small sweep is worth splitting only where the path's registers are narrower than a batch.
+    let small_gain = |isa: Isa| Some(find("sweep of 8 ", isa)? / find("one batch of 8", isa)?);
     println!("\ntargets (issue 19), on the best wall-clock round:");
     let target = |name: String, value: Option<f64>, goal: f64, unit: &str| match value {
         Some(v) => {
@@ -189,5 +195,14 @@ fn main() {
     );
     target("sweep of 640, both cores, avx2".into(), find("sweep of 640", Isa::Avx2), 3.5e8, " run-steps/s");
     target(format!("one trajectory, {}", selected.name()), find("one trajectory", selected), 1e8, " steps/s");
-    target("sweep of 8 keeps both cores busy (median CPU-s per s)".into(), Some(small_busy), 0.8 * threads, "");
+    target(
+        "sweep of 8 keeps both cores busy, avx2 (median CPU-s per s)".into(),
+        small_busy(Isa::Avx2),
+        0.8 * threads,
+        "",
+    );
+    target("sweep of 8 on both cores vs one batch on one, avx2".into(), small_gain(Isa::Avx2), 1.0, "x");
+    if let Some(g) = small_gain(Isa::Avx512) {
+        println!("  (avx512 keeps a sweep of 8 in one batch of 8 lanes, one register: {g:.2}x one batch on one core)");
+    }
 }

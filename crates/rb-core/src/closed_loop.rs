@@ -716,8 +716,32 @@ fn batch_lanes<const NP: usize, const NC: usize>(
     }
 }
 
-/// Runs up to [`LANES`] scenarios of the same [`KernelKey`] side by side with the batched (SIMD) kernel and
-/// returns their metrics; results equal [`simulate`] run by run. Unused lanes repeat the first scenario.
+/// Lane width of the small batches, where `isa` has registers narrower than a batch ([`small_batches`]): a batch
+/// of at most this many scenarios runs in them, and a sweep with fewer batches than threads splits its batches
+/// to this width so that every core has work.
+pub const SMALL_LANES: usize = 4;
+
+/// Whether `isa` runs batches of [`SMALL_LANES`] in narrower registers: AVX2 (one register of 4 lanes instead of
+/// two). Not AVX-512, whose one register holds all [`LANES`]: two 4-lane batches on two cores do no more per
+/// instruction than one 8-lane batch on one.
+pub fn small_batches(isa: Isa) -> bool {
+    cfg!(target_arch = "x86_64") && isa == Isa::Avx2
+}
+
+/// One small batch on AVX2 (which the CPU must have).
+#[cfg(target_arch = "x86_64")]
+fn small_batch_lanes<const NP: usize, const NC: usize>(
+    lanes: &[&Scenario; SMALL_LANES],
+    stop: &AtomicBool,
+) -> Result<[Metrics; SMALL_LANES]> {
+    debug_assert!(Isa::Avx2.available());
+    // SAFETY: called only for `small_batches(isa)` with `isa` checked (`Isa::check`).
+    unsafe { on_avx2::<NP, NC, SMALL_LANES, (), x86::Avx2x4>(lanes, &mut (), stop) }
+}
+
+/// Runs up to [`LANES`] scenarios of the same [`KernelKey`] side by side with the batched (SIMD) kernel (in
+/// [`SMALL_LANES`] where `isa` has [`small_batches`] and the batch fits) and returns their metrics; results equal
+/// [`simulate`] run by run. Unused lanes repeat the first scenario.
 pub fn simulate_batch(batch: &[&Scenario], stop: &AtomicBool) -> Result<Vec<Metrics>> {
     simulate_batch_on(Isa::selected(), batch, stop)
 }
@@ -737,6 +761,12 @@ pub fn simulate_batch_on(isa: Isa, batch: &[&Scenario], stop: &AtomicBool) -> Re
                 "all scenarios of a batch must share a kernel key",
             ));
         }
+    }
+    #[cfg(target_arch = "x86_64")]
+    if small_batches(isa) && batch.len() <= SMALL_LANES {
+        let lanes: [&Scenario; SMALL_LANES] = std::array::from_fn(|l| *batch.get(l).unwrap_or(&first));
+        let metrics = by_size!(key, small_batch_lanes, [], (&lanes, stop))?;
+        return Ok(metrics[..batch.len()].to_vec());
     }
     let lanes: [&Scenario; LANES] = std::array::from_fn(|l| *batch.get(l).unwrap_or(&first));
     let metrics = by_size!(key, batch_lanes, [], (isa, &lanes, stop))?;

@@ -576,16 +576,16 @@ mod tests {
     }
 
     /// Every operation of `F` against the plain arrays, bit for bit (NaNs aside), on all pairs of awkward values.
-    pub(crate) fn same_bits_as_arrays<F: Lanes<8>>() {
+    pub(crate) fn same_bits_as_arrays<const L: usize, F: Lanes<L>>() {
         let w = awkward();
         for shift in 0..w.len() {
-            let a: [f64; 8] = std::array::from_fn(|i| w[i]);
-            let b: [f64; 8] = std::array::from_fn(|i| w[(i + shift) % w.len()]);
+            let a: [f64; L] = std::array::from_fn(|i| w[(i + shift / 2) % w.len()]);
+            let b: [f64; L] = std::array::from_fn(|i| w[(i + shift) % w.len()]);
             let (va, vb, fa, fb) = (V(a), V(b), F::from_array(a), F::from_array(b));
             // NaN's sign and payload are not specified (LLVM folds constants its own way): any NaN equals any NaN.
-            let bits = |x: [f64; 8]| x.map(|v| if v.is_nan() { u64::MAX } else { v.to_bits() });
-            let masks = |m: F::Mask| std::array::from_fn::<bool, 8, _>(|i| m.get(i));
-            let plain = |m: M<8>| std::array::from_fn::<bool, 8, _>(|i| m.get(i));
+            let bits = |x: [f64; L]| x.map(|v| if v.is_nan() { u64::MAX } else { v.to_bits() });
+            let masks = |m: F::Mask| std::array::from_fn::<bool, L, _>(|i| m.get(i));
+            let plain = |m: M<L>| std::array::from_fn::<bool, L, _>(|i| m.get(i));
             assert_eq!(bits((fa + fb).to_array()), bits((va + vb).0));
             assert_eq!(bits((fa - fb).to_array()), bits((va - vb).0));
             assert_eq!(bits((fa * fb).to_array()), bits((va * vb).0));
@@ -607,8 +607,8 @@ mod tests {
             assert_eq!(m.any(), pm.any());
             assert_eq!(masks(F::Mask::from_fn(|i| i % 3 == 0)), plain(M::from_fn(|i| i % 3 == 0)));
             assert!(!F::Mask::none().any());
-            assert_eq!(F::splat(a[1]).lane(5).to_bits(), a[1].to_bits());
-            assert_eq!(fa.lane(3).to_bits(), a[3].to_bits());
+            assert_eq!(F::splat(a[1]).lane(L - 1).to_bits(), a[1].to_bits());
+            assert_eq!(fa.lane(L / 2).to_bits(), a[L / 2].to_bits());
         }
     }
 

@@ -1,9 +1,10 @@
 //! Many independent scenarios at once: grouped by kernel key, sorted by length, packed [`LANES`] to a batch
-//! for the SIMD kernel, and the batches spread over every core by a private rayon pool (at most one thread
+//! for the SIMD kernel ([`SMALL_LANES`] to a batch where there are fewer batches than threads and the path has
+//! narrower registers, so that a small sweep still uses every core), and the batches spread over every core by a private rayon pool (at most one thread
 //! per core whatever `RAYON_NUM_THREADS` asks; serial if the pool cannot be built). Each scenario's result depends on
 //! its own inputs and seed only, never on the thread count or on which scenarios share its batch.
 
-use crate::closed_loop::{LANES, Metrics, Scenario, simulate_batch_on};
+use crate::closed_loop::{LANES, Metrics, SMALL_LANES, Scenario, simulate_batch_on, small_batches};
 use crate::error::{Error, Result};
 use crate::isa::Isa;
 use rayon::prelude::*;
@@ -106,6 +107,13 @@ pub fn sweep_on(isa: Isa, scenarios: &[Scenario], stop: &AtomicBool, done: &Atom
             Some(b) if b.len() < LANES && scenarios[b[0]].kernel_key() == scenarios[i].kernel_key() => b.push(i),
             _ => batches.push(vec![i]),
         }
+    }
+    let threads = match &pool().pool {
+        Some(pool) if !forked() => pool.current_num_threads(),
+        _ => 1,
+    };
+    if batches.len() < threads && small_batches(isa) {
+        batches = batches.iter().flat_map(|b| b.chunks(SMALL_LANES).map(<[usize]>::to_vec)).collect();
     }
     let run = |batch: &Vec<usize>| {
         if stop.load(Ordering::Relaxed) {

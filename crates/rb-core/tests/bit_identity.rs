@@ -443,6 +443,27 @@ fn batched_and_swept_metrics_equal_the_single_runs_on_every_isa() {
 }
 
 #[test]
+fn a_small_sweep_split_over_the_threads_equals_the_single_runs_on_every_isa() {
+    // Fewer batches than threads: a path with narrower registers (AVX2) splits them into batches of 4.
+    for (name, s) in scenarios().into_iter().step_by(7) {
+        let few: Vec<Scenario> = (0..6)
+            .map(|j| {
+                let mut m = s.clone();
+                m.n_steps = N - 500 * j;
+                m.seed += j as u64;
+                m
+            })
+            .collect();
+        for isa in levels() {
+            let swept = sweep_on(isa, &few, &AtomicBool::new(false), &AtomicUsize::new(0)).unwrap();
+            for (m, got) in few.iter().zip(&swept) {
+                assert_eq!(bits(got), alone(isa, m), "{name} in a sweep of {} on {}", few.len(), isa.name());
+            }
+        }
+    }
+}
+
+#[test]
 fn a_level_the_cpu_lacks_is_an_error_not_a_crash() {
     let s = &scenarios()[0].1;
     for isa in Isa::ALL.into_iter().filter(|i| !i.available()) {

@@ -163,144 +163,170 @@ impl Mask<8> for K8 {
     }
 }
 
-/// Eight lanes in two AVX2 registers.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Avx2([__m256d; 2]);
-
-/// Eight per-lane booleans as two AVX2 registers of all-ones or all-zeros lanes.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct M256([__m256d; 2]);
-
-/// `f` on both halves.
-macro_rules! halves {
-    ($wrap:ident, |$i:ident| $body:expr) => {
+/// `$f` on each of the `$h` registers (`$i` its index).
+macro_rules! regs {
+    ($wrap:ident, [$($h:literal),+], |$i:ident| $body:expr) => {
         // SAFETY: values of this type exist only on CPUs with AVX2 (module invariant).
-        $wrap(unsafe {
-            [
-                {
-                    let $i = 0;
-                    $body
-                },
-                {
-                    let $i = 1;
-                    $body
-                },
-            ]
-        })
+        $wrap(unsafe { [$({
+            let $i = $h;
+            $body
+        }),+] })
     };
 }
 
-binary!(Avx2, Add, add, |a, b| Avx2([_mm256_add_pd(a.0[0], b.0[0]), _mm256_add_pd(a.0[1], b.0[1])]));
-binary!(Avx2, Sub, sub, |a, b| Avx2([_mm256_sub_pd(a.0[0], b.0[0]), _mm256_sub_pd(a.0[1], b.0[1])]));
-binary!(Avx2, Mul, mul, |a, b| Avx2([_mm256_mul_pd(a.0[0], b.0[0]), _mm256_mul_pd(a.0[1], b.0[1])]));
-binary!(Avx2, Div, div, |a, b| Avx2([_mm256_div_pd(a.0[0], b.0[0]), _mm256_div_pd(a.0[1], b.0[1])]));
+/// A lane type of `$n = 4 x $regs` lanes in `$regs` AVX2 registers (`$h`: the register indices) and its mask.
+macro_rules! ymm_lanes {
+    ($doc:literal, $ty:ident, $mask:ident, $n:literal, $regs:literal, [$($h:literal),+]) => {
+        #[doc = $doc]
+        #[derive(Debug, Clone, Copy)]
+        pub(crate) struct $ty([__m256d; $regs]);
 
-impl Lanes<8> for Avx2 {
-    type Mask = M256;
+        /// Per-lane booleans of the same lanes, as AVX2 registers of all-ones or all-zeros lanes.
+        #[derive(Debug, Clone, Copy)]
+        pub(crate) struct $mask([__m256d; $regs]);
 
-    #[inline(always)]
-    fn splat(x: f64) -> Self {
-        halves!(Avx2, |_i| _mm256_set1_pd(x))
-    }
+        ymm_binary!($ty, [$($h),+], Add, add, _mm256_add_pd);
+        ymm_binary!($ty, [$($h),+], Sub, sub, _mm256_sub_pd);
+        ymm_binary!($ty, [$($h),+], Mul, mul, _mm256_mul_pd);
+        ymm_binary!($ty, [$($h),+], Div, div, _mm256_div_pd);
 
-    #[inline(always)]
-    fn from_array(a: [f64; 8]) -> Self {
-        // `a` holds 8 readable f64: two unaligned loads of 4.
-        halves!(Avx2, |i| _mm256_loadu_pd(a[4 * i..].as_ptr()))
-    }
+        impl Lanes<$n> for $ty {
+            type Mask = $mask;
 
-    #[inline(always)]
-    fn to_array(self) -> [f64; 8] {
-        // SAFETY: [__m256d; 2] and [f64; 8] have the same size and every bit pattern is valid for both.
-        unsafe { std::mem::transmute::<[__m256d; 2], [f64; 8]>(self.0) }
-    }
+            #[inline(always)]
+            fn splat(x: f64) -> Self {
+                regs!($ty, [$($h),+], |_i| _mm256_set1_pd(x))
+            }
 
-    #[inline(always)]
-    fn abs(self) -> Self {
-        halves!(Avx2, |i| _mm256_and_pd(self.0[i], _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX))))
-    }
+            #[inline(always)]
+            fn from_array(a: [f64; $n]) -> Self {
+                // `a` holds 4 readable f64 per register: one unaligned load of 4 each.
+                regs!($ty, [$($h),+], |i| _mm256_loadu_pd(a[4 * i..].as_ptr()))
+            }
 
-    #[inline(always)]
-    fn max(self, rhs: Self) -> Self {
-        // As for AVX-512: `if rhs > self { rhs } else { self }`.
-        halves!(Avx2, |i| _mm256_max_pd(rhs.0[i], self.0[i]))
-    }
+            #[inline(always)]
+            fn to_array(self) -> [f64; $n] {
+                // SAFETY: [__m256d; H] and [f64; 4 H] have the same size and every bit pattern is valid for both.
+                unsafe { std::mem::transmute::<[__m256d; $regs], [f64; $n]>(self.0) }
+            }
 
-    #[inline(always)]
-    fn lt(self, rhs: Self) -> M256 {
-        halves!(M256, |i| _mm256_cmp_pd::<_CMP_LT_OQ>(self.0[i], rhs.0[i]))
-    }
+            #[inline(always)]
+            fn abs(self) -> Self {
+                regs!($ty, [$($h),+], |i| _mm256_and_pd(self.0[i], _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX))))
+            }
 
-    #[inline(always)]
-    fn le(self, rhs: Self) -> M256 {
-        halves!(M256, |i| _mm256_cmp_pd::<_CMP_LE_OQ>(self.0[i], rhs.0[i]))
-    }
+            #[inline(always)]
+            fn max(self, rhs: Self) -> Self {
+                // As for AVX-512: `if rhs > self { rhs } else { self }`.
+                regs!($ty, [$($h),+], |i| _mm256_max_pd(rhs.0[i], self.0[i]))
+            }
 
-    #[inline(always)]
-    fn eq(self, rhs: Self) -> M256 {
-        halves!(M256, |i| _mm256_cmp_pd::<_CMP_EQ_OQ>(self.0[i], rhs.0[i]))
-    }
+            #[inline(always)]
+            fn lt(self, rhs: Self) -> $mask {
+                regs!($mask, [$($h),+], |i| _mm256_cmp_pd::<_CMP_LT_OQ>(self.0[i], rhs.0[i]))
+            }
 
-    #[inline(always)]
-    fn select(mask: M256, a: Self, b: Self) -> Self {
-        // The blend takes its second vector where the mask lane's sign bit is set.
-        halves!(Avx2, |i| _mm256_blendv_pd(b.0[i], a.0[i], mask.0[i]))
-    }
+            #[inline(always)]
+            fn le(self, rhs: Self) -> $mask {
+                regs!($mask, [$($h),+], |i| _mm256_cmp_pd::<_CMP_LE_OQ>(self.0[i], rhs.0[i]))
+            }
 
-    #[inline(always)]
-    fn ones(mask: M256) -> Self {
-        halves!(Avx2, |i| _mm256_and_pd(mask.0[i], _mm256_set1_pd(1.0)))
-    }
+            #[inline(always)]
+            fn eq(self, rhs: Self) -> $mask {
+                regs!($mask, [$($h),+], |i| _mm256_cmp_pd::<_CMP_EQ_OQ>(self.0[i], rhs.0[i]))
+            }
+
+            #[inline(always)]
+            fn select(mask: $mask, a: Self, b: Self) -> Self {
+                // The blend takes its second vector where the mask lane's sign bit is set.
+                regs!($ty, [$($h),+], |i| _mm256_blendv_pd(b.0[i], a.0[i], mask.0[i]))
+            }
+
+            #[inline(always)]
+            fn ones(mask: $mask) -> Self {
+                regs!($ty, [$($h),+], |i| _mm256_and_pd(mask.0[i], _mm256_set1_pd(1.0)))
+            }
+        }
+
+        impl Not for $mask {
+            type Output = Self;
+            #[inline(always)]
+            fn not(self) -> Self {
+                regs!($mask, [$($h),+], |i| _mm256_xor_pd(self.0[i], _mm256_castsi256_pd(_mm256_set1_epi64x(-1))))
+            }
+        }
+
+        impl Mask<$n> for $mask {
+            #[inline(always)]
+            fn none() -> Self {
+                regs!($mask, [$($h),+], |_i| _mm256_setzero_pd())
+            }
+
+            #[inline(always)]
+            fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+                let bits: [u64; $n] = std::array::from_fn(|l| if f(l) { u64::MAX } else { 0 });
+                // SAFETY: [u64; 4 H] and [__m256d; H] have the same size and every bit pattern is valid for both.
+                $mask(unsafe { std::mem::transmute::<[u64; $n], [__m256d; $regs]>(bits) })
+            }
+
+            #[inline(always)]
+            fn and(self, rhs: Self) -> Self {
+                regs!($mask, [$($h),+], |i| _mm256_and_pd(self.0[i], rhs.0[i]))
+            }
+
+            #[inline(always)]
+            fn or(self, rhs: Self) -> Self {
+                regs!($mask, [$($h),+], |i| _mm256_or_pd(self.0[i], rhs.0[i]))
+            }
+
+            #[inline(always)]
+            fn select(mask: Self, a: Self, b: Self) -> Self {
+                regs!($mask, [$($h),+], |i| _mm256_blendv_pd(b.0[i], a.0[i], mask.0[i]))
+            }
+
+            #[inline(always)]
+            fn any(self) -> bool {
+                // SAFETY: module invariant.
+                unsafe {
+                    let mut any = self.0[0];
+                    for r in &self.0[1..] {
+                        any = _mm256_or_pd(any, *r);
+                    }
+                    _mm256_movemask_pd(any) != 0
+                }
+            }
+
+            #[inline(always)]
+            fn get(self, i: usize) -> bool {
+                // SAFETY: module invariant.
+                unsafe { (_mm256_movemask_pd(self.0[i / 4]) >> (i % 4)) & 1 != 0 }
+            }
+        }
+    };
 }
 
-impl Not for M256 {
-    type Output = Self;
-    #[inline(always)]
-    fn not(self) -> Self {
-        halves!(M256, |i| _mm256_xor_pd(self.0[i], _mm256_castsi256_pd(_mm256_set1_epi64x(-1))))
-    }
+/// `$op` of two AVX2 lane vectors, register by register, through the intrinsic `$f`.
+macro_rules! ymm_binary {
+    ($ty:ident, [$($h:literal),+], $trait:ident, $method:ident, $f:ident) => {
+        impl $trait for $ty {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, rhs: Self) -> Self {
+                regs!($ty, [$($h),+], |i| $f(self.0[i], rhs.0[i]))
+            }
+        }
+    };
 }
 
-impl Mask<8> for M256 {
-    #[inline(always)]
-    fn none() -> Self {
-        halves!(M256, |_i| _mm256_setzero_pd())
-    }
-
-    #[inline(always)]
-    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
-        let bits: [u64; 8] = std::array::from_fn(|l| if f(l) { u64::MAX } else { 0 });
-        // SAFETY: [u64; 8] and [__m256d; 2] have the same size and every bit pattern is valid for both.
-        M256(unsafe { std::mem::transmute::<[u64; 8], [__m256d; 2]>(bits) })
-    }
-
-    #[inline(always)]
-    fn and(self, rhs: Self) -> Self {
-        halves!(M256, |i| _mm256_and_pd(self.0[i], rhs.0[i]))
-    }
-
-    #[inline(always)]
-    fn or(self, rhs: Self) -> Self {
-        halves!(M256, |i| _mm256_or_pd(self.0[i], rhs.0[i]))
-    }
-
-    #[inline(always)]
-    fn select(mask: Self, a: Self, b: Self) -> Self {
-        halves!(M256, |i| _mm256_blendv_pd(b.0[i], a.0[i], mask.0[i]))
-    }
-
-    #[inline(always)]
-    fn any(self) -> bool {
-        // SAFETY: module invariant.
-        unsafe { _mm256_movemask_pd(_mm256_or_pd(self.0[0], self.0[1])) != 0 }
-    }
-
-    #[inline(always)]
-    fn get(self, i: usize) -> bool {
-        // SAFETY: module invariant.
-        unsafe { (_mm256_movemask_pd(self.0[i / 4]) >> (i % 4)) & 1 != 0 }
-    }
-}
+ymm_lanes!("Eight lanes in two AVX2 registers.", Avx2, M256, 8, 2, [0, 1]);
+ymm_lanes!(
+    "Four lanes in one AVX2 register (the small batches, [`crate::closed_loop::SMALL_LANES`]).",
+    Avx2x4,
+    M256x4,
+    4,
+    1,
+    [0]
+);
 
 /// One lane (one trajectory) on a CPU with AVX2: scalar arithmetic, except that [`Lanes::affine`] computes four
 /// rows per register, broadcasting `x[j]` against column `j` (matrices stored by columns, [`Lanes::layout`]), so
@@ -609,17 +635,18 @@ mod tests {
 
     #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx2,fma")]
     fn on_avx512() {
-        crate::simd::tests::same_bits_as_arrays::<Avx512>();
+        crate::simd::tests::same_bits_as_arrays::<8, Avx512>();
     }
 
     #[target_feature(enable = "avx2,fma")]
     fn on_avx2() {
-        crate::simd::tests::same_bits_as_arrays::<Avx2>();
+        crate::simd::tests::same_bits_as_arrays::<8, Avx2>();
+        crate::simd::tests::same_bits_as_arrays::<4, Avx2x4>();
     }
 
     #[test]
     fn sse2_lanes_give_the_bits_of_the_arrays() {
-        crate::simd::tests::same_bits_as_arrays::<Sse2>();
+        crate::simd::tests::same_bits_as_arrays::<8, Sse2>();
     }
 
     #[target_feature(enable = "avx2,fma")]
