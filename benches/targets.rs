@@ -46,7 +46,11 @@ struct Workload<'a> {
     busy: Vec<f64>,
 }
 
-impl Workload<'_> {
+impl<'a> Workload<'a> {
+    fn new(name: String, work: f64, threads: f64, call: impl FnMut() + 'a) -> Self {
+        Workload { name, work, threads, call: Box::new(call), wall: vec![], cpu: vec![], busy: vec![] }
+    }
+
     fn round(&mut self) {
         let (t, c) = (Instant::now(), process_cpu());
         (self.call)();
@@ -96,59 +100,47 @@ fn main() {
     let mut loads: Vec<Workload<'_>> = vec![];
     let (sw, sm, st) = (&sweep640, &small, &stop);
     for &isa in &levels {
-        loads.push(Workload {
-            name: format!("sweep of 640 band values, {threads} threads, {}", isa.name()),
-            work: (sw.len() * steps) as f64,
+        loads.push(Workload::new(
+            format!("sweep of 640 band values, {threads} threads, {}", isa.name()),
+            (sw.len() * steps) as f64,
             threads,
-            call: Box::new(move || {
+            move || {
                 black_box(sweep_on(isa, black_box(sw), st, &AtomicUsize::new(0)).expect("sweep"));
-            }),
-            wall: vec![],
-            cpu: vec![],
-            busy: vec![],
-        });
+            },
+        ));
     }
     for &isa in &levels {
         let refs: Vec<&Scenario> = small.iter().collect();
-        loads.push(Workload {
-            name: format!("one batch of {LANES}, 1 thread, {}", isa.name()),
-            work: (LANES * steps) as f64,
-            threads: 1.0,
-            call: Box::new(move || {
+        loads.push(Workload::new(
+            format!("one batch of {LANES}, 1 thread, {}", isa.name()),
+            (LANES * steps) as f64,
+            1.0,
+            move || {
                 black_box(simulate_batch_on(isa, black_box(&refs), st).expect("batch"));
-            }),
-            wall: vec![],
-            cpu: vec![],
-            busy: vec![],
-        });
+            },
+        ));
     }
     let selected = Isa::selected();
     for &isa in &levels {
-        loads.push(Workload {
-            name: format!("sweep of {LANES} band values, {threads} threads, {}", isa.name()),
-            work: (LANES * steps) as f64,
+        loads.push(Workload::new(
+            format!("sweep of {LANES} band values, {threads} threads, {}", isa.name()),
+            (LANES * steps) as f64,
             threads,
-            call: Box::new(move || {
+            move || {
                 black_box(sweep_on(isa, black_box(sm), st, &AtomicUsize::new(0)).expect("sweep"));
-            }),
-            wall: vec![],
-            cpu: vec![],
-            busy: vec![],
-        });
+            },
+        ));
     }
     for &isa in &levels {
         let one = &one;
-        loads.push(Workload {
-            name: format!("one trajectory (steps/s), {}", isa.name()),
-            work: one.n_steps as f64,
-            threads: 1.0,
-            call: Box::new(move || {
+        loads.push(Workload::new(
+            format!("one trajectory (steps/s), {}", isa.name()),
+            one.n_steps as f64,
+            1.0,
+            move || {
                 black_box(simulate_on(isa, black_box(one), false, st).expect("run"));
-            }),
-            wall: vec![],
-            cpu: vec![],
-            busy: vec![],
-        });
+            },
+        ));
     }
     if let Some(only) = &only {
         loads.retain(|w| w.name.contains(only.as_str()));

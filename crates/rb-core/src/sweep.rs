@@ -108,11 +108,9 @@ pub fn sweep_on(isa: Isa, scenarios: &[Scenario], stop: &AtomicBool, done: &Atom
             _ => batches.push(vec![i]),
         }
     }
-    let threads = match &pool().pool {
-        Some(pool) if !forked() => pool.current_num_threads(),
-        _ => 1,
-    };
-    if batches.len() < threads && small_batches(isa) {
+    // The pool the batches run on (None: on this thread).
+    let parallel = pool().pool.as_ref().filter(|_| !forked());
+    if batches.len() < parallel.map_or(1, rayon::ThreadPool::current_num_threads) && small_batches(isa) {
         batches = batches.iter().flat_map(|b| b.chunks(SMALL_LANES).map(<[usize]>::to_vec)).collect();
     }
     let run = |batch: &Vec<usize>| {
@@ -124,11 +122,9 @@ pub fn sweep_on(isa: Isa, scenarios: &[Scenario], stop: &AtomicBool, done: &Atom
         done.fetch_add(batch.len(), Ordering::Relaxed);
         Ok(batch.iter().copied().zip(metrics).collect())
     };
-    let results: Vec<Vec<(usize, Metrics)>> = match &pool().pool {
-        Some(pool) if !forked() => {
-            pool.install(|| batches.par_iter().with_max_len(1).map(run).collect::<Result<_>>())?
-        }
-        _ => batches.iter().map(run).collect::<Result<_>>()?,
+    let results: Vec<Vec<(usize, Metrics)>> = match parallel {
+        Some(pool) => pool.install(|| batches.par_iter().with_max_len(1).map(run).collect::<Result<_>>())?,
+        None => batches.iter().map(run).collect::<Result<_>>()?,
     };
     let mut out = vec![Metrics::default(); scenarios.len()];
     for (i, m) in results.into_iter().flatten() {

@@ -163,7 +163,7 @@ impl Mask<8> for K8 {
     }
 }
 
-/// `$f` on each of the `$h` registers (`$i` its index).
+/// `$body` on each of the registers `$h` (`$i` the index), wrapped in `$wrap`.
 macro_rules! regs {
     ($wrap:ident, [$($h:literal),+], |$i:ident| $body:expr) => {
         // SAFETY: values of this type exist only on CPUs with AVX2 (module invariant).
