@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite_array, invalid, positive
-from .loop import Loop, SSigmaResult
+from .loop import Loop
 from .reset import Law, NoReset, Schedule, ZeroCrossing
 from .sweep import SweepResult, sweep_scenarios
 
@@ -73,21 +73,7 @@ class LawComparison(SweepResult):
         from .plotting import _legend, s_sigma_plot
 
         res = self.reduce("seed", "max") if "seed" in self.dims else self
-        amp = float(res.coords["amplitude"])
-        curves = []
-        for i, name in enumerate(self.laws):
-            sub = res.isel(law=i)
-            curves.append(
-                SSigmaResult(
-                    omega=res.coords["omega"],
-                    s=sub.data["s"],
-                    s_q=sub.data["s_q"],
-                    resets_per_period=sub.data["resets_per_period"],
-                    amplitude=amp,
-                    label=name,
-                    diverged=sub.data["diverged"],
-                )
-            )
+        curves = [res.isel(law=i)._s_sigma_curve(name) for i, name in enumerate(self.laws)]
         cp = s_sigma_plot(curves, measured=measured, resets=True, hz=hz, **kwargs)
         for name, color in ((LINEAR, "k"), (IDEAL, "0.55")):
             if name in self.attrs.get("references", ()):

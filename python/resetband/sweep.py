@@ -344,19 +344,21 @@ class SweepResult(SSigmaDecibels):
         curves = []
         for combo in itertools.product(*(range(self.sizes[d]) for d in others)):
             sub = self.isel(**dict(zip(others, combo, strict=True)))
-            amplitude = sub.coords.get("amplitude")
-            curves.append(
-                SSigmaResult(
-                    omega=sub.coords["omega"],
-                    s=sub.data["s"],
-                    s_q=sub.data["s_q"],
-                    resets_per_period=sub.data["resets_per_period"],
-                    amplitude=math.nan if amplitude is None else float(amplitude),
-                    label=", ".join(f"{d}={_label(sub.coords[d].item())}" for d in others),
-                    diverged=sub.data["diverged"],
-                )
-            )
+            curves.append(sub._s_sigma_curve(", ".join(f"{d}={_label(sub.coords[d].item())}" for d in others)))
         return curves
+
+    def _s_sigma_curve(self, label: str) -> SSigmaResult:
+        """This result, whose only dimension is ``omega``, as one S_sigma curve named ``label``."""
+        amplitude = self.coords.get("amplitude")
+        return SSigmaResult(
+            omega=self.coords["omega"],
+            s=self.data["s"],
+            s_q=self.data["s_q"],
+            resets_per_period=self.data["resets_per_period"],
+            amplitude=math.nan if amplitude is None else float(amplitude),
+            label=label,
+            diverged=self.data["diverged"],
+        )
 
     def plot(self, seeds: str | tuple[float, float] = "minmax", **kwargs: Any) -> ControlPlot:
         """S_sigma in dB against omega, one curve per combination of the other dimensions (see
