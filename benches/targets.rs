@@ -8,7 +8,7 @@
 //! workloads whose name contains TEXT, e.g. under `perf record` or `valgrind --tool=callgrind`; `-- --rounds N`)
 
 use rb_bench::{mass_loop, mass_scenario};
-use rb_core::closed_loop::{LANES, Scenario, simulate_batch_on, simulate_on};
+use rb_core::closed_loop::{LANES, SMALL_LANES, Scenario, simulate_batch_on, simulate_on};
 use rb_core::isa::Isa;
 use rb_core::reset::{Law, Schedule};
 use rb_core::sweep::sweep_on;
@@ -120,6 +120,17 @@ fn main() {
             },
         ));
     }
+    for &isa in &levels {
+        let refs: Vec<&Scenario> = small.iter().take(SMALL_LANES).collect();
+        loads.push(Workload::new(
+            format!("one batch of {SMALL_LANES}, 1 thread, {}", isa.name()),
+            (SMALL_LANES * steps) as f64,
+            1.0,
+            move || {
+                black_box(simulate_batch_on(isa, black_box(&refs), st).expect("batch"));
+            },
+        ));
+    }
     let selected = Isa::selected();
     for &isa in &levels {
         loads.push(Workload::new(
@@ -170,7 +181,6 @@ fn main() {
             b[b.len() / 2]
         })
     };
-    // A small sweep is worth splitting only where the path's registers are narrower than a batch.
     let small_gain = |isa: Isa| Some(find("sweep of 8 ", isa)? / find("one batch of 8", isa)?);
     println!("\ntargets (issue 19), on the best wall-clock round:");
     let target = |name: String, value: Option<f64>, goal: f64, unit: &str| match value {
@@ -187,14 +197,14 @@ fn main() {
     );
     target("sweep of 640, both cores, avx2".into(), find("sweep of 640", Isa::Avx2), 3.5e8, " run-steps/s");
     target(format!("one trajectory, {}", selected.name()), find("one trajectory", selected), 1e8, " steps/s");
-    target(
-        "sweep of 8 keeps both cores busy, avx2 (median CPU-s per s)".into(),
-        small_busy(Isa::Avx2),
-        0.8 * threads,
-        "",
-    );
-    target("sweep of 8 on both cores vs one batch on one, avx2".into(), small_gain(Isa::Avx2), 1.0, "x");
-    if let Some(g) = small_gain(Isa::Avx512) {
-        println!("  (avx512 keeps a sweep of 8 in one batch of 8 lanes, one register: {g:.2}x one batch on one core)");
+    for isa in [Isa::Avx512, Isa::Avx2] {
+        let name = isa.name();
+        target(
+            format!("sweep of 8 keeps both cores busy, {name} (median CPU-s per s)"),
+            small_busy(isa),
+            0.8 * threads,
+            "",
+        );
+        target(format!("sweep of 8 on both cores vs one batch on one, {name}"), small_gain(isa), 1.0, "x");
     }
 }

@@ -721,22 +721,27 @@ fn batch_lanes<const NP: usize, const NC: usize>(
 /// to this width so that every core has work.
 pub const SMALL_LANES: usize = 4;
 
-/// Whether `isa` runs batches of [`SMALL_LANES`] in narrower registers: AVX2 (one register of 4 lanes instead of
-/// two). Not AVX-512, whose one register holds all [`LANES`]: two 4-lane batches on two cores do no more per
-/// instruction than one 8-lane batch on one.
+/// Whether `isa` runs batches of [`SMALL_LANES`] in one AVX2 register of 4 lanes: AVX2 (instead of two
+/// registers) and AVX-512 (instead of one 512-bit register half empty; on two cores two 4-lane batches beat one
+/// 8-lane batch on one, measured in `benches/targets.rs`).
 pub fn small_batches(isa: Isa) -> bool {
-    cfg!(target_arch = "x86_64") && isa == Isa::Avx2
+    cfg!(target_arch = "x86_64") && matches!(isa, Isa::Avx2 | Isa::Avx512)
 }
 
-/// One small batch on AVX2 (which the CPU must have).
+/// One small batch in one AVX2 register, compiled for `isa` (which the CPU must have, AVX2 or AVX-512).
 #[cfg(target_arch = "x86_64")]
 fn small_batch_lanes<const NP: usize, const NC: usize>(
+    isa: Isa,
     lanes: &[&Scenario; SMALL_LANES],
     stop: &AtomicBool,
 ) -> Result<[Metrics; SMALL_LANES]> {
-    debug_assert!(Isa::Avx2.available());
-    // SAFETY: called only for `small_batches(isa)` with `isa` checked (`Isa::check`).
-    unsafe { on_avx2::<NP, NC, SMALL_LANES, (), x86::Avx2x4>(lanes, &mut (), stop) }
+    debug_assert!(small_batches(isa) && isa.available());
+    match isa {
+        // SAFETY: called only for `small_batches(isa)` with `isa` checked (`Isa::check`).
+        Isa::Avx512 => unsafe { on_avx512::<NP, NC, SMALL_LANES, (), x86::Avx2x4>(lanes, &mut (), stop) },
+        // SAFETY: as above; AVX-512 CPUs have AVX2 too.
+        _ => unsafe { on_avx2::<NP, NC, SMALL_LANES, (), x86::Avx2x4>(lanes, &mut (), stop) },
+    }
 }
 
 /// Runs up to [`LANES`] scenarios of the same [`KernelKey`] side by side with the batched (SIMD) kernel (in
@@ -765,7 +770,7 @@ pub fn simulate_batch_on(isa: Isa, batch: &[&Scenario], stop: &AtomicBool) -> Re
     #[cfg(target_arch = "x86_64")]
     if small_batches(isa) && batch.len() <= SMALL_LANES {
         let lanes: [&Scenario; SMALL_LANES] = std::array::from_fn(|l| *batch.get(l).unwrap_or(&first));
-        let metrics = by_size!(key, small_batch_lanes, [], (&lanes, stop))?;
+        let metrics = by_size!(key, small_batch_lanes, [], (isa, &lanes, stop))?;
         return Ok(metrics[..batch.len()].to_vec());
     }
     let lanes: [&Scenario; LANES] = std::array::from_fn(|l| *batch.get(l).unwrap_or(&first));
