@@ -468,7 +468,7 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
         lanes.map(|s| &s.band_signal),
         ts,
     );
-    ctrl.slide_adaptive_peak(schedules);
+    ctrl.fix_schedules(schedules);
 
     let zero = F::splat(0.0);
     let mut xp = [zero; NP];

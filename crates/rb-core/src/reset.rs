@@ -207,6 +207,14 @@ pub struct TriggerLanes<const L: usize, F: Lanes<L> = V<L>> {
     shaped: F::Mask,
     observed: F::Mask,
     window: [usize; L],
+    /// Whether any lane has a hysteresis law or a dwell (else their steps are skipped: they could only keep every
+    /// lane armed and every reset carried out).
+    any_hysteresis: bool,
+    any_dwell: bool,
+    /// Whether any lane decides on the shaped or observer signal, or has the varying band (else the error, or
+    /// the law's own half-width, is picked without a select).
+    any_other_source: bool,
+    any_varying: bool,
 }
 
 /// The state of the extended laws of `L` runs.
@@ -214,6 +222,8 @@ pub struct TriggerLanes<const L: usize, F: Lanes<L> = V<L>> {
 pub struct TriggerState<const L: usize, F: Lanes<L> = V<L>> {
     pub(crate) armed: F::Mask,
     pub(crate) last_reset: F,
+    /// Whether `last_reset` is kept (a run whose schedules have no dwell never reads it, [`TriggerState::fix`]).
+    track_resets: bool,
     /// Per lane: the `(sample, h)` candidates for the running maximum of the adaptive band, decreasing in h.
     pub(crate) history: Option<[VecDeque<(usize, f64)>; L]>,
     /// The same maximum for runs whose one law uses one window ([`TriggerState::slide`]); replaces `history`.
@@ -275,16 +285,20 @@ impl<const L: usize, F: Lanes<L>> TriggerState<L, F> {
         TriggerState {
             armed: !F::Mask::none(),
             last_reset: F::splat(f64::NEG_INFINITY),
+            track_resets: true,
             history: adaptive.then(|| std::array::from_fn(|_| VecDeque::new())),
             sliding: None,
         }
     }
 
-    /// Keeps the adaptive band's maximum in a [`SlidingPeak`] instead of the history where that gives the same
-    /// numbers: a history is kept, every lane's schedule is one law for the whole run, and the adaptive ones share
-    /// one window (of at most [`SLIDING_WINDOW_MAX`] samples); then a sample's window holds every sample of the
-    /// last `W` (a switch of law or window would drop the history's older entries).
-    pub(crate) fn slide(&mut self, schedules: [&Schedule; L]) {
+    /// For runs whose `schedules` are fixed (the closed-loop kernel's; a stepped controller may change its law):
+    /// the time of the last reset is kept only where a segment has a dwell, and the adaptive band's maximum is
+    /// kept in a [`SlidingPeak`] instead of the history where that gives the same numbers: a history is kept,
+    /// every lane's schedule is one law for the whole run, and the adaptive ones share one window (of at most
+    /// [`SLIDING_WINDOW_MAX`] samples); then a sample's window holds every sample of the last `W` (a switch of
+    /// law or window would drop the history's older entries).
+    pub(crate) fn fix(&mut self, schedules: [&Schedule; L]) {
+        self.track_resets = schedules.iter().any(|s| s.any(|t| t.dwell > 0));
         if self.history.is_none() || schedules.iter().any(|s| s.segments().len() != 1) {
             return;
         }
@@ -324,6 +338,10 @@ impl<const L: usize, F: Lanes<L>> TriggerLanes<L, F> {
                 Law::Adaptive { window, .. } => window,
                 _ => 0,
             }),
+            any_hysteresis: triggers.iter().any(|t| matches!(t.law, Law::Hysteresis { .. })),
+            any_dwell: triggers.iter().any(|t| t.dwell > 0),
+            any_other_source: triggers.iter().any(|t| t.source != Source::Error),
+            any_varying: triggers.iter().any(|t| t.law == Law::VaryingBand),
         }
     }
 
@@ -336,13 +354,17 @@ impl<const L: usize, F: Lanes<L>> TriggerLanes<L, F> {
     /// The half-width of the lanes that are not adaptive: the varying band's `band_signal`, else the law's own.
     #[inline(always)]
     pub fn band_delta(&self, band_signal: F) -> F {
-        F::select(self.varying, band_signal, self.base.delta)
+        if self.any_varying { F::select(self.varying, band_signal, self.base.delta) } else { self.base.delta }
     }
 
     /// `(s_prev, s)` of each lane from the candidate decision signals.
     #[inline(always)]
     pub fn pick(&self, error: F, shaped: F, observed: F) -> F {
-        F::select(self.observed, observed, F::select(self.shaped, shaped, error))
+        if self.any_other_source {
+            F::select(self.observed, observed, F::select(self.shaped, shaped, error))
+        } else {
+            error
+        }
     }
 
     /// Lane-wise: does the trigger carry out a reset at sample `k` for `(s_prev, s)`? `band_signal` is the varying
@@ -373,11 +395,20 @@ impl<const L: usize, F: Lanes<L>> TriggerLanes<L, F> {
             }
         }
         let neg = F::splat(0.0) - delta;
-        let fired = band(s_prev, s, delta, neg).or(self.base.zc.and(s.eq(F::splat(0.0)))).and(state.armed);
-        state.armed =
-            F::Mask::select(self.hysteresis, state.armed.and(!fired).or(self.off.lt(s.abs())), !F::Mask::none());
+        let entered = band(s_prev, s, delta, neg);
+        let entered = if self.base.any_zc { entered.or(self.base.zc.and(s.eq(F::splat(0.0)))) } else { entered };
+        let fired = entered.and(state.armed);
+        state.armed = if self.any_hysteresis {
+            F::Mask::select(self.hysteresis, state.armed.and(!fired).or(self.off.lt(s.abs())), !F::Mask::none())
+        } else {
+            !F::Mask::none()
+        };
+        if !state.track_resets {
+            return fired;
+        }
         let now = F::splat(k as f64);
-        let carried = fired.and(self.dwell.le(now - state.last_reset));
+        // With no dwell, `0 <= now - last_reset` holds (`last_reset` is -inf or an earlier sample).
+        let carried = if self.any_dwell { fired.and(self.dwell.le(now - state.last_reset)) } else { fired };
         state.last_reset = F::select(carried, now, state.last_reset);
         carried
     }

@@ -106,10 +106,10 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
         }
     }
 
-    /// Runs of the closed-loop kernel: the adaptive band's maximum slides over a fixed window where the `schedules`
-    /// allow it ([`TriggerState::slide`]; a stepped [`Controller`] keeps its history, which its state words hold).
-    pub(crate) fn slide_adaptive_peak(&mut self, schedules: [&Schedule; L]) {
-        self.state.slide(schedules);
+    /// Runs of the closed-loop kernel, whose `schedules` are fixed: the law state keeps only what they read
+    /// ([`TriggerState::fix`]; a stepped [`Controller`] keeps all of it, which its state words hold).
+    pub(crate) fn fix_schedules(&mut self, schedules: [&Schedule; L]) {
+        self.state.fix(schedules);
     }
 
     /// Sets the states below the kernel's subnormal guard to zero (at every [`CHUNK`]-th sample).
@@ -133,15 +133,21 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
         let e_q = r - y_q;
         let e_prev = self.e_prev;
         let fire = if EXT {
+            // The shaped and observer signals only where a segment of the run decides on them.
             let e_s = if self.shaping_on { self.shaping.step(e_prev, e_q) } else { e_q };
             if self.observer_on {
                 self.y_hat = self.observer.estimate();
             }
-            let e_o = r - self.y_hat;
+            let e_o = if self.observer_on { r - self.y_hat } else { e_q };
             let s_prev = law.pick(e_prev, self.es_prev, self.obs_prev);
             let s_now = law.pick(e_q, e_s, e_o);
             let delta = if self.varying_on { self.band.next(k) } else { F::splat(0.0) };
-            (self.es_prev, self.obs_prev) = (e_s, e_o);
+            if self.shaping_on {
+                self.es_prev = e_s;
+            }
+            if self.observer_on {
+                self.obs_prev = e_o;
+            }
             law.fires(k, s_prev, s_now, delta, &mut self.state)
         } else {
             law.basic().fires(e_prev, e_q)

@@ -188,8 +188,9 @@ fn lead<const N: usize, const M: usize, const L: usize, F: Lanes<L>>(y: &[F; M])
     y.first_chunk::<N>().expect("a size class within the padding")
 }
 
-/// `x[..N] = A x[..N] + B v + L innovation` for the leading `N` states; false (and nothing done) if `v`, the
-/// innovation or a state is not finite in some lane while `N` is below the padding.
+/// `x[..N] = A x[..N] + B v + L innovation` for the leading `N` states; false (and nothing done) if `v` or the
+/// innovation is not finite in some lane while `N` is below the padding. The innovation `y_q - C x` of this `x`
+/// ([`ObserverLanes::estimate`]) is not finite where a leading state is not (a term `c_i x_i` is then inf or NaN).
 #[inline(always)]
 fn observe_in<const N: usize, const L: usize, F: Lanes<L>>(
     a: &Matrix<N, L, F>,
@@ -199,15 +200,9 @@ fn observe_in<const N: usize, const L: usize, F: Lanes<L>>(
     v: F,
     innovation: F,
 ) -> bool {
-    if N < MAX_OBSERVER_ORDER {
-        let mut finite = v.finite().and(innovation.finite());
-        for x in lead::<N, MAX_OBSERVER_ORDER, L, F>(x) {
-            finite = finite.and(x.finite());
-        }
-        if (!finite).any() {
-            crate::simd::cold_path();
-            return false;
-        }
+    if N < MAX_OBSERVER_ORDER && (!v.finite().and(innovation.finite())).any() {
+        crate::simd::cold_path();
+        return false;
     }
     let mut next = affine(a, lead(x), lead(b), v);
     for i in 0..N {
@@ -275,7 +270,7 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
         }
     }
 
-    /// `x_hat_k+1 = A x_hat_k + B v_k + L (y_q,k - y_hat_k)`.
+    /// `x_hat_k+1 = A x_hat_k + B v_k + L (y_q,k - y_hat_k)`, `y_hat_k` the [`Self::estimate`] of this state.
     #[inline(always)]
     pub fn update(&mut self, v: F, y_q: F, y_hat: F) {
         let innovation = y_q - y_hat;
