@@ -197,7 +197,7 @@ fn main() {
     );
     target("sweep of 640, both cores, avx2".into(), find("sweep of 640", Isa::Avx2), 3.5e8, " run-steps/s");
     target(format!("one trajectory, {}", selected.name()), find("one trajectory", selected), 1e8, " steps/s");
-    for isa in [Isa::Avx512, Isa::Avx2] {
+    for isa in Isa::ALL.into_iter().rev() {
         let name = isa.name();
         target(
             format!("sweep of 8 keeps both cores busy, {name} (median CPU-s per s)"),

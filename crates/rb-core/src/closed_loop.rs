@@ -716,36 +716,35 @@ fn batch_lanes<const NP: usize, const NC: usize>(
     }
 }
 
-/// Lane width of the small batches, where `isa` has registers narrower than a batch ([`small_batches`]): a batch
+/// Lane width of the small batches, where there are registers narrower than a batch ([`SMALL_BATCHES`]): a batch
 /// of at most this many scenarios runs in them, and a sweep with fewer batches than threads splits its batches
 /// to this width so that every core has work.
 pub const SMALL_LANES: usize = 4;
 
-/// Whether `isa` runs batches of [`SMALL_LANES`] in one AVX2 register of 4 lanes: AVX2 (instead of two
-/// registers) and AVX-512 (instead of one 512-bit register half empty; on two cores two 4-lane batches beat one
-/// 8-lane batch on one, measured in `benches/targets.rs`).
-pub fn small_batches(isa: Isa) -> bool {
-    cfg!(target_arch = "x86_64") && matches!(isa, Isa::Avx2 | Isa::Avx512)
-}
+/// Whether batches of [`SMALL_LANES`] run in registers of their own: on x86-64 at every level, one AVX2
+/// register (AVX-512, AVX2) or two SSE2 registers (baseline) instead of a batch's full width. On two cores two
+/// 4-lane batches beat one 8-lane batch on one (measured in `benches/targets.rs`).
+pub const SMALL_BATCHES: bool = cfg!(target_arch = "x86_64");
 
-/// One small batch in one AVX2 register, compiled for `isa` (which the CPU must have, AVX2 or AVX-512).
+/// One small batch compiled for `isa` (which the CPU must have).
 #[cfg(target_arch = "x86_64")]
 fn small_batch_lanes<const NP: usize, const NC: usize>(
     isa: Isa,
     lanes: &[&Scenario; SMALL_LANES],
     stop: &AtomicBool,
 ) -> Result<[Metrics; SMALL_LANES]> {
-    debug_assert!(small_batches(isa) && isa.available());
+    debug_assert!(isa.available());
     match isa {
-        // SAFETY: called only for `small_batches(isa)` with `isa` checked (`Isa::check`).
+        // SAFETY: called only with `isa` checked (`Isa::check`).
         Isa::Avx512 => unsafe { on_avx512::<NP, NC, SMALL_LANES, (), x86::Avx2x4>(lanes, &mut (), stop) },
-        // SAFETY: as above; AVX-512 CPUs have AVX2 too.
-        _ => unsafe { on_avx2::<NP, NC, SMALL_LANES, (), x86::Avx2x4>(lanes, &mut (), stop) },
+        // SAFETY: as above.
+        Isa::Avx2 => unsafe { on_avx2::<NP, NC, SMALL_LANES, (), x86::Avx2x4>(lanes, &mut (), stop) },
+        Isa::Baseline => by_key::<NP, NC, SMALL_LANES, (), x86::Sse2x4>(lanes, &mut (), stop),
     }
 }
 
 /// Runs up to [`LANES`] scenarios of the same [`KernelKey`] side by side with the batched (SIMD) kernel (in
-/// [`SMALL_LANES`] where `isa` has [`small_batches`] and the batch fits) and returns their metrics; results equal
+/// [`SMALL_LANES`] where there are [`SMALL_BATCHES`] and the batch fits) and returns their metrics; results equal
 /// [`simulate`] run by run. Unused lanes repeat the first scenario.
 pub fn simulate_batch(batch: &[&Scenario], stop: &AtomicBool) -> Result<Vec<Metrics>> {
     simulate_batch_on(Isa::selected(), batch, stop)
@@ -768,7 +767,7 @@ pub fn simulate_batch_on(isa: Isa, batch: &[&Scenario], stop: &AtomicBool) -> Re
         }
     }
     #[cfg(target_arch = "x86_64")]
-    if small_batches(isa) && batch.len() <= SMALL_LANES {
+    if SMALL_BATCHES && batch.len() <= SMALL_LANES {
         let lanes: [&Scenario; SMALL_LANES] = std::array::from_fn(|l| *batch.get(l).unwrap_or(&first));
         let metrics = by_size!(key, small_batch_lanes, [], (isa, &lanes, stop))?;
         return Ok(metrics[..batch.len()].to_vec());

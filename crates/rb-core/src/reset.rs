@@ -196,6 +196,7 @@ pub fn outside_band<const L: usize, F: Lanes<L>>(s: F, delta: F) -> F {
 /// The extended laws of `L` lanes for one chunk (the triggers in force), with the per-run state carried across
 /// chunks in [`TriggerState`].
 #[derive(Debug, Clone)]
+#[allow(clippy::struct_excessive_bools)] // the `any_*` flags: each skips one step of `fires`, tested per sample
 pub struct TriggerLanes<const L: usize, F: Lanes<L> = V<L>> {
     base: LawLanes<L, F>,
     hysteresis: F::Mask,

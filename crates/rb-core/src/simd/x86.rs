@@ -464,56 +464,16 @@ impl Lanes<1> for Avx1 {
     }
 }
 
-/// Eight lanes in four SSE2 registers (every x86-64 CPU).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Sse2([__m128d; 4]);
-
-/// Eight per-lane booleans as four SSE2 registers of all-ones or all-zeros lanes.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct M128([__m128d; 4]);
-
-/// `$body` on the four quarters.
-macro_rules! quarters {
-    ($wrap:ident, |$i:ident| $body:expr) => {
+/// `$body` on each of the SSE2 registers `$h` (`$i` the index), wrapped in `$wrap`.
+macro_rules! xmm_regs {
+    ($wrap:ident, [$($h:literal),+], |$i:ident| $body:expr) => {
         // SAFETY: SSE2 is part of the x86-64 baseline, which every x86-64 CPU has and the target enables.
-        $wrap(unsafe {
-            [
-                {
-                    let $i = 0;
-                    $body
-                },
-                {
-                    let $i = 1;
-                    $body
-                },
-                {
-                    let $i = 2;
-                    $body
-                },
-                {
-                    let $i = 3;
-                    $body
-                },
-            ]
-        })
+        $wrap(unsafe { [$({
+            let $i = $h;
+            $body
+        }),+] })
     };
 }
-
-macro_rules! sse2_binary {
-    ($trait:ident, $method:ident, $f:ident) => {
-        impl $trait for Sse2 {
-            type Output = Self;
-            #[inline(always)]
-            fn $method(self, rhs: Self) -> Self {
-                quarters!(Sse2, |i| $f(self.0[i], rhs.0[i]))
-            }
-        }
-    };
-}
-sse2_binary!(Add, add, _mm_add_pd);
-sse2_binary!(Sub, sub, _mm_sub_pd);
-sse2_binary!(Mul, mul, _mm_mul_pd);
-sse2_binary!(Div, div, _mm_div_pd);
 
 /// `(a & m) | (b & !m)`: SSE2 has no blend.
 #[inline]
@@ -522,111 +482,158 @@ fn blend(m: __m128d, a: __m128d, b: __m128d) -> __m128d {
     _mm_or_pd(_mm_and_pd(m, a), _mm_andnot_pd(m, b))
 }
 
-impl Lanes<8> for Sse2 {
-    type Mask = M128;
+/// A lane type of `$n = 2 x $regs` lanes in `$regs` SSE2 registers (`$h`: the register indices) and its mask.
+macro_rules! xmm_lanes {
+    ($doc:literal, $ty:ident, $mask:ident, $n:literal, $regs:literal, [$($h:literal),+]) => {
+        #[doc = $doc]
+        #[derive(Debug, Clone, Copy)]
+        pub(crate) struct $ty([__m128d; $regs]);
 
-    #[inline(always)]
-    fn splat(x: f64) -> Self {
-        quarters!(Sse2, |_i| _mm_set1_pd(x))
-    }
+        /// Per-lane booleans of the same lanes, as SSE2 registers of all-ones or all-zeros lanes.
+        #[derive(Debug, Clone, Copy)]
+        pub(crate) struct $mask([__m128d; $regs]);
 
-    #[inline(always)]
-    fn from_array(a: [f64; 8]) -> Self {
-        // `a` holds 8 readable f64: four unaligned loads of 2.
-        quarters!(Sse2, |i| _mm_loadu_pd(a[2 * i..].as_ptr()))
-    }
+        xmm_binary!($ty, [$($h),+], Add, add, _mm_add_pd);
+        xmm_binary!($ty, [$($h),+], Sub, sub, _mm_sub_pd);
+        xmm_binary!($ty, [$($h),+], Mul, mul, _mm_mul_pd);
+        xmm_binary!($ty, [$($h),+], Div, div, _mm_div_pd);
 
-    #[inline(always)]
-    fn to_array(self) -> [f64; 8] {
-        // SAFETY: [__m128d; 4] and [f64; 8] have the same size and every bit pattern is valid for both.
-        unsafe { std::mem::transmute::<[__m128d; 4], [f64; 8]>(self.0) }
-    }
+        impl Lanes<$n> for $ty {
+            type Mask = $mask;
 
-    #[inline(always)]
-    fn abs(self) -> Self {
-        quarters!(Sse2, |i| _mm_and_pd(self.0[i], _mm_castsi128_pd(_mm_set1_epi64x(i64::MAX))))
-    }
+            #[inline(always)]
+            fn splat(x: f64) -> Self {
+                xmm_regs!($ty, [$($h),+], |_i| _mm_set1_pd(x))
+            }
 
-    #[inline(always)]
-    fn max(self, rhs: Self) -> Self {
-        // As for AVX-512: `if rhs > self { rhs } else { self }`.
-        quarters!(Sse2, |i| _mm_max_pd(rhs.0[i], self.0[i]))
-    }
+            #[inline(always)]
+            fn from_array(a: [f64; $n]) -> Self {
+                // `a` holds 2 readable f64 per register: one unaligned load of 2 each.
+                xmm_regs!($ty, [$($h),+], |i| _mm_loadu_pd(a[2 * i..].as_ptr()))
+            }
 
-    #[inline(always)]
-    fn lt(self, rhs: Self) -> M128 {
-        quarters!(M128, |i| _mm_cmplt_pd(self.0[i], rhs.0[i]))
-    }
+            #[inline(always)]
+            fn to_array(self) -> [f64; $n] {
+                // SAFETY: [__m128d; H] and [f64; 2 H] have the same size and every bit pattern is valid for both.
+                unsafe { std::mem::transmute::<[__m128d; $regs], [f64; $n]>(self.0) }
+            }
 
-    #[inline(always)]
-    fn le(self, rhs: Self) -> M128 {
-        quarters!(M128, |i| _mm_cmple_pd(self.0[i], rhs.0[i]))
-    }
+            #[inline(always)]
+            fn abs(self) -> Self {
+                xmm_regs!($ty, [$($h),+], |i| _mm_and_pd(self.0[i], _mm_castsi128_pd(_mm_set1_epi64x(i64::MAX))))
+            }
 
-    #[inline(always)]
-    fn eq(self, rhs: Self) -> M128 {
-        quarters!(M128, |i| _mm_cmpeq_pd(self.0[i], rhs.0[i]))
-    }
+            #[inline(always)]
+            fn max(self, rhs: Self) -> Self {
+                // As for AVX-512: `if rhs > self { rhs } else { self }`.
+                xmm_regs!($ty, [$($h),+], |i| _mm_max_pd(rhs.0[i], self.0[i]))
+            }
 
-    #[inline(always)]
-    fn select(mask: M128, a: Self, b: Self) -> Self {
-        quarters!(Sse2, |i| blend(mask.0[i], a.0[i], b.0[i]))
-    }
+            #[inline(always)]
+            fn lt(self, rhs: Self) -> $mask {
+                xmm_regs!($mask, [$($h),+], |i| _mm_cmplt_pd(self.0[i], rhs.0[i]))
+            }
 
-    #[inline(always)]
-    fn ones(mask: M128) -> Self {
-        quarters!(Sse2, |i| _mm_and_pd(mask.0[i], _mm_set1_pd(1.0)))
-    }
+            #[inline(always)]
+            fn le(self, rhs: Self) -> $mask {
+                xmm_regs!($mask, [$($h),+], |i| _mm_cmple_pd(self.0[i], rhs.0[i]))
+            }
+
+            #[inline(always)]
+            fn eq(self, rhs: Self) -> $mask {
+                xmm_regs!($mask, [$($h),+], |i| _mm_cmpeq_pd(self.0[i], rhs.0[i]))
+            }
+
+            #[inline(always)]
+            fn select(mask: $mask, a: Self, b: Self) -> Self {
+                xmm_regs!($ty, [$($h),+], |i| blend(mask.0[i], a.0[i], b.0[i]))
+            }
+
+            #[inline(always)]
+            fn ones(mask: $mask) -> Self {
+                xmm_regs!($ty, [$($h),+], |i| _mm_and_pd(mask.0[i], _mm_set1_pd(1.0)))
+            }
+        }
+
+        impl Not for $mask {
+            type Output = Self;
+            #[inline(always)]
+            fn not(self) -> Self {
+                xmm_regs!($mask, [$($h),+], |i| _mm_xor_pd(self.0[i], _mm_castsi128_pd(_mm_set1_epi64x(-1))))
+            }
+        }
+
+        impl Mask<$n> for $mask {
+            #[inline(always)]
+            fn none() -> Self {
+                xmm_regs!($mask, [$($h),+], |_i| _mm_setzero_pd())
+            }
+
+            #[inline(always)]
+            fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+                let bits: [u64; $n] = std::array::from_fn(|l| if f(l) { u64::MAX } else { 0 });
+                // SAFETY: [u64; 2 H] and [__m128d; H] have the same size and every bit pattern is valid for both.
+                $mask(unsafe { std::mem::transmute::<[u64; $n], [__m128d; $regs]>(bits) })
+            }
+
+            #[inline(always)]
+            fn and(self, rhs: Self) -> Self {
+                xmm_regs!($mask, [$($h),+], |i| _mm_and_pd(self.0[i], rhs.0[i]))
+            }
+
+            #[inline(always)]
+            fn or(self, rhs: Self) -> Self {
+                xmm_regs!($mask, [$($h),+], |i| _mm_or_pd(self.0[i], rhs.0[i]))
+            }
+
+            #[inline(always)]
+            fn select(mask: Self, a: Self, b: Self) -> Self {
+                xmm_regs!($mask, [$($h),+], |i| blend(mask.0[i], a.0[i], b.0[i]))
+            }
+
+            #[inline(always)]
+            fn any(self) -> bool {
+                // SAFETY: SSE2 is part of the x86-64 baseline.
+                unsafe {
+                    let mut any = self.0[0];
+                    for r in &self.0[1..] {
+                        any = _mm_or_pd(any, *r);
+                    }
+                    _mm_movemask_pd(any) != 0
+                }
+            }
+
+            #[inline(always)]
+            fn get(self, i: usize) -> bool {
+                // SAFETY: SSE2 is part of the x86-64 baseline.
+                unsafe { (_mm_movemask_pd(self.0[i / 2]) >> (i % 2)) & 1 != 0 }
+            }
+        }
+    };
 }
 
-impl Not for M128 {
-    type Output = Self;
-    #[inline(always)]
-    fn not(self) -> Self {
-        quarters!(M128, |i| _mm_xor_pd(self.0[i], _mm_castsi128_pd(_mm_set1_epi64x(-1))))
-    }
+/// `$op` of two SSE2 lane vectors, register by register, through the intrinsic `$f`.
+macro_rules! xmm_binary {
+    ($ty:ident, [$($h:literal),+], $trait:ident, $method:ident, $f:ident) => {
+        impl $trait for $ty {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, rhs: Self) -> Self {
+                xmm_regs!($ty, [$($h),+], |i| $f(self.0[i], rhs.0[i]))
+            }
+        }
+    };
 }
 
-impl Mask<8> for M128 {
-    #[inline(always)]
-    fn none() -> Self {
-        quarters!(M128, |_i| _mm_setzero_pd())
-    }
-
-    #[inline(always)]
-    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
-        let bits: [u64; 8] = std::array::from_fn(|l| if f(l) { u64::MAX } else { 0 });
-        // SAFETY: [u64; 8] and [__m128d; 4] have the same size and every bit pattern is valid for both.
-        M128(unsafe { std::mem::transmute::<[u64; 8], [__m128d; 4]>(bits) })
-    }
-
-    #[inline(always)]
-    fn and(self, rhs: Self) -> Self {
-        quarters!(M128, |i| _mm_and_pd(self.0[i], rhs.0[i]))
-    }
-
-    #[inline(always)]
-    fn or(self, rhs: Self) -> Self {
-        quarters!(M128, |i| _mm_or_pd(self.0[i], rhs.0[i]))
-    }
-
-    #[inline(always)]
-    fn select(mask: Self, a: Self, b: Self) -> Self {
-        quarters!(M128, |i| blend(mask.0[i], a.0[i], b.0[i]))
-    }
-
-    #[inline(always)]
-    fn any(self) -> bool {
-        // SAFETY: SSE2 is part of the x86-64 baseline.
-        unsafe { _mm_movemask_pd(_mm_or_pd(_mm_or_pd(self.0[0], self.0[1]), _mm_or_pd(self.0[2], self.0[3]))) != 0 }
-    }
-
-    #[inline(always)]
-    fn get(self, i: usize) -> bool {
-        // SAFETY: SSE2 is part of the x86-64 baseline.
-        unsafe { (_mm_movemask_pd(self.0[i / 2]) >> (i % 2)) & 1 != 0 }
-    }
-}
+xmm_lanes!("Eight lanes in four SSE2 registers (every x86-64 CPU).", Sse2, M128, 8, 4, [0, 1, 2, 3]);
+xmm_lanes!(
+    "Four lanes in two SSE2 registers (the small batches, [`crate::closed_loop::SMALL_LANES`]).",
+    Sse2x4,
+    M128x4,
+    4,
+    2,
+    [0, 1]
+);
 
 #[cfg(test)]
 mod tests {
@@ -647,6 +654,7 @@ mod tests {
     #[test]
     fn sse2_lanes_give_the_bits_of_the_arrays() {
         crate::simd::tests::same_bits_as_arrays::<8, Sse2>();
+        crate::simd::tests::same_bits_as_arrays::<4, Sse2x4>();
     }
 
     #[target_feature(enable = "avx2,fma")]
