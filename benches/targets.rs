@@ -91,14 +91,18 @@ fn main() {
             s
         })
         .collect();
-    let small: Vec<Scenario> = sweep640.iter().step_by(80).take(LANES).cloned().collect();
+    // The small sweep's runs as long as the one trajectory: a sleeping worker takes about a millisecond to wake
+    // on this VM, as long as a batch of the 640 sweep's short runs takes (`sweep of 8 short runs` shows it).
+    let short: Vec<Scenario> = sweep640.iter().step_by(80).take(LANES).cloned().collect();
+    let small: Vec<Scenario> =
+        short.iter().map(|s| Scenario { n_steps: 20 * steps, window_start: 10 * steps, ..s.clone() }).collect();
     let one = mass_scenario(&model, true, true, 50.0, 20 * steps);
     let levels: Vec<Isa> = Isa::ALL.into_iter().rev().filter(|i| i.available()).collect();
     for i in Isa::ALL.into_iter().filter(|i| !i.available()) {
         println!("skipped: this CPU lacks the {} kernel path", i.name());
     }
     let mut loads: Vec<Workload<'_>> = vec![];
-    let (sw, sm, st) = (&sweep640, &small, &stop);
+    let (sw, sm, sh, st) = (&sweep640, &small, &short, &stop);
     for &isa in &levels {
         loads.push(Workload::new(
             format!("sweep of 640 band values, {threads} threads, {}", isa.name()),
@@ -113,7 +117,7 @@ fn main() {
         let refs: Vec<&Scenario> = small.iter().collect();
         loads.push(Workload::new(
             format!("one batch of {LANES}, 1 thread, {}", isa.name()),
-            (LANES * steps) as f64,
+            (LANES * 20 * steps) as f64,
             1.0,
             move || {
                 black_box(simulate_batch_on(isa, black_box(&refs), st).expect("batch"));
@@ -124,7 +128,7 @@ fn main() {
         let refs: Vec<&Scenario> = small.iter().take(SMALL_LANES).collect();
         loads.push(Workload::new(
             format!("one batch of {SMALL_LANES}, 1 thread, {}", isa.name()),
-            (SMALL_LANES * steps) as f64,
+            (SMALL_LANES * 20 * steps) as f64,
             1.0,
             move || {
                 black_box(simulate_batch_on(isa, black_box(&refs), st).expect("batch"));
@@ -135,10 +139,18 @@ fn main() {
     for &isa in &levels {
         loads.push(Workload::new(
             format!("sweep of {LANES} band values, {threads} threads, {}", isa.name()),
-            (LANES * steps) as f64,
+            (LANES * 20 * steps) as f64,
             threads,
             move || {
                 black_box(sweep_on(isa, black_box(sm), st, &AtomicUsize::new(0)).expect("sweep"));
+            },
+        ));
+        loads.push(Workload::new(
+            format!("sweep of {LANES} short runs, {threads} threads, {}", isa.name()),
+            (LANES * steps) as f64,
+            threads,
+            move || {
+                black_box(sweep_on(isa, black_box(sh), st, &AtomicUsize::new(0)).expect("sweep"));
             },
         ));
     }
@@ -162,7 +174,9 @@ fn main() {
         }
     }
     println!(
-        "mass example, quantized, 20 um band ({steps} steps per sweep run), best / median / worst of {rounds} rounds"
+        "mass example, quantized, 20 um band ({steps} steps per run of the 640 sweep and the short runs, {} in the \
+         others), best / median / worst of {rounds} rounds",
+        20 * steps
     );
     println!("{:<52} {:<37}   from CPU time", "workload (run-steps/s)", "wall clock");
     for w in &mut loads {
@@ -175,13 +189,13 @@ fn main() {
         loads.iter().find(|w| w.name.starts_with(prefix) && w.name.ends_with(isa.name())).map(Workload::best)
     };
     let small_busy = |isa: Isa| {
-        loads.iter().find(|w| w.name.starts_with("sweep of 8 ") && w.name.ends_with(isa.name())).map(|w| {
+        loads.iter().find(|w| w.name.starts_with("sweep of 8 band") && w.name.ends_with(isa.name())).map(|w| {
             let mut b = w.busy.clone();
             b.sort_by(f64::total_cmp);
             b[b.len() / 2]
         })
     };
-    let small_gain = |isa: Isa| Some(find("sweep of 8 ", isa)? / find("one batch of 8", isa)?);
+    let small_gain = |isa: Isa| Some(find("sweep of 8 band", isa)? / find("one batch of 8", isa)?);
     println!("\ntargets (issue 19), on the best wall-clock round:");
     let target = |name: String, value: Option<f64>, goal: f64, unit: &str| match value {
         Some(v) => {

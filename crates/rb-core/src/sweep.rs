@@ -86,6 +86,9 @@ pub fn pool_warning() -> Option<&'static str> {
     pool().warning.as_deref()
 }
 
+/// A batch's metrics, each with its scenario's index.
+type Indexed = Vec<(usize, Metrics)>;
+
 /// Runs every scenario and returns their metrics in input order. A diverging scenario is flagged in its
 /// [`Metrics::divergence`] and the others carry on. `done` counts finished scenarios (for progress bars);
 /// `stop` ends the sweep with [`Error::Interrupted`].
@@ -123,7 +126,25 @@ pub fn sweep_on(isa: Isa, scenarios: &[Scenario], stop: &AtomicBool, done: &Atom
         done.fetch_add(batch.len(), Ordering::Relaxed);
         Ok(batch.iter().copied().zip(metrics).collect())
     };
-    let results: Vec<Vec<(usize, Metrics)>> = match parallel {
+    let results: Vec<Indexed> = match parallel {
+        // No more batches than workers: this thread runs the first batch while workers wake for the others
+        // (handed the whole sweep, the pool would leave this thread idle and wait for a worker to wake first,
+        // which on a cold pool takes about as long as a small batch runs).
+        Some(pool) if (1..=pool.current_num_threads()).contains(&batches.len()) => {
+            let rest: Vec<OnceLock<Result<Indexed>>> = batches.iter().skip(1).map(|_| OnceLock::new()).collect();
+            let first = pool.in_place_scope(|scope| {
+                for (batch, slot) in batches.iter().skip(1).zip(&rest) {
+                    let run = &run;
+                    scope.spawn(move |_| {
+                        slot.get_or_init(|| run(batch));
+                    });
+                }
+                run(&batches[0])
+            });
+            std::iter::once(first)
+                .chain(rest.into_iter().map(|slot| slot.into_inner().expect("the scope ran every batch")))
+                .collect::<Result<_>>()?
+        }
         Some(pool) => pool.install(|| batches.par_iter().with_max_len(1).map(run).collect::<Result<_>>())?,
         None => batches.iter().map(run).collect::<Result<_>>()?,
     };
