@@ -30,6 +30,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// `EXT`: the extended triggers (hysteresis, adaptive and varying bands, dwell, shaped and observer signals).
 /// `F`: the lane type ([`Lanes`]; the same bits with every one).
 #[derive(Debug, Clone)]
+#[allow(clippy::struct_excessive_bools)] // the `*_on` flags: what the run's schedules use, tested per sample
 pub struct ControllerLanes<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L> = V<L>> {
     phi: Matrix<NC, L, F>,
     gamma: [F; NC],
@@ -46,6 +47,8 @@ pub struct ControllerLanes<const NC: usize, const L: usize, const EXT: bool, F: 
     shaping_on: bool,
     observer_on: bool,
     varying_on: bool,
+    /// Any of the three above.
+    signals_on: bool,
     shaping: ShapingLanes<L, F>,
     observer: ObserverLanes<L, F>,
     band: SignalLanes<L, F>,
@@ -96,6 +99,7 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
             shaping_on: uses(&|t| t.source == Source::Shaped),
             observer_on: uses(&|t| t.source == Source::Observer),
             varying_on: uses(&|t| t.law == Law::VaryingBand),
+            signals_on: uses(&|t| t.source != Source::Error || t.law == Law::VaryingBand),
             shaping: ShapingLanes::new(shaping),
             observer: ObserverLanes::new(observers),
             band: SignalLanes::new(bands, ts),
@@ -132,7 +136,10 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
     pub fn step(&mut self, k: usize, law: &TriggerLanes<L, F>, r: F, y_q: F) -> (F, F::Mask) {
         let e_q = r - y_q;
         let e_prev = self.e_prev;
-        let fire = if EXT {
+        let fire = if EXT && !self.signals_on {
+            // Every segment decides on the error with a fixed band (`pick` gives the error).
+            law.fires(k, e_prev, e_q, F::splat(0.0), &mut self.state)
+        } else if EXT {
             // The shaped and observer signals only where a segment of the run decides on them.
             let e_s = if self.shaping_on { self.shaping.step(e_prev, e_q) } else { e_q };
             if self.observer_on {
