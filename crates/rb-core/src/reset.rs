@@ -319,9 +319,13 @@ impl<const L: usize, F: Lanes<L>> TriggerLanes<L, F> {
     pub fn new(triggers: [Trigger; L]) -> Self {
         let law = |l: usize| triggers[l].law;
         let mask = |f: &dyn Fn(usize) -> bool| F::Mask::from_fn(f);
+        let hysteresis = mask(&|l| matches!(law(l), Law::Hysteresis { .. }));
+        let varying = mask(&|l| law(l) == Law::VaryingBand);
+        let shaped = mask(&|l| triggers[l].source == Source::Shaped);
+        let observed = mask(&|l| triggers[l].source == Source::Observer);
         TriggerLanes {
             base: LawLanes::new(triggers.map(|t| t.law)),
-            hysteresis: mask(&|l| matches!(law(l), Law::Hysteresis { .. })),
+            hysteresis,
             off: F::from_array(std::array::from_fn(|l| match law(l) {
                 Law::Hysteresis { off, .. } => off,
                 _ => f64::INFINITY,
@@ -331,18 +335,18 @@ impl<const L: usize, F: Lanes<L>> TriggerLanes<L, F> {
                 Law::Adaptive { kappa, .. } => kappa,
                 _ => 0.0,
             })),
-            varying: mask(&|l| law(l) == Law::VaryingBand),
+            varying,
             dwell: F::from_array(triggers.map(|t| t.dwell as f64)),
-            shaped: mask(&|l| triggers[l].source == Source::Shaped),
-            observed: mask(&|l| triggers[l].source == Source::Observer),
+            shaped,
+            observed,
             window: std::array::from_fn(|l| match law(l) {
                 Law::Adaptive { window, .. } => window,
                 _ => 0,
             }),
-            any_hysteresis: triggers.iter().any(|t| matches!(t.law, Law::Hysteresis { .. })),
+            any_hysteresis: hysteresis.any(),
             any_dwell: triggers.iter().any(|t| t.dwell > 0),
-            any_other_source: triggers.iter().any(|t| t.source != Source::Error),
-            any_varying: triggers.iter().any(|t| t.law == Law::VaryingBand),
+            any_other_source: shaped.or(observed).any(),
+            any_varying: varying.any(),
         }
     }
 

@@ -83,6 +83,9 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
             }))
         };
         let scalar = |f: &dyn Fn(&FoldedOutput) -> f64| from_lanes(|l| f(&folded[l]));
+        let shaping_on = uses(&|t| t.source == Source::Shaped);
+        let observer_on = uses(&|t| t.source == Source::Observer);
+        let varying_on = uses(&|t| t.law == Law::VaryingBand);
         ControllerLanes {
             phi: matrix(&|l, i, j| controllers[l].phi[(i, j)]),
             gamma: vector(&|l, i| controllers[l].gamma[i]),
@@ -96,10 +99,10 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
             gu_jump: scalar(&|f| f.gu_jump),
             x: [z; NC],
             e_prev: z,
-            shaping_on: uses(&|t| t.source == Source::Shaped),
-            observer_on: uses(&|t| t.source == Source::Observer),
-            varying_on: uses(&|t| t.law == Law::VaryingBand),
-            signals_on: uses(&|t| t.source != Source::Error || t.law == Law::VaryingBand),
+            shaping_on,
+            observer_on,
+            varying_on,
+            signals_on: shaping_on || observer_on || varying_on,
             shaping: ShapingLanes::new(shaping),
             observer: ObserverLanes::new(observers),
             band: SignalLanes::new(bands, ts),
