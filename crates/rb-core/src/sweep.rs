@@ -131,15 +131,16 @@ pub fn sweep_on(isa: Isa, scenarios: &[Scenario], stop: &AtomicBool, done: &Atom
         // (handed the whole sweep, the pool would leave this thread idle and wait for a worker to wake first,
         // which on a cold pool takes about as long as a small batch runs).
         Some(pool) if (1..=pool.current_num_threads()).contains(&batches.len()) => {
-            let rest: Vec<OnceLock<Result<Indexed>>> = batches.iter().skip(1).map(|_| OnceLock::new()).collect();
+            let (first, others) = batches.split_first().expect("at least one batch");
+            let rest: Vec<OnceLock<Result<Indexed>>> = others.iter().map(|_| OnceLock::new()).collect();
             let first = pool.in_place_scope(|scope| {
-                for (batch, slot) in batches.iter().skip(1).zip(&rest) {
+                for (batch, slot) in others.iter().zip(&rest) {
                     let run = &run;
                     scope.spawn(move |_| {
                         slot.get_or_init(|| run(batch));
                     });
                 }
-                run(&batches[0])
+                run(first)
             });
             std::iter::once(first)
                 .chain(rest.into_iter().map(|slot| slot.into_inner().expect("the scope ran every batch")))
