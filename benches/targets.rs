@@ -102,57 +102,44 @@ fn main() {
         println!("skipped: this CPU lacks the {} kernel path", i.name());
     }
     let mut loads: Vec<Workload<'_>> = vec![];
-    let (sw, sm, sh, st) = (&sweep640, &small, &short, &stop);
+    // Run-steps of a set of runs.
+    let work = |set: &[Scenario]| set.iter().map(|s| s.n_steps).sum::<usize>() as f64;
+    let (sw, st) = (&sweep640, &stop);
     for &isa in &levels {
         loads.push(Workload::new(
             format!("sweep of 640 band values, {threads} threads, {}", isa.name()),
-            (sw.len() * steps) as f64,
+            work(sw),
             threads,
             move || {
                 black_box(sweep_on(isa, black_box(sw), st, &AtomicUsize::new(0)).expect("sweep"));
             },
         ));
     }
-    for &isa in &levels {
-        let refs: Vec<&Scenario> = small.iter().collect();
-        loads.push(Workload::new(
-            format!("one batch of {LANES}, 1 thread, {}", isa.name()),
-            (LANES * 20 * steps) as f64,
-            1.0,
-            move || {
-                black_box(simulate_batch_on(isa, black_box(&refs), st).expect("batch"));
-            },
-        ));
-    }
-    for &isa in &levels {
-        let refs: Vec<&Scenario> = small.iter().take(SMALL_LANES).collect();
-        loads.push(Workload::new(
-            format!("one batch of {SMALL_LANES}, 1 thread, {}", isa.name()),
-            (SMALL_LANES * 20 * steps) as f64,
-            1.0,
-            move || {
-                black_box(simulate_batch_on(isa, black_box(&refs), st).expect("batch"));
-            },
-        ));
+    for width in [LANES, SMALL_LANES] {
+        for &isa in &levels {
+            let refs: Vec<&Scenario> = small[..width].iter().collect();
+            loads.push(Workload::new(
+                format!("one batch of {width}, 1 thread, {}", isa.name()),
+                work(&small[..width]),
+                1.0,
+                move || {
+                    black_box(simulate_batch_on(isa, black_box(&refs), st).expect("batch"));
+                },
+            ));
+        }
     }
     let selected = Isa::selected();
     for &isa in &levels {
-        loads.push(Workload::new(
-            format!("sweep of {LANES} band values, {threads} threads, {}", isa.name()),
-            (LANES * 20 * steps) as f64,
-            threads,
-            move || {
-                black_box(sweep_on(isa, black_box(sm), st, &AtomicUsize::new(0)).expect("sweep"));
-            },
-        ));
-        loads.push(Workload::new(
-            format!("sweep of {LANES} short runs, {threads} threads, {}", isa.name()),
-            (LANES * steps) as f64,
-            threads,
-            move || {
-                black_box(sweep_on(isa, black_box(sh), st, &AtomicUsize::new(0)).expect("sweep"));
-            },
-        ));
+        for (what, set) in [("band values", &small), ("short runs", &short)] {
+            loads.push(Workload::new(
+                format!("sweep of {LANES} {what}, {threads} threads, {}", isa.name()),
+                work(set),
+                threads,
+                move || {
+                    black_box(sweep_on(isa, black_box(set), st, &AtomicUsize::new(0)).expect("sweep"));
+                },
+            ));
+        }
     }
     for &isa in &levels {
         let one = &one;
