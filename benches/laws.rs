@@ -1,7 +1,8 @@
 //! Cost of each reset law and of the plant-side options (delay, saturation) against zero crossing on the
 //! paper's mass example (quantized, 50 rad/s), measured in one process with the variants interleaved round by
 //! round, so that machine noise hits every variant alike. Prints ns per step (scalar kernel, one trajectory) and
-//! ns per run-step (batched SIMD kernel, 8 lanes) with the ratio to zero crossing.
+//! ns per run-step (batched SIMD kernel, 8 lanes) with the ratio to zero crossing, then met / not met against
+//! issue 19's bound (1.3x per run-step; the one trajectory's ratio per step beside it).
 //!
 //! `cargo bench -p rb-bench --bench laws`
 
@@ -17,6 +18,8 @@ use std::time::Instant;
 
 const STEPS: usize = 200_000;
 const ROUNDS: usize = 7;
+/// Issue 19's bound on a law's cost, as a ratio to zero crossing.
+const LIMIT: f64 = 1.3;
 
 /// A named change of the base scenario.
 type Variant = (&'static str, Box<dyn Fn(&mut Scenario)>);
@@ -96,5 +99,15 @@ fn main() {
     println!("{:<20} {:>10} {:>7} {:>14} {:>7}", "law", "ns/step", "ratio", "ns/run-step", "ratio");
     for ((name, _), (single, batch)) in vs.iter().zip(&best) {
         println!("{name:<20} {single:>10.2} {:>7.2} {batch:>14.3} {:>7.2}", single / zc_single, batch / zc_batch);
+    }
+    println!("\ntarget (issue 19): each law and plant-side option <= {LIMIT}x zero crossing per run-step (batch of 8)");
+    let verdict = |ratio: f64| if ratio <= LIMIT { "met    " } else { "NOT met" };
+    for ((name, _), (single, batch)) in vs.iter().zip(&best).skip(1) {
+        let (per_step, per_run_step) = (single / zc_single, batch / zc_batch);
+        println!(
+            "  {}  {name}: {per_run_step:.2}x per run-step; one trajectory {per_step:.2}x per step ({})",
+            verdict(per_run_step),
+            verdict(per_step).trim_end(),
+        );
     }
 }

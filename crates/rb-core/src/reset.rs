@@ -212,9 +212,9 @@ pub struct TriggerLanes<const L: usize, F: Lanes<L> = V<L>> {
     /// lane armed and every reset carried out).
     any_hysteresis: bool,
     any_dwell: bool,
-    /// Whether any lane decides on the shaped or observer signal, or has the varying band (else the error, or
-    /// the law's own half-width, is picked without a select).
-    any_other_source: bool,
+    /// The decision signal of every lane where all lanes decide on the same one (then picked without a select).
+    source: Option<Source>,
+    /// Whether any lane has the varying band (else the law's own half-width is taken without a select).
     any_varying: bool,
 }
 
@@ -345,7 +345,7 @@ impl<const L: usize, F: Lanes<L>> TriggerLanes<L, F> {
             }),
             any_hysteresis: hysteresis.any(),
             any_dwell: triggers.iter().any(|t| t.dwell > 0),
-            any_other_source: shaped.or(observed).any(),
+            source: triggers.first().map(|t| t.source).filter(|&s| triggers.iter().all(|t| t.source == s)),
             any_varying: varying.any(),
         }
     }
@@ -365,10 +365,11 @@ impl<const L: usize, F: Lanes<L>> TriggerLanes<L, F> {
     /// `(s_prev, s)` of each lane from the candidate decision signals.
     #[inline(always)]
     pub fn pick(&self, error: F, shaped: F, observed: F) -> F {
-        if self.any_other_source {
-            F::select(self.observed, observed, F::select(self.shaped, shaped, error))
-        } else {
-            error
+        match self.source {
+            Some(Source::Error) => error,
+            Some(Source::Shaped) => shaped,
+            Some(Source::Observer) => observed,
+            None => F::select(self.observed, observed, F::select(self.shaped, shaped, error)),
         }
     }
 
