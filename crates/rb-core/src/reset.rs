@@ -533,6 +533,25 @@ mod tests {
     }
 
     #[test]
+    fn each_lane_decides_on_its_own_signal_in_uniform_and_mixed_batches() {
+        let (error, shaped, observed) = (V([1.0, 2.0, 3.0, 4.0]), V([10.0, 20.0, 30.0, 40.0]), V([-1.0; 4]));
+        let candidate = |source: Source, l: usize| match source {
+            Source::Error => error.0[l],
+            Source::Shaped => shaped.0[l],
+            Source::Observer => observed.0[l],
+        };
+        let mixed = [Source::Error, Source::Shaped, Source::Observer, Source::Error];
+        for sources in [mixed, [Source::Shaped; 4], [Source::Observer; 4], [Source::Error; 4]] {
+            let lanes =
+                TriggerLanes::<4>::new(sources.map(|source| Trigger { law: Law::ZeroCrossing, dwell: 0, source }));
+            let picked = lanes.pick(error, shaped, observed);
+            for (l, &source) in sources.iter().enumerate() {
+                assert_eq!(picked.0[l], candidate(source, l), "{sources:?}, lane {l}");
+            }
+        }
+    }
+
+    #[test]
     fn schedule_finds_the_law_in_force() {
         let s = Schedule::new(vec![(0, Law::ZeroCrossing), (100, Law::Band(2.0))]).unwrap();
         assert_eq!(s.law_at(99).law, Law::ZeroCrossing);
