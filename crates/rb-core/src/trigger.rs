@@ -80,16 +80,17 @@ impl Observer {
 
 /// The shaping filters of `L` lanes (zero where a lane has none) and their states, zero-padded to
 /// [`MAX_FILTER_ORDER`] states. As the observers ([`ObserverLanes`]), the products run over the smallest class
-/// (2 or 4 states) holding every lane's filter until an input turns non-finite.
+/// (1, 2 or 4 states) holding every lane's filter until an input turns non-finite.
 #[derive(Debug, Clone)]
 pub struct ShapingLanes<const L: usize, F: Lanes<L> = V<L>> {
     phi: Matrix<MAX_FILTER_ORDER, L, F>,
+    phi1: Matrix<1, L, F>,
     phi2: Matrix<2, L, F>,
     gamma: [F; MAX_FILTER_ORDER],
     c: [F; MAX_FILTER_ORDER],
     d: F,
     pub(crate) x: [F; MAX_FILTER_ORDER],
-    /// 2 or [`MAX_FILTER_ORDER`]: the states the products run over.
+    /// 1, 2 or [`MAX_FILTER_ORDER`]: the states the products run over.
     class: usize,
 }
 
@@ -131,12 +132,13 @@ impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
         let order = (0..L).map(n).max().unwrap_or(0);
         ShapingLanes {
             phi: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| phi(i, j)))),
+            phi1: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| phi(i, j)))),
             phi2: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| phi(i, j)))),
             gamma: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|c| c.gamma[i]))),
             c: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|c| c.c[i]))),
             d: from_lanes(|l| filters[l].map_or(0.0, |f| f.flow.d)),
             x: [F::splat(0.0); MAX_FILTER_ORDER],
-            class: if order <= 2 { 2 } else { MAX_FILTER_ORDER },
+            class: [1, 2].into_iter().find(|&c| order <= c).unwrap_or(MAX_FILTER_ORDER),
         }
     }
 
@@ -152,12 +154,16 @@ impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
     #[inline(always)]
     pub fn step(&mut self, e_prev: F, e: F) -> F {
         let s = e_prev + e;
-        if self.class == 2 {
-            if let Some(shaped) = shape_in(&self.phi2, &self.gamma, &self.c, self.d, &mut self.x, s, e) {
-                return shaped;
-            }
-            self.class = MAX_FILTER_ORDER;
+        let (gamma, c, d, x) = (&self.gamma, &self.c, self.d, &mut self.x);
+        let sized = match self.class {
+            1 => shape_in(&self.phi1, gamma, c, d, x, s, e),
+            2 => shape_in(&self.phi2, gamma, c, d, x, s, e),
+            _ => None,
+        };
+        if let Some(shaped) = sized {
+            return shaped;
         }
+        self.class = MAX_FILTER_ORDER;
         shape_in(&self.phi, &self.gamma, &self.c, self.d, &mut self.x, s, e).expect("the full products always run")
     }
 }
@@ -335,28 +341,32 @@ mod tests {
     #[test]
     fn sized_shaping_filter_gives_the_padded_products_through_overflow() {
         let lowpass = ContinuousSs::new(&[-1000.0], &[1000.0], &[1.0], 0.0).unwrap();
-        let f = Shaping::new(&lowpass, 1e-4).unwrap();
-        let c = f.discrete();
-        let mut sized = ShapingLanes::<1, f64>::new([Some(&f)]);
-        assert_eq!(sized.class, 2);
-        let (mut x, mut e_prev) = ([0.0f64; MAX_FILTER_ORDER], 0.0);
-        // The first-order filter padded to 4 states.
-        let row = |i: usize, j: usize| if i < 1 && j < 1 { c.phi[(i, j)] } else { 0.0 };
-        let gamma = |i: usize| if i < 1 { c.gamma[i] } else { 0.0 };
-        let out = |j: usize| if j < 1 { c.c[j] } else { 0.0 };
-        for k in 0..400 {
-            // The error grows until it overflows: inf, then NaN.
-            let e = (f64::from(k) * 0.37).sin() * 10f64.powi(k * 2);
-            let s = e_prev + e;
-            let next: [f64; 4] =
-                std::array::from_fn(|i| (1..4).fold(row(i, 0) * x[0], |acc, j| acc + row(i, j) * x[j]) + gamma(i) * s);
-            x = next;
-            let want = (1..4).fold(out(0) * x[0], |acc, j| acc + out(j) * x[j]) + c.d * e;
-            let got = sized.step(e_prev, e);
-            assert!(same(got, want), "sample {k}: {got} vs {want}");
-            e_prev = e;
+        let second = ContinuousSs::new(&[-800.0, -4e5, 1.0, -900.0], &[1.0, 0.0], &[3e5, 200.0], 0.5).unwrap();
+        for (filter, class) in [(lowpass, 1), (second, 2)] {
+            let f = Shaping::new(&filter, 1e-4).unwrap();
+            let (c, n) = (f.discrete(), filter.order());
+            let mut sized = ShapingLanes::<1, f64>::new([Some(&f)]);
+            assert_eq!(sized.class, class);
+            let (mut x, mut e_prev) = ([0.0f64; MAX_FILTER_ORDER], 0.0);
+            // The filter padded to 4 states.
+            let row = |i: usize, j: usize| if i < n && j < n { c.phi[(i, j)] } else { 0.0 };
+            let gamma = |i: usize| if i < n { c.gamma[i] } else { 0.0 };
+            let out = |j: usize| if j < n { c.c[j] } else { 0.0 };
+            for k in 0..400 {
+                // The error grows until it overflows: inf, then NaN.
+                let e = (f64::from(k) * 0.37).sin() * 10f64.powi(k * 2);
+                let s = e_prev + e;
+                let next: [f64; 4] = std::array::from_fn(|i| {
+                    (1..4).fold(row(i, 0) * x[0], |acc, j| acc + row(i, j) * x[j]) + gamma(i) * s
+                });
+                x = next;
+                let want = (1..4).fold(out(0) * x[0], |acc, j| acc + out(j) * x[j]) + c.d * e;
+                let got = sized.step(e_prev, e);
+                assert!(same(got, want), "order {n}, sample {k}: {got} vs {want}");
+                e_prev = e;
+            }
+            assert_eq!(sized.class, MAX_FILTER_ORDER, "the overflow switches to the full products");
         }
-        assert_eq!(sized.class, MAX_FILTER_ORDER, "the overflow switches to the full products");
     }
 
     #[test]
