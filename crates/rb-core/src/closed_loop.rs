@@ -302,7 +302,8 @@ pub struct KernelKey {
     sampled_band: bool,
 }
 
-fn size_class(n: usize, classes: &[usize]) -> usize {
+/// The smallest of the increasing `classes` that holds `n` (`usize::MAX` where none does).
+pub(crate) fn size_class(n: usize, classes: &[usize]) -> usize {
     classes.iter().copied().find(|&c| n <= c).unwrap_or(usize::MAX)
 }
 
@@ -422,9 +423,7 @@ impl<const NP: usize, const L: usize, F: Lanes<L>> PlantLanes<NP, L, F> {
         let cy: [nalgebra::RowDVector<f64>; L] = std::array::from_fn(|l| &plant(l).c * &plant(l).a);
         let n = |l: usize| plant(l).order();
         PlantLanes {
-            ad: Matrix::from_rows(std::array::from_fn(|i| {
-                std::array::from_fn(|j| from_lanes(|l| if i < n(l) && j < n(l) { plant(l).a[(i, j)] } else { 0.0 }))
-            })),
+            ad: Matrix::from_fn(|i, j| from_lanes(|l| if i < n(l) && j < n(l) { plant(l).a[(i, j)] } else { 0.0 })),
             bd: std::array::from_fn(|i| from_lanes(|l| if i < n(l) { plant(l).b[i] } else { 0.0 })),
             cy: std::array::from_fn(|i| from_lanes(|l| if i < n(l) { cy[l][i] } else { 0.0 })),
             gy: from_lanes(|l| plant(l).c.dot(&plant(l).b.transpose())),

@@ -502,6 +502,11 @@ impl<const N: usize, const L: usize, F: Lanes<L>> Matrix<N, L, F> {
     pub fn from_rows(rows: [[F; N]; N]) -> Self {
         Matrix(F::layout(rows))
     }
+
+    /// The matrix whose entry `(i, j)` is `entry(i, j)`.
+    pub fn from_fn(entry: impl Fn(usize, usize) -> F) -> Self {
+        Self::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| entry(i, j))))
+    }
 }
 
 /// `m x + g s` for an `N x N` matrix `m`, vector `g` and scalar-per-lane `s`: row `i` is

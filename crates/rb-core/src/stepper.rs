@@ -78,9 +78,7 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
             std::array::from_fn(|i| from_lanes(|l| if i < n(l) { f(l, i) } else { 0.0 }))
         };
         let matrix = |f: &dyn Fn(usize, usize, usize) -> f64| {
-            Matrix::from_rows(std::array::from_fn(|i| {
-                std::array::from_fn(|j| from_lanes(|l| if i < n(l) && j < n(l) { f(l, i, j) } else { 0.0 }))
-            }))
+            Matrix::from_fn(|i, j| from_lanes(|l| if i < n(l) && j < n(l) { f(l, i, j) } else { 0.0 }))
         };
         let scalar = |f: &dyn Fn(&FoldedOutput) -> f64| from_lanes(|l| f(&folded[l]));
         let shaping_on = uses(&|t| t.source == Source::Shaped);

@@ -7,6 +7,7 @@
 //!   observer of the plant driven by the input the plant receives (`v_k`, after delay and saturation) and the
 //!   measurement; the law decides on `r_k - y_hat_k`.
 
+use crate::closed_loop::size_class;
 use crate::controller::DiscreteResetController;
 use crate::error::{Error, Result};
 use crate::lti::{ContinuousSs, DiscreteSs};
@@ -131,14 +132,14 @@ impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
         let phi = |i: usize, j: usize| from_lanes(|l| if j < n(l) { at(l, i, &|c| c.phi[(i, j)]) } else { 0.0 });
         let order = (0..L).map(n).max().unwrap_or(0);
         ShapingLanes {
-            phi: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| phi(i, j)))),
-            phi1: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| phi(i, j)))),
-            phi2: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| phi(i, j)))),
+            phi: Matrix::from_fn(phi),
+            phi1: Matrix::from_fn(phi),
+            phi2: Matrix::from_fn(phi),
             gamma: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|c| c.gamma[i]))),
             c: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|c| c.c[i]))),
             d: from_lanes(|l| filters[l].map_or(0.0, |f| f.flow.d)),
             x: [F::splat(0.0); MAX_FILTER_ORDER],
-            class: [1, 2].into_iter().find(|&c| order <= c).unwrap_or(MAX_FILTER_ORDER),
+            class: size_class(order, &[1, 2, MAX_FILTER_ORDER]),
         }
     }
 
@@ -164,7 +165,7 @@ impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
             return shaped;
         }
         self.class = MAX_FILTER_ORDER;
-        shape_in(&self.phi, &self.gamma, &self.c, self.d, &mut self.x, s, e).expect("the full products always run")
+        shape_in(&self.phi, gamma, c, d, x, s, e).expect("the full products always run")
     }
 }
 
@@ -229,14 +230,14 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
         };
         let order = observers.iter().map(|o| o.map_or(0, |o| o.model.order())).max().unwrap_or(0);
         ObserverLanes {
-            a: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| a(i, j)))),
-            a2: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| a(i, j)))),
-            a4: Matrix::from_rows(std::array::from_fn(|i| std::array::from_fn(|j| a(i, j)))),
+            a: Matrix::from_fn(a),
+            a2: Matrix::from_fn(a),
+            a4: Matrix::from_fn(a),
             b: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.model.b[i]))),
             c: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.model.c[i]))),
             l: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.gain[i]))),
             x: [F::splat(0.0); MAX_OBSERVER_ORDER],
-            class: [2, 4].into_iter().find(|&c| order <= c).unwrap_or(MAX_OBSERVER_ORDER),
+            class: size_class(order, &[2, 4, MAX_OBSERVER_ORDER]),
         }
     }
 
@@ -288,7 +289,7 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
         };
         if !done {
             self.class = MAX_OBSERVER_ORDER;
-            observe_in(&self.a, &self.b, &self.l, &mut self.x, v, innovation);
+            observe_in(&self.a, b, l, x, v, innovation);
         }
     }
 }
