@@ -35,6 +35,11 @@ fn process_cpu() -> f64 {
     t.sec as f64 + t.nsec as f64 * 1e-9
 }
 
+/// Run-steps of a set of runs.
+fn work(set: &[Scenario]) -> f64 {
+    set.iter().map(|s| s.n_steps).sum::<usize>() as f64
+}
+
 /// One workload: its name, the work it does per call (run-steps), the threads it may use and the call.
 struct Workload<'a> {
     name: String,
@@ -49,6 +54,13 @@ struct Workload<'a> {
 impl<'a> Workload<'a> {
     fn new(name: String, work: f64, threads: f64, call: impl FnMut() + 'a) -> Self {
         Workload { name, work, threads, call: Box::new(call), wall: vec![], cpu: vec![], busy: vec![] }
+    }
+
+    /// A sweep of `set` (`what` it holds) on `threads` threads of the `isa` path.
+    fn sweep(what: &str, set: &'a [Scenario], isa: Isa, threads: f64, stop: &'a AtomicBool) -> Self {
+        Workload::new(format!("sweep of {what}, {threads} threads, {}", isa.name()), work(set), threads, move || {
+            black_box(sweep_on(isa, black_box(set), stop, &AtomicUsize::new(0)).expect("sweep"));
+        })
     }
 
     fn round(&mut self) {
@@ -102,18 +114,9 @@ fn main() {
         println!("skipped: this CPU lacks the {} kernel path", i.name());
     }
     let mut loads: Vec<Workload<'_>> = vec![];
-    // Run-steps of a set of runs.
-    let work = |set: &[Scenario]| set.iter().map(|s| s.n_steps).sum::<usize>() as f64;
-    let (sw, st) = (&sweep640, &stop);
+    let st = &stop;
     for &isa in &levels {
-        loads.push(Workload::new(
-            format!("sweep of 640 band values, {threads} threads, {}", isa.name()),
-            work(sw),
-            threads,
-            move || {
-                black_box(sweep_on(isa, black_box(sw), st, &AtomicUsize::new(0)).expect("sweep"));
-            },
-        ));
+        loads.push(Workload::sweep("640 band values", &sweep640, isa, threads, st));
     }
     for width in [LANES, SMALL_LANES] {
         for &isa in &levels {
@@ -131,14 +134,7 @@ fn main() {
     let selected = Isa::selected();
     for &isa in &levels {
         for (what, set) in [("band values", &small), ("short runs", &short)] {
-            loads.push(Workload::new(
-                format!("sweep of {LANES} {what}, {threads} threads, {}", isa.name()),
-                work(set),
-                threads,
-                move || {
-                    black_box(sweep_on(isa, black_box(set), st, &AtomicUsize::new(0)).expect("sweep"));
-                },
-            ));
+            loads.push(Workload::sweep(&format!("{LANES} {what}"), set, isa, threads, st));
         }
     }
     for &isa in &levels {
