@@ -21,7 +21,6 @@ from resetband.describing import (
     loop_df,
     numeric_hosidf,
     phase_margin,
-    pseudo_sensitivity,
     sensitivity_bls,
     sensitivity_df,
     sidf,
@@ -264,35 +263,6 @@ def test_calibrated_gain_puts_the_crossover_at_omega_c(method: str) -> None:
 def test_crossover_is_nan_when_the_loop_gain_never_falls_through_one() -> None:
     assert math.isnan(crossover(tf([1e-3], [1.0, 1.0]), fore(10.0)))
     assert math.isnan(phase_margin(tf([1e-3], [1.0, 1.0]), fore(10.0)))
-
-
-# --- HOSIDF pseudo-sensitivity -------------------------------------------------------------------------------------
-
-
-def test_pseudo_sensitivity_of_a_linear_controller_is_the_bls_sensitivity() -> None:
-    c = MASS.controller
-    linear = ResetSystem(c.A, c.B, c.C, c.D, np.ones(c.order))
-    w = np.geomspace(5.0, 5e3, 9)
-    ps = pseudo_sensitivity(MASS.plant, linear, w, n_harmonics=5)
-    s = np.abs(sensitivity_bls(MASS.plant, c, w))
-    np.testing.assert_allclose(ps.peak, s, rtol=1e-12)
-    assert np.all(ps.S[:, 1:] == 0)
-
-
-def test_pseudo_sensitivity_first_harmonic_is_the_df_sensitivity() -> None:
-    w = np.geomspace(5.0, 5e3, 9)
-    ps = pseudo_sensitivity(STAGE.plant, STAGE.controller, w, n_harmonics=3)
-    np.testing.assert_allclose(ps.s1, sensitivity_df(STAGE.plant, STAGE.controller, w), rtol=1e-13)
-    assert list(ps.harmonics) == [1, 3, 5]
-    _t, e = ps.error(0)
-    assert np.max(np.abs(e)) == pytest.approx(ps.peak[0], rel=1e-3)
-
-
-def test_pseudo_sensitivity_predicts_the_simulated_stage_s_sigma_within_half_a_db() -> None:
-    w = np.array([30.0, 100.0, 300.0])
-    ps = pseudo_sensitivity(STAGE.plant, STAGE.controller, w)
-    sim = STAGE.loop(quantized=False).s_sigma(w, STAGE.amplitude)
-    np.testing.assert_allclose(ps.peak_db, sim.s_db, atol=0.5)
 
 
 # --- validation ----------------------------------------------------------------------------------------------------

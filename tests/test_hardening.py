@@ -339,7 +339,7 @@ def test_pseudo_sensitivity_of_many_frequencies_is_computed_in_blocks() -> None:
 def test_pseudo_sensitivity_in_blocks_equals_one_block(monkeypatch: pytest.MonkeyPatch) -> None:
     w = np.geomspace(1.0, 1e4, 301)
     whole = rb.pseudo_sensitivity(MASS.plant, MASS.controller, w).peak
-    monkeypatch.setattr(rb.describing, "PEAK_BLOCK", 2048 * 7)  # blocks of 7 rows
+    monkeypatch.setattr(rb.pseudo, "PEAK_BLOCK", 2048 * 7)  # blocks of 7 rows
     np.testing.assert_allclose(rb.pseudo_sensitivity(MASS.plant, MASS.controller, w).peak, whole, rtol=1e-14)
 
 

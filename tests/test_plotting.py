@@ -13,11 +13,12 @@ import numpy as np
 import pytest
 
 from resetband import examples
-from resetband.describing import hosidf, pseudo_sensitivity, sidf
+from resetband.describing import hosidf, sidf
 from resetband.elements import cglp
 from resetband.errors import InvalidParameterError
 from resetband.loop import SSigmaResult
 from resetband.plotting import ControlPlot, bode_plot, open_loop_plot, s_sigma_plot, time_response_plot
+from resetband.pseudo import pseudo_sensitivity
 from resetband.reset import ResetBand
 from resetband.signals import Sine
 

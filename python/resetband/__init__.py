@@ -12,7 +12,6 @@ from .bands import DeltaRule, LimitCycleWarning, NoResetWarning, delta_lemma2, d
 from .compare import LawComparison, compare_laws
 from .controller import Controller
 from .describing import (
-    PseudoSensitivity,
     calibrate_gain,
     complementary_sensitivity_bls,
     complementary_sensitivity_df,
@@ -23,7 +22,6 @@ from .describing import (
     numeric_hosidf,
     phase_margin,
     process_sensitivity_bls,
-    pseudo_sensitivity,
     sensitivity_bls,
     sensitivity_df,
     sidf,
@@ -37,6 +35,7 @@ from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
 from .margins import Margins, MultipleCrossoverWarning, margins
 from .observer import Observer, kalman_observer, observer
+from .pseudo import PseudoSensitivity, pseudo_sensitivity
 from .quantizer import Quantizer
 from .reset import (
     AdaptiveBand,

@@ -1,4 +1,5 @@
-"""Frequency-domain analysis of reset loops: describing functions and loop sensitivities.
+"""Frequency-domain analysis of reset loops: describing functions and loop sensitivities (the closed loop's
+error harmonics predicted from them: :mod:`resetband.pseudo`).
 
 Closed-form matrix expressions evaluated on a frequency grid (vectorized over omega in rad/s), and
 :func:`numeric_hosidf`, the same quantities measured on the Rust core's simulation, the independent check of
@@ -19,8 +20,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg
@@ -28,17 +28,11 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, finite_array, invalid, positive
-from .frd import measured_range, plant_response
+from .frd import plant_response
 from .reset import NoReset, ResetBand, Shaped, ZeroCrossing
 from .systems import ResetSystem, as_reset_system, ss
 
-if TYPE_CHECKING:
-    from matplotlib.axes import Axes
-
-    from .plotting import ControlPlot
-
 __all__ = [
-    "PseudoSensitivity",
     "calibrate_gain",
     "complementary_sensitivity_bls",
     "complementary_sensitivity_df",
@@ -49,7 +43,6 @@ __all__ = [
     "numeric_hosidf",
     "phase_margin",
     "process_sensitivity_bls",
-    "pseudo_sensitivity",
     "sensitivity_bls",
     "sensitivity_df",
     "sidf",
@@ -663,147 +656,3 @@ def calibrate_gain(plant: Any, controller: Any, omega_c: float, method: Method =
     """
     wc = positive("omega_c", omega_c)
     return float(1.0 / np.abs(_loop_fn(plant, controller, method)(np.array([wc]))[0]))
-
-
-# --- HOSIDF pseudo-sensitivity ---------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, eq=False)
-class PseudoSensitivity:
-    """Closed-loop error harmonics predicted from the HOSIDFs (see :func:`pseudo_sensitivity`).
-
-    For the reference ``r = A sin(omega t)``: ``e(t) / A = sum_k Im(S[:, k] e^(j n_k omega t))``, ``n_k`` in
-    ``harmonics``; ``peak`` is ``max_t |e(t)| / A`` over one period (to put beside the simulated S_sigma).
-    """
-
-    omega: NDArray[np.float64]
-    harmonics: NDArray[np.int64]
-    S: NDArray[np.complex128]
-    peak: NDArray[np.float64]
-    label: str = ""
-
-    @property
-    def s1(self) -> NDArray[np.complex128]:
-        """First-harmonic sensitivity ``S_1 = 1 / (1 + L_1)``."""
-        return self.S[:, 0]
-
-    @property
-    def peak_db(self) -> NDArray[np.float64]:
-        """``20 log10`` of the predicted peak error per unit reference amplitude."""
-        return 20 * np.log10(self.peak)
-
-    def error(self, index: int, points: int = 1024) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``(t, e(t)/A)`` over one period at ``omega[index]``, reconstructed from the harmonics.
-
-        Parameters
-        ----------
-        index
-            Position in ``omega``.
-        points
-            Samples over the period.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-            Times (s) from 0 and the error per unit reference amplitude.
-        """
-        t = np.arange(points) * (2 * np.pi / self.omega[index]) / points
-        phasor = np.exp(1j * np.outer(self.omega[index] * t, self.harmonics))
-        return t, (phasor * self.S[index]).imag.sum(axis=1)
-
-    def plot(self, ax: Axes | None = None, **kwargs: Any) -> ControlPlot:
-        """The predicted peak in dB against frequency (see :func:`resetband.plotting.s_sigma_plot`).
-
-        Parameters
-        ----------
-        ax
-            Axes to draw into, or None for a new figure.
-        **kwargs
-            Passed to :func:`resetband.plotting.s_sigma_plot`.
-        """
-        from .plotting import s_sigma_plot
-
-        return s_sigma_plot([], ax=ax, predicted=self, **kwargs)
-
-
-def pseudo_sensitivity(
-    plant: Any, controller: Any, omega: ArrayLike, n_harmonics: int = 25, points: int = 2048, label: str = ""
-) -> PseudoSensitivity:
-    """Closed-loop sensitivity harmonics of the HOSIDF loop (Saikumar, Heinen, HosseinNia 2021).
-
-    Implemented formulas (the published closed-loop HOSIDF of Saikumar et al. 2021): the reset action is driven by
-    the first harmonic of the error only, and the error's higher harmonics pass through the base linear loop::
-
-        S_1(omega) = 1 / (1 + L_1(omega)),          L_n(omega) = P(j n omega) G_n(omega)   (G_n: :func:`hosidf`)
-        S_n(omega) = -L_n(omega) S_BLS(j n omega) |S_1(omega)| e^(j n arg S_1(omega)),   n = 3, 5, ...
-
-    with ``S_BLS = 1/(1 + P C_BLS)``. The predicted pseudo-sensitivity is the peak over one period of
-    ``sum_n |S_n| sin(n omega t + arg S_n)`` (``points`` samples per period), comparable with
-    :meth:`resetband.loop.Loop.s_sigma` (eq. (Ssigma)) of an ideal-sensor loop.
-
-    Parameters
-    ----------
-    plant, controller
-        The loop (zero-crossing reset law).
-    omega
-        Reference frequencies (rad/s, > 0), 1-D.
-    n_harmonics
-        Number of odd harmonics kept, ``1, 3, ..., 2 n_harmonics - 1``.
-    points
-        Samples per period for the peak.
-    label
-        Legend label.
-    """
-    w = finite_array("omega", omega, 1)
-    w = _omega(w)
-    if isinstance(n_harmonics, bool) or not isinstance(n_harmonics, int | np.integer) or n_harmonics < 1:
-        raise invalid("n_harmonics", n_harmonics, "must be an integer >= 1")
-    if isinstance(points, bool) or not isinstance(points, int | np.integer) or points < 16:
-        raise invalid("points", points, "must be an integer >= 16")
-    rs = as_reset_system(controller)
-    orders = np.arange(1, 2 * int(n_harmonics), 2)
-    measured = measured_range(plant)
-    if measured is not None and orders[-1] * w.max() > measured[1] * (1 + 1e-9):
-        raise invalid(
-            "n_harmonics",
-            n_harmonics,
-            f"harmonic {orders[-1]} of omega = {w.max():g} rad/s lies above the measured plant data (up to "
-            f"{measured[1]:.6g} rad/s); lower n_harmonics or omega",
-        )
-    s = np.empty((w.size, orders.size), complex)
-    s1 = 1.0 / (1.0 + plant_response(plant, w) * _describing(rs, w, 1, 0.0))
-    s[:, 0] = s1
-    for k, n in enumerate(orders[1:], start=1):
-        ln = plant_response(plant, n * w) * _describing(rs, w, int(n), 0.0)
-        s[:, k] = -ln * sensitivity_bls(plant, rs, n * w) * np.abs(s1) * np.exp(1j * n * np.angle(s1))
-    return PseudoSensitivity(omega=w, harmonics=orders, S=s, peak=_peak(s, orders, int(points)), label=label)
-
-
-#: Samples of the periodic wave evaluated at once by :func:`pseudo_sensitivity` (rows x points per period).
-PEAK_BLOCK = 1 << 22
-
-
-def _peak(s: NDArray[np.complex128], orders: NDArray[np.int64], points: int) -> NDArray[np.float64]:
-    """``max_theta |sum_k Im(s_k e^(j n_k theta))|`` per row, in blocks of rows of about :data:`PEAK_BLOCK`
-    samples so that the memory stays bounded for many frequencies."""
-    rows = max(1, PEAK_BLOCK // points)
-    if s.shape[0] <= rows:
-        return _peak_rows(s, orders, points)
-    return np.concatenate([_peak_rows(s[i : i + rows], orders, points) for i in range(0, s.shape[0], rows)])
-
-
-def _peak_rows(s: NDArray[np.complex128], orders: NDArray[np.int64], points: int) -> NDArray[np.float64]:
-    """:func:`_peak` of a block of rows: grid search, then Newton steps on the derivative."""
-    theta = 2 * np.pi * np.arange(points) / points
-    wave = np.einsum("wk,tk->wt", s, np.exp(1j * np.outer(theta, orders))).imag
-    best = np.take_along_axis(theta[None, :], np.argmax(np.abs(wave), axis=1)[:, None], axis=1)[:, 0]
-    grid_peak = np.max(np.abs(wave), axis=1)
-    for _ in range(5):
-        ph = np.exp(1j * np.outer(best, orders))
-        d1 = (s * ph * orders).real.sum(axis=1)
-        d2 = -(s * ph * orders**2).imag.sum(axis=1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = np.where(d2 != 0, d1 / d2, 0.0)
-        best = best - np.clip(step, -np.pi / points, np.pi / points)
-    refined = np.abs((s * np.exp(1j * np.outer(best, orders))).imag.sum(axis=1))
-    return np.maximum(refined, grid_peak)

@@ -14,8 +14,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._validate import finite_array, invalid
-from .describing import PseudoSensitivity, hosidf, loop_bls, loop_df, sidf
+from .describing import hosidf, loop_bls, loop_df, sidf
 from .frd import is_frd, plant_response
+from .pseudo import PseudoSensitivity
 from .systems import as_reset_system
 
 if TYPE_CHECKING:
@@ -254,7 +255,7 @@ def s_sigma_plot(
     ax
         Axes to draw into, or None for a new figure.
     predicted
-        A :class:`~resetband.describing.PseudoSensitivity` (or a list of them), drawn dashed as the HOSIDF
+        A :class:`~resetband.pseudo.PseudoSensitivity` (or a list of them), drawn dashed as the HOSIDF
         prediction of the peak error, or an ``(omega, S)`` pair of arrays (``S`` linear, e.g. ``|S_BLS|``).
     measured
         Also draw the measured-error curve ``S_sigma`` of ``r - y_q`` (dotted).

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from . import bands, describing, plotting, search, stability
+from . import bands, describing, plotting, pseudo, search, stability
 from ._files import prepare_out, write_atomic
 from .compare import compare_laws
 from .design import design_cglp_pid
@@ -229,7 +229,7 @@ def s_sigma_section(st: Study, delta: float) -> None:
     ex = st.example
     st.heading("S_sigma against frequency")
     curves = _ssigma_curves(st, delta)
-    pred = describing.pseudo_sensitivity(ex.plant, ex.controller, curves["ideal, zero crossing"].omega, label="HOSIDF")
+    pred = pseudo.pseudo_sensitivity(ex.plant, ex.controller, curves["ideal, zero crossing"].omega, label="HOSIDF")
     cols: dict[str, Any] = {"omega_rad_s": curves["ideal, zero crossing"].omega}
     for name, c in curves.items():
         key = name.replace(", ", "_").replace(" ", "_").replace("(", "").replace(")", "")
