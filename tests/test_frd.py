@@ -204,6 +204,13 @@ def test_pseudo_sensitivity_on_data_equals_the_model_and_needs_the_harmonics_mea
     b = rb.pseudo_sensitivity(STAGE.plant, STAGE.controller, w, n_harmonics=5)
     np.testing.assert_allclose(a.S, b.S, rtol=1e-9)
     np.testing.assert_allclose(a.peak, b.peak, rtol=1e-9)
+    band = {"n_harmonics": 5, "delta": 1.5e-9, "amplitude": STAGE.amplitude}  # A |S_BLS| 0.9 nm at 10 rad/s, 2.7 at 21
+    a = rb.pseudo_sensitivity(data, STAGE.controller, w, **band)
+    b = rb.pseudo_sensitivity(STAGE.plant, STAGE.controller, w, **band)
+    assert np.isnan(a.psi[0])
+    assert np.all(a.psi[1:] > 0)
+    np.testing.assert_allclose(a.psi, b.psi, rtol=1e-9)
+    np.testing.assert_allclose(a.peak, b.peak, rtol=1e-9)
     with pytest.raises(rb.InvalidParameterError, match=r"harmonic 49 of omega = 300 rad/s lies above"):
         rb.pseudo_sensitivity(STAGE_FRD, STAGE.controller, [20.0, 300.0], n_harmonics=25)
 
