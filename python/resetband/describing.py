@@ -146,16 +146,25 @@ def complementary_sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike)
 # --- describing functions --------------------------------------------------------------------------------------
 
 
-def _band_angle(delta: float | None, amplitude: float | None) -> float | None:
-    """``psi = asin(delta / E)``: how far (rad) the resets lead the zero crossings; None when nothing resets."""
-    if delta is None:
-        return 0.0
+#: Why a reset band's describing function needs ``amplitude`` (the message when it is missing).
+_SIDF_AMPLITUDE = "a reset band SIDF depends on the input amplitude E: give amplitude > 0"
+
+
+def _band_inputs(delta: Any, amplitude: Any, needs: str) -> tuple[float, float]:
+    """``delta`` (finite, >= 0) and ``amplitude`` (> 0), validated; ``needs`` says why the amplitude is required."""
     d = finite("delta", delta)
     if d < 0:
         raise invalid("delta", delta, "the reset band half-width must be >= 0")
     if amplitude is None:
-        raise invalid("amplitude", amplitude, "a reset band SIDF depends on the input amplitude E: give amplitude > 0")
-    e = positive("amplitude", amplitude)
+        raise invalid("amplitude", amplitude, needs)
+    return d, positive("amplitude", amplitude)
+
+
+def _band_angle(delta: float | None, amplitude: float | None) -> float | None:
+    """``psi = asin(delta / E)``: how far (rad) the resets lead the zero crossings; None when nothing resets."""
+    if delta is None:
+        return 0.0
+    d, e = _band_inputs(delta, amplitude, _SIDF_AMPLITUDE)
     if d >= e:
         return None
     return math.asin(d / e)
@@ -176,8 +185,8 @@ def _reset_angle(
     gain, phi = np.abs(cs), np.angle(cs)
     if delta is None:
         return phi
-    _band_angle(delta, amplitude)  # validates delta and amplitude
-    ratio = float(delta) / (gain * float(amplitude))
+    d, e = _band_inputs(delta, amplitude, _SIDF_AMPLITUDE)
+    ratio = d / (gain * e)
     with np.errstate(invalid="ignore"):
         return np.where(ratio < 1, phi + np.arcsin(np.minimum(ratio, 1.0)), np.nan)
 

@@ -19,8 +19,8 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
-from ._validate import finite, finite_array, invalid, positive
-from .describing import _describing, _omega, sensitivity_bls
+from ._validate import finite_array, invalid
+from .describing import _band_inputs, _describing, _omega, sensitivity_bls
 from .frd import measured_range, plant_response
 from .systems import ResetSystem, as_reset_system
 
@@ -37,6 +37,8 @@ PEAK_BLOCK = 1 << 22
 #: :data:`BAND_RATIO_MIN` to 1, and describing functions evaluated at once (frequencies x candidates).
 BAND_GRID = 400
 BAND_BLOCK = 1 << 15
+#: Why a reset band's prediction needs ``amplitude`` (the message when it is missing).
+_AMPLITUDE = "a reset band's prediction depends on the reference amplitude A: give amplitude > 0 (m)"
 #: Below this ``delta / E`` the reset lead ``asin(delta / E)`` is taken as 0 (the zero-crossing law, to 1e-12 rad).
 BAND_RATIO_MIN = 1e-12
 
@@ -171,10 +173,11 @@ def pseudo_sensitivity(
             f"harmonic {orders[-1]} of omega = {w.max():g} rad/s lies above the measured plant data (up to "
             f"{measured[1]:.6g} rad/s); lower n_harmonics or omega",
         )
-    psi = np.zeros(w.size) if delta is None else _band_leads(plant, rs, w, *_band(delta, amplitude))
+    if delta is None:
+        psi, ok = np.zeros(w.size), np.ones(w.size, bool)
+    else:
+        psi, ok = _band_leads(plant, rs, w, *_band_inputs(delta, amplitude, _AMPLITUDE))
     s = np.full((w.size, orders.size), np.nan, complex)
-    ok = ~np.isinf(psi)
-    psi = np.where(ok, psi, np.nan)
     wk, lead = w[ok], psi[ok]
     s1 = 1.0 / (1.0 + plant_response(plant, wk) * _describing(rs, wk, 1, lead))
     s[ok, 0] = s1
@@ -186,40 +189,35 @@ def pseudo_sensitivity(
     return PseudoSensitivity(omega=w, harmonics=orders, S=s, peak=peak, psi=psi, label=label)
 
 
-def _band(delta: Any, amplitude: Any) -> tuple[float, float]:
-    """The band half-width (>= 0) and the reference amplitude (> 0), validated."""
-    d = finite("delta", delta)
-    if d < 0:
-        raise invalid("delta", delta, "the reset band half-width must be >= 0 (m)")
-    if amplitude is None:
-        raise invalid("amplitude", amplitude, "a reset band's prediction depends on the reference amplitude: give it")
-    return d, positive("amplitude", amplitude)
-
-
 def _band_leads(
     plant: Any, rs: ResetSystem, w: NDArray[np.float64], delta: float, amplitude: float
-) -> NDArray[np.float64]:
-    """The reset lead ``psi = asin(delta / E)`` per frequency with ``E = A |S_1(omega; E)|`` (see
-    :func:`pseudo_sensitivity`): NaN where nothing resets, inf where no amplitude is consistent (warned)."""
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """``(psi, consistent)`` per frequency: the reset lead ``psi = asin(delta / E)`` with ``E = A |S_1(omega; E)|``
+    (see :func:`pseudo_sensitivity`; NaN where nothing resets or no amplitude is consistent) and whether an
+    amplitude is consistent (a warning names the frequencies where none is)."""
     if delta == 0:
-        return np.zeros(w.size)
+        return np.zeros(w.size), np.ones(w.size, bool)
     ratios = np.geomspace(BAND_RATIO_MIN, 1.0, BAND_GRID)[:-1]
     leads = np.arcsin(ratios)
+    p = plant_response(plant, w)
 
-    def mismatch(wi: NDArray[np.float64], lead: NDArray[np.float64], ratio: ArrayLike) -> Any:
-        """``ln(A |S_1| / E)`` with ``E = delta / ratio``: zero at a consistent amplitude."""
-        s1 = 1.0 / (1.0 + plant_response(plant, wi) * _describing(rs, wi, 1, lead))
+    def mismatch(pw: NDArray[np.complex128], wi: NDArray[np.float64], lead: ArrayLike, ratio: ArrayLike) -> Any:
+        """``ln(A |S_1| / E)`` with ``E = delta / ratio``, ``pw = P(j wi)``: zero at a consistent amplitude."""
+        s1 = 1.0 / (1.0 + pw * _describing(rs, wi, 1, lead))
         return np.log(amplitude * np.abs(s1) * np.asarray(ratio) / delta)
 
     out = np.full(w.size, np.nan)
     rows = max(1, BAND_BLOCK // ratios.size)
     for start in range(0, w.size, rows):
-        block = w[start : start + rows]
-        f = mismatch(np.repeat(block, ratios.size), np.tile(leads, block.size), np.tile(ratios, block.size))
-        for i, fi in enumerate(f.reshape(block.size, ratios.size)):
-            wi = block[i : i + 1]
-            out[start + i] = _largest_amplitude(
-                fi, ratios, lambda r, wi=wi: float(mismatch(wi, np.arcsin([r]), [r])[0])
+        block = slice(start, start + rows)
+        n = w[block].size
+        f = mismatch(
+            np.repeat(p[block], ratios.size), np.repeat(w[block], ratios.size), np.tile(leads, n), np.tile(ratios, n)
+        )
+        for k, fk in enumerate(f.reshape(n, ratios.size), start=start):
+            one = slice(k, k + 1)
+            out[k] = _largest_amplitude(
+                fk, ratios, lambda r, one=one: float(mismatch(p[one], w[one], np.arcsin([r]), [r])[0])
             )
     linear = amplitude * np.abs(sensitivity_bls(plant, rs, w)) <= delta
     stuck = np.isnan(out) & ~linear
@@ -232,7 +230,7 @@ def _band_leads(
             RuntimeWarning,
             stacklevel=3,
         )
-    return np.where(stuck, np.inf, out)
+    return out, ~stuck
 
 
 def _largest_amplitude(f: NDArray[np.float64], ratios: NDArray[np.float64], at: Any) -> float:
