@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the release artifacts into dist/: the source distribution and, from it (which checks that the sdist is
-# complete), the abi3 wheel (one wheel for CPython >= 3.11) in the release profile (fat LTO), stripped.
+# complete), the abi3 wheel (one wheel for CPython >= 3.11) in the `dist` profile (fat LTO, one codegen unit; `pip install .` uses `release`: thin LTO), stripped.
 #
 # The wheel gets a manylinux tag that maturin audits (the symbol versions the library needs from glibc): with zig
 # installed (`pip install ziglang`, as scripts/test.sh does) maturin cross-links for manylinux_2_28 (or
@@ -33,7 +33,7 @@ if "$python" -m ziglang version > /dev/null 2>&1; then
 elif [[ -n "${RESETBAND_MANYLINUX:-}" ]]; then
     compat=(--compatibility "$RESETBAND_MANYLINUX")
 fi
-maturin build --release --strip --sdist --locked --out dist "${compat[@]}"
+maturin build --profile dist --strip --sdist --locked --out dist "${compat[@]}"
 shopt -s nullglob
 wheels=(dist/resetband-*.whl)
 sdists=(dist/resetband-*.tar.gz)
