@@ -278,7 +278,7 @@ def test_the_order_limit_is_checked_before_the_plant_is_converted(monkeypatch: p
     def never(*args: object, **kwargs: object) -> None:
         raise AssertionError("the order-3000 plant was converted to a state space")
 
-    monkeypatch.setattr(rb.loop, "as_statespace", never)
+    monkeypatch.setattr(rb.loop, "as_plant", never)
     big = control.tf([1.0], np.poly(-np.linspace(1.0, 2.0, 3000)))
     with pytest.raises(rb.InvalidParameterError, match=r"invalid plant = 'a system of order 3000': .* at most 8"):
         rb.Loop(big, MASS.controller, 1e4)

@@ -24,8 +24,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, finite_array, invalid, positive
 from .describing import process_sensitivity_bls, sensitivity_bls
-from .frd import measured_range
 from .margins import margins
+from .plant import as_plant
 from .sampled import require_stable_bls
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal
 from .systems import as_reset_system
@@ -68,7 +68,8 @@ def check_loop(plant: Any, controller: Any, fs: float | None, delay: int, caller
     """What every band rule and search checks first: the base linear loop is stable (sampled at ``fs`` with
     ``delay``, or continuous without ``fs``; else :class:`~resetband.errors.UnstableLoopError`), and the controller
     has something to reset (else :class:`NoResetWarning`)."""
-    if measured_range(plant) is None:  # measured data has no poles to check: see margins() on the data instead
+    plant = as_plant(plant)
+    if not plant.is_data:  # measured data has no poles to check: see margins() on the data instead
         require_stable_bls(plant, controller, fs, delay, caller)
     if not np.any(as_reset_system(controller).resetting):
         warnings.warn(
@@ -189,7 +190,7 @@ def _magnitude(fn: Any, plant: Any, controller: Any, omegas: NDArray[np.float64]
     if not omegas.size:
         return np.zeros(0)
     dc = omegas == _DC_OMEGA
-    if measured_range(plant) is None or not np.any(dc):
+    if not as_plant(plant).is_data or not np.any(dc):
         return np.abs(fn(plant, controller, omegas))
     if not np.any(np.abs(as_reset_system(controller).base.poles()) < 1e-12):
         raise invalid(
@@ -415,6 +416,7 @@ def delta_lemma2(
     """
     amp = positive("amplitude", amplitude)
     w = positive("omega_s", omega_s)
+    plant = as_plant(plant)
     check_loop(plant, controller, fs, 0, "delta_lemma2")
     return _rule(
         plant,
@@ -476,6 +478,7 @@ def delta_multisine(
     sig = as_signal(reference, "reference")
     if sig is None:
         raise invalid("reference", reference, "must be a Sine, a MultiSine or an array of samples")
+    plant = as_plant(plant)
     check_loop(plant, controller, fs, 0, "delta_multisine")
     mean = 0.0
     if isinstance(sig, Sampled):

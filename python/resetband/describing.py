@@ -12,7 +12,7 @@ resets happen ``psi = asin(delta / E)`` before each zero crossing of ``e``. Resu
 (a scalar gives a length-1 array, as for :func:`loop_bls`).
 
 A ``plant`` is a model or measured frequency-response data (:func:`resetband.frd`, python-control
-``FrequencyResponseData``), evaluated by :func:`resetband.frd.plant_response`; data is never extrapolated.
+``FrequencyResponseData``), evaluated by :meth:`resetband.plant.Plant.response`; data is never extrapolated.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, finite_array, invalid, positive
-from .frd import plant_response
+from .plant import as_plant
 from .reset import NoReset, ResetBand, Shaped, ZeroCrossing
 from .systems import ResetSystem, as_reset_system, ss
 
@@ -76,7 +76,7 @@ def loop_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.comple
         Complex, the shape of ``omega`` (a scalar gives a length-1 array).
     """
     w = _omega(omega)
-    p = plant_response(plant, w)
+    p = as_plant(plant).response(w)
     c = as_reset_system(controller).base.frequency_response(w)
     return p * c
 
@@ -119,7 +119,8 @@ def process_sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> ND
         Complex, the shape of ``omega`` (a scalar gives a length-1 array).
     """
     w = _omega(omega)
-    return plant_response(plant, w) * sensitivity_bls(plant, controller, w)
+    p = as_plant(plant)
+    return p.response(w) * sensitivity_bls(p, controller, w)
 
 
 def complementary_sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike) -> NDArray[np.complex128]:
@@ -522,7 +523,7 @@ def loop_df(
         Complex, the shape of ``omega`` (a scalar gives a length-1 array).
     """
     w = _omega(omega)
-    return plant_response(plant, w) * sidf(controller, w, delta, amplitude)
+    return as_plant(plant).response(w) * sidf(controller, w, delta, amplitude)
 
 
 def sensitivity_df(

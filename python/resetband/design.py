@@ -34,7 +34,7 @@ from .describing import Method, calibrate_gain, loop_bls, loop_df, sidf
 from .elements import cglp as cglp_element
 from .elements import cglp_pid, fore
 from .errors import InvalidParameterError
-from .frd import measured_range, plant_response
+from .plant import as_plant
 from .systems import ResetSystem
 
 if TYPE_CHECKING:
@@ -393,7 +393,7 @@ def _check_given(name: str, value: float, default: float, actual: float) -> None
 def _omega_range(plant: Any, omega_c: float) -> tuple[float, float]:
     """Where crossovers are searched: ``omega_c`` / 1000 ... x 1000, within the data of a measured plant."""
     lo, hi = omega_c / 1e3, omega_c * 1e3
-    measured = measured_range(plant)
+    measured = as_plant(plant).omega_range
     if measured is None:
         return lo, hi
     if not measured[0] <= omega_c <= measured[1]:
@@ -466,9 +466,10 @@ def design_cglp_pid(
     g = in_range("gamma", gamma, -1.0, 1.0)
     wi = positive("wi_ratio", wi_ratio) * wc
     fr = positive("wf_ratio", wf_ratio)
+    plant = as_plant(plant)
     rng = _omega_range(plant, wc)
     pi_phase = -math.degrees(math.atan(wi / wc))
-    p_phase = math.degrees(float(np.angle(plant_response(plant, [wc])[0])))
+    p_phase = math.degrees(float(np.angle(plant.response([wc])[0])))
     needed = _wrap180(-180.0 + margin - p_phase - pi_phase)
     if cglp is None:
         if cglp_phase is None:
@@ -517,4 +518,4 @@ def design_cglp_pid(
               "tamed lead": phi}  # fmt: skip
     budget["total"] = sum(budget.values())
     w, margins = _crossovers(lambda om: loop_df(plant, controller, om), *rng)
-    return CgLpPIDDesign(controller, params, plant, wc, margin, element, budget, w, margins, rng)
+    return CgLpPIDDesign(controller, params, plant.source, wc, margin, element, budget, w, margins, rng)

@@ -6,12 +6,11 @@ of the unwrapped phase (a straight line on a Bode plot, exact for any ``omega^k`
 phase trends). Asking outside ``[omega[0], omega[-1]]`` raises :class:`~resetband.InvalidParameterError`
 naming the measured range: no silent extrapolation.
 
-:func:`plant_response` is the one evaluation of ``P(j omega)`` used by every frequency-domain function
-(:mod:`resetband.describing`, :mod:`resetband.design`, :mod:`resetband.plotting`): a model (resetband or
-python-control LTI) through its state space, measured data (this class or python-control's
-``FrequencyResponseData``) through the interpolation. Functions that need a model (``Loop``, ``hbeta``,
-``tune_delta``, ``sweep``) go through :func:`~resetband.systems.as_statespace`, which refuses FRD with a pointer
-to :func:`resetband.fit`.
+:func:`resetband.plant.as_plant` turns a plant argument (a model, this class or python-control's
+``FrequencyResponseData``, a fit) into the one plant value every function uses: frequency-domain functions
+(:mod:`resetband.describing`, :mod:`resetband.design`, :mod:`resetband.plotting`) evaluate ``P(j omega)`` through
+it, functions that need a model (``Loop``, ``hbeta``, ``tune_delta``, ``sweep``) refuse measured data with a
+pointer to :func:`resetband.fit`. :func:`plant_response` and :func:`measured_range` are its shorthands.
 """
 
 from __future__ import annotations
@@ -284,23 +283,25 @@ def as_frd(system: Any, name: str = "plant") -> FrequencyResponse:
 
 
 def measured_range(system: Any) -> tuple[float, float] | None:
-    """``(omega_min, omega_max)`` (rad/s) of measured data, None for a model (evaluable at any frequency)."""
-    return as_frd(system).omega_range if is_frd(system) else None
+    """``(omega_min, omega_max)`` (rad/s) of measured data, None for a model (evaluable at any frequency): the
+    :attr:`~resetband.plant.Plant.omega_range` of :func:`~resetband.plant.as_plant`."""
+    from .plant import as_plant
+
+    return as_plant(system).omega_range
 
 
 def plant_response(plant: Any, omega: ArrayLike, name: str = "plant") -> NDArray[np.complex128]:
-    """``P(j omega)`` of a model or of measured data, the shape of ``omega`` (rad/s).
+    """``P(j omega)`` of a model or of measured data, the shape of ``omega`` (rad/s): the
+    :meth:`~resetband.plant.Plant.response` of :func:`~resetband.plant.as_plant` (``name`` names ``plant``).
 
     A resetband :class:`~resetband.StateSpace` or python-control LTI model: ``C (j omega I - A)^-1 B + D``.
     A :class:`FrequencyResponse` or python-control ``FrequencyResponseData``: the interpolated data (see
     :meth:`FrequencyResponse.frequency_response`; outside the measured range an
-    :class:`~resetband.InvalidParameterError` names the range). ``name`` names ``plant`` in messages.
+    :class:`~resetband.InvalidParameterError` names the range).
     """
-    if is_frd(plant):
-        return as_frd(plant, name).frequency_response(omega)
-    from .systems import as_statespace
+    from .plant import as_plant
 
-    return as_statespace(plant, name).frequency_response(omega)
+    return as_plant(plant, name).response(omega)
 
 
 def _parse_csv(text: str, label: str) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:

@@ -18,10 +18,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._validate import finite, finite_array, invalid, positive
+from .plant import as_plant
 from .quantizer import Quantizer
 from .reset import Law, Schedule, ZeroCrossing, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
-from .systems import ResetSystem, StateSpace, as_reset_system, as_statespace
+from .systems import ResetSystem, StateSpace, as_reset_system
 from .units import check_units
 
 if TYPE_CHECKING:
@@ -310,7 +311,7 @@ class Loop:
         u_limit: float | tuple[float, float] | None = None,
     ) -> None:
         check_orders(plant, controller)
-        self.plant = as_statespace(plant, "plant")
+        self.plant = as_plant(plant, "plant").rational()
         if self.plant.D != 0:
             raise invalid("plant", self.plant, "the plant must be strictly proper (D = 0)")
         if self.plant.order == 0:

@@ -29,8 +29,8 @@ from numpy.typing import NDArray
 
 from ._validate import finite, invalid, positive
 from .describing import Method, loop_bls, loop_df
-from .frd import measured_range
-from .systems import as_reset_system, as_statespace
+from .plant import as_plant
+from .systems import as_reset_system
 
 if TYPE_CHECKING:
     from .plotting import ControlPlot
@@ -71,12 +71,13 @@ def _roots(plant: Any, controller: Any) -> NDArray[np.complex128]:
     from .stability import _closed_loop
 
     c = as_reset_system(controller).base
-    if measured_range(plant) is not None:  # measured data: only the controller's roots are known
+    plant = as_plant(plant)
+    if plant.is_data:  # measured data: only the controller's roots are known
         return np.concatenate([c.poles(), c.zeros()])
-    p = as_statespace(plant, "plant")
+    p = plant.rational()
     roots = [p.poles(), p.zeros(), c.poles(), c.zeros()]
     if p.D == 0:
-        roots.append(np.linalg.eigvals(_closed_loop(p, c)[3]))
+        roots.append(np.linalg.eigvals(_closed_loop(plant, c)[3]))
     return np.concatenate(roots)
 
 
@@ -88,7 +89,8 @@ def default_omega_range(plant: Any, controller: Any, method: Method = "bls") -> 
     that span ``L ~ g omega^-n`` has a constant phase and a monotonic magnitude, so at most one gain crossover
     lies beyond each end, at ``omega_end |L(j omega_end)|^(1/n)``; the range then reaches a decade past it.
     """
-    measured = measured_range(plant)
+    plant = as_plant(plant)
+    measured = plant.omega_range
     if measured is not None:  # no extrapolation beyond the data
         return measured
     fn = _loop(plant, controller, method, None, None)
@@ -301,9 +303,10 @@ def margins(
         positive("amplitude", amplitude)
         if delta is None:
             raise invalid("delta", delta, "give the reset band delta with the error amplitude (or neither)")
-    fn = _loop(plant, controller, method, delta, amplitude)
+    p = as_plant(plant)
+    fn = _loop(p, controller, method, delta, amplitude)
     if omega_range is None:
-        lo, hi = default_omega_range(plant, controller)
+        lo, hi = default_omega_range(p, controller)
     else:
         try:
             lo, hi = (positive("omega_range", v) for v in omega_range)
@@ -311,12 +314,12 @@ def margins(
             raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high") from exc
         if not lo < hi:
             raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high")
-        measured = measured_range(plant)
+        measured = p.omega_range
         if measured is not None:  # the search stays within the measured data
             lo, hi = max(lo, measured[0]), min(hi, measured[1])
             if not lo < hi:
                 raise invalid("omega_range", omega_range, f"does not overlap the measured plant data {measured} rad/s")
-    w = frequency_grid(lo, hi, _roots(plant, controller))
+    w = frequency_grid(lo, hi, _roots(p, controller))
     x = np.log(w)
     loop = fn(w)
 
@@ -364,7 +367,7 @@ def margins(
         omega_range=(lo, hi),
         delta=None if delta is None else float(delta),
         amplitude=None if amplitude is None else float(amplitude),
-        plant=plant,
+        plant=p.source,
         controller=controller,
     )
 

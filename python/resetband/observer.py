@@ -16,7 +16,8 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite_array, invalid, positive
-from .systems import StateSpace, as_statespace
+from .plant import as_plant
+from .systems import StateSpace
 
 if TYPE_CHECKING:
     from .loop import Loop
@@ -138,7 +139,7 @@ class Observer:
 
 
 def _model(plant: Any, fs: float) -> tuple[StateSpace, float]:
-    model = as_statespace(plant, "plant")
+    model = as_plant(plant).rational()
     if model.D != 0 or model.order == 0:
         raise invalid("plant", model, "the observer's model must be strictly proper with at least one state")
     if model.order > MAX_OBSERVER_ORDER:

@@ -15,7 +15,8 @@ from numpy.typing import ArrayLike
 
 from ._validate import finite_array, invalid
 from .describing import hosidf, loop_bls, loop_df, sidf
-from .frd import is_frd, plant_response
+from .frd import is_frd
+from .plant import as_plant
 from .pseudo import PseudoSensitivity
 from .systems import as_reset_system
 
@@ -129,7 +130,7 @@ def bode_plot(
     prefix = f"{label} " if label else ""
     curves: list[tuple[str, np.ndarray, dict[str, Any]]] = []
     if is_frd(system):
-        curves.append((f"{prefix}data", plant_response(system, w, "system"), {"linewidth": 1.5}))
+        curves.append((f"{prefix}data", as_plant(system, "system").response(w), {"linewidth": 1.5}))
         return _bode(fig, axes, w, curves, ("magnitude (dB)", "phase (deg)"))
     rs = as_reset_system(system)
     if bls:
@@ -198,19 +199,17 @@ def loop_phase(plant: Any, controller: Any, omega: ArrayLike, response: ArrayLik
     response
         ``L(j omega)`` to take the phase of (default :func:`~resetband.describing.loop_bls`); e.g. ``loop_df``.
     """
-    from .frd import measured_range
-    from .systems import as_statespace
-
     w = finite_array("omega", omega, 1)
     if np.any(w <= 0) or np.any(np.diff(w) <= 0):
         raise invalid("omega", w.tolist(), "frequencies must be > 0 rad/s and ascending")
+    plant = as_plant(plant)
     g = loop_bls(plant, controller, w) if response is None else np.asarray(response, dtype=complex).reshape(-1)
     if g.size != w.size:
         raise invalid("response", g.size, f"needs one value per frequency ({w.size})")
     c = as_reset_system(controller).base
     zeros, poles = c.zeros(), c.poles()
-    if measured_range(plant) is None:  # measured data has no roots: its phase is unwrapped from its first point
-        p = as_statespace(plant, "plant")
+    if not plant.is_data:  # measured data has no roots: its phase is unwrapped from its first point
+        p = plant.rational()
         zeros, poles = np.concatenate([p.zeros(), zeros]), np.concatenate([p.poles(), poles])
     jw = 1j * w[:, None]
     factors = np.sum(np.angle(jw - zeros[None, :]), axis=1) - np.sum(np.angle(jw - poles[None, :]), axis=1)
@@ -415,6 +414,7 @@ def open_loop_plot(plant: Any, controller: Any, omega: ArrayLike, ax: Any = None
     from .margins import margins
 
     w = finite_array("omega", omega, 1)
+    plant = as_plant(plant)
     fig, axes = _axes(ax, 2)
     curves = [
         ("BLS loop P C_BLS", loop_bls(plant, controller, w), {"linestyle": "--", "color": "0.45"}),

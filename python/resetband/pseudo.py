@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite_array, invalid
 from .describing import _band_inputs, _describing, _omega, sensitivity_bls
-from .frd import measured_range, plant_response
+from .plant import Plant, as_plant
 from .systems import ResetSystem, as_reset_system
 
 if TYPE_CHECKING:
@@ -165,7 +165,8 @@ def pseudo_sensitivity(
         raise invalid("points", points, "must be an integer >= 16")
     rs = as_reset_system(controller)
     orders = np.arange(1, 2 * int(n_harmonics), 2)
-    measured = measured_range(plant)
+    plant = as_plant(plant)
+    measured = plant.omega_range
     if measured is not None and orders[-1] * w.max() > measured[1] * (1 + 1e-9):
         raise invalid(
             "n_harmonics",
@@ -179,10 +180,10 @@ def pseudo_sensitivity(
         psi, ok = _band_leads(plant, rs, w, *_band_inputs(delta, amplitude, _AMPLITUDE))
     s = np.full((w.size, orders.size), np.nan, complex)
     wk, lead = w[ok], psi[ok]
-    s1 = 1.0 / (1.0 + plant_response(plant, wk) * _describing(rs, wk, 1, lead))
+    s1 = 1.0 / (1.0 + plant.response(wk) * _describing(rs, wk, 1, lead))
     s[ok, 0] = s1
     for k, n in enumerate(orders[1:], start=1):
-        ln = plant_response(plant, n * wk) * _describing(rs, wk, int(n), lead)
+        ln = plant.response(n * wk) * _describing(rs, wk, int(n), lead)
         s[ok, k] = -ln * sensitivity_bls(plant, rs, n * wk) * np.abs(s1) * np.exp(1j * n * np.angle(s1))
     peak = np.full(w.size, np.nan)
     peak[ok] = _peak(s[ok], orders, int(points))
@@ -190,7 +191,7 @@ def pseudo_sensitivity(
 
 
 def _band_leads(
-    plant: Any, rs: ResetSystem, w: NDArray[np.float64], delta: float, amplitude: float
+    plant: Plant, rs: ResetSystem, w: NDArray[np.float64], delta: float, amplitude: float
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """``(psi, consistent)`` per frequency: the reset lead ``psi = asin(delta / E)`` with ``E = A |S_1(omega; E)|``
     (see :func:`pseudo_sensitivity`; NaN where nothing resets or no amplitude is consistent) and whether an
@@ -199,7 +200,7 @@ def _band_leads(
         return np.zeros(w.size), np.ones(w.size, bool)
     ratios = np.geomspace(BAND_RATIO_MIN, 1.0, BAND_GRID)[:-1]
     leads = np.arcsin(ratios)
-    p = plant_response(plant, w)
+    p = plant.response(w)
 
     def mismatch(pw: NDArray[np.complex128], wi: NDArray[np.float64], lead: ArrayLike, ratio: ArrayLike) -> Any:
         """``ln(A |S_1| / E)`` with ``E = delta / ratio``, ``pw = P(j wi)``: zero at a consistent amplitude."""

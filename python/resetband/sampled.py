@@ -23,7 +23,8 @@ from numpy.typing import NDArray
 
 from ._validate import invalid, positive
 from .errors import UnstableLoopError
-from .systems import as_reset_system, as_statespace
+from .plant import as_plant
+from .systems import as_reset_system
 from .units import format_frequency
 
 __all__ = ["SampledStability", "closed_loop_matrix", "require_stable_bls", "sampled_stability"]
@@ -72,7 +73,7 @@ def closed_loop_matrix(plant: Any, controller: Any, fs: float, delay: int = 0) -
     u[k-delay]]``; ``r = 0``. The controller's reset matrix is ignored."""
     dt = 1.0 / positive("fs", fs)
     d = _delay(delay)
-    p = as_statespace(plant, "plant")
+    p = as_plant(plant).rational()
     if p.D != 0:
         raise invalid("plant", p, "the plant must be strictly proper (D = 0)")
     c = as_reset_system(controller).base

@@ -25,7 +25,8 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from ._validate import invalid, positive
-from .systems import as_reset_system, as_statespace
+from .plant import as_plant
+from .systems import as_reset_system
 
 __all__ = ["HBetaResult", "HBetaScan", "hbeta", "hbeta_scan"]
 
@@ -139,7 +140,7 @@ def hbeta_scan(a_cl: NDArray[np.float64], c_p: NDArray[np.float64]) -> HBetaScan
 
 
 def _closed_loop(plant: Any, controller: Any) -> tuple[Any, ...]:
-    p = as_statespace(plant, "plant")
+    p = as_plant(plant).rational()
     if p.D != 0:
         raise invalid("plant", p, "the plant must be strictly proper (D = 0)")
     c = as_reset_system(controller)

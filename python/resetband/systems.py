@@ -323,12 +323,9 @@ def as_statespace(system: Any, name: str = "system") -> StateSpace:
     from .frd import is_frd
 
     if is_frd(system):
-        raise invalid(
-            name,
-            system,
-            "is measured frequency-response data; this needs a model: fit one with resetband.fit(frd, order) and "
-            "pass its .system",
-        )
+        from .plant import refuse_data
+
+        raise refuse_data(name, system)
     module = type(system).__module__ or ""
     if module.startswith("control"):
         import control
