@@ -169,8 +169,12 @@ def test_zero_weight_ignores_corrupted_points() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"order": 0}, r"order = 0: must be an integer in \[1, 40\]"),
+        ({"order": 0}, r"order = 0: must be an integer in \[1, 16\]"),
         ({"order": 2.0}, r"order = 2\.0: must be an integer"),
+        ({"order": 17}, r"order = 17: must be an integer in \[1, 16\].*at most 16, the largest plant a Loop"),
+        ({"order": "six"}, r"order = 'six': must be an integer number of states or 'auto'"),
+        ({"order": 2, "delay": -1e-6}, r"delay = -1e-06: the pure delay must be >= 0 s"),
+        ({"order": 2, "delay": "guess"}, r"delay = 'guess': must be a delay in s"),
         ({"order": 2, "integrators": 3}, r"integrators = 3: must be an integer in \[0, 2\]"),
         ({"order": 2, "relative_degree": 3}, r"relative_degree = 3: must be an integer in \[1, 2\]"),
         ({"order": 2, "weight": [1.0, 2.0]}, r"weight = .*: must be 300 non-negative numbers"),

@@ -11,6 +11,7 @@ from ._core import __version__
 from .bands import DeltaRule, LimitCycleWarning, NoResetWarning, delta_lemma2, delta_multisine, fourier_components
 from .compare import LawComparison, compare_laws
 from .controller import Controller
+from .delay import DelayEstimate, estimate_delay
 from .describing import (
     calibrate_gain,
     complementary_sensitivity_bls,
@@ -28,7 +29,15 @@ from .describing import (
 )
 from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
-from .errors import DivergenceError, DivergenceWarning, InvalidParameterError, ResetbandError, UnstableLoopError
+from .errors import (
+    DelayWarning,
+    DivergenceError,
+    DivergenceWarning,
+    FitWarning,
+    InvalidParameterError,
+    ResetbandError,
+    UnstableLoopError,
+)
 from .export import CExport, export_c
 from .fit import FitResult, fit
 from .frd import FrequencyResponse, frd
@@ -62,11 +71,14 @@ __all__ = [
     "CgLpDesign",
     "CgLpPIDDesign",
     "Controller",
+    "DelayEstimate",
+    "DelayWarning",
     "DeltaRule",
     "DiscreteStateSpace",
     "DivergenceError",
     "DivergenceWarning",
     "FitResult",
+    "FitWarning",
     "FrequencyResponse",
     "HBetaResult",
     "HysteresisBand",
@@ -118,6 +130,7 @@ __all__ = [
     "delta_sensitivity",
     "design_cglp",
     "design_cglp_pid",
+    "estimate_delay",
     "examples",
     "export_c",
     "families",

@@ -5,7 +5,15 @@ Every message names the parameter, its value and what is allowed.
 
 from __future__ import annotations
 
-__all__ = ["DivergenceError", "DivergenceWarning", "InvalidParameterError", "ResetbandError", "UnstableLoopError"]
+__all__ = [
+    "DelayWarning",
+    "DivergenceError",
+    "DivergenceWarning",
+    "FitWarning",
+    "InvalidParameterError",
+    "ResetbandError",
+    "UnstableLoopError",
+]
 
 
 class ResetbandError(Exception):
@@ -27,3 +35,14 @@ class UnstableLoopError(ResetbandError):
 
 class DivergenceWarning(UserWarning):
     """Some scenarios of a batch (S_sigma, a sweep) diverged; their rows are NaN."""
+
+
+class FitWarning(UserWarning):
+    """A fit (:func:`resetband.fit`) may be wrong: the pole relocation did not converge, the relative degree was
+    raised to the integrator count, poles are more lightly damped than the data resolve, or a right-half-plane
+    zero pair near the top of the data suggests a delay the fit absorbed."""
+
+
+class DelayWarning(UserWarning):
+    """A plant's measured delay and the delay a sampled loop represents (ZOH + ``delay`` samples) differ by more
+    than a quarter sample: the loop counts the delay twice or misses part of it."""

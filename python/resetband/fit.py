@@ -32,7 +32,9 @@ algorithm above is a hundred lines of numpy on top of ``numpy.linalg.lstsq`` and
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -40,19 +42,27 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from ._validate import finite_array, invalid
+from ._validate import finite, finite_array, invalid
+from .errors import FitWarning
 from .frd import FrequencyResponse, as_frd
+from .plant import MAX_PLANT_ORDER
 from .systems import StateSpace, series, tf
 
 if TYPE_CHECKING:
     from .plotting import ControlPlot
 
-__all__ = ["FitResult", "fit"]
+__all__ = ["AUTO_NOISE_FACTOR", "DELAY_ZERO_FRACTION", "FitResult", "fit"]
 
 #: Starting poles: ``-START_DAMPING b +- j b`` (Gustavsen's recommendation of 1/100).
 START_DAMPING = 0.01
 #: Convergence of the pole relocation: largest relative pole move.
 POLE_RTOL = 1e-10
+#: ``20 log10 e``: dB per neper.
+_DB_PER_NEPER = 20 / math.log(10)
+#: ``order="auto"`` accepts an order whose RMS log error is at most this times the noise estimated from the data.
+AUTO_NOISE_FACTOR = 1.25
+#: A right-half-plane zero pair at or above this fraction of the top of the data is the signature of a delay.
+DELAY_ZERO_FRACTION = 0.25
 #: ``|dt|`` below this (relative) makes sigma's zeros ill defined: fix ``dt`` instead (Gustavsen 2006, eq. (9)).
 _DT_TOL = 1e-8
 
@@ -64,32 +74,65 @@ class FitResult:
     Attributes
     ----------
     system
-        The fitted plant: strictly proper, real, continuous (modal form plus the integrators).
+        The rational part ``R`` of the fitted plant (delay excluded: what a :class:`~resetband.Loop` simulates):
+        strictly proper, real, continuous (modal form plus the integrators).
     poles, zeros
         Poles and finite zeros of ``system`` (rad/s), sorted by modulus.
     data
         The fitted data.
-    response
-        ``system`` at the data's frequencies.
     error_db, error_deg
-        Fit error at each data frequency: ``20 log10 |P_fit / P|`` (dB) and ``arg(P_fit / P)`` (deg).
+        Fit error at each data frequency of the fit as measured, ``P_fit = R e^{-j omega tau}``:
+        ``20 log10 |P_fit / P|`` (dB) and ``arg(P_fit / P)`` (deg).
     integrators, relative_degree
         Poles at s = 0 and the relative degree of ``system``.
     iterations, converged
         Pole-relocation iterations made, and whether the poles settled to ``POLE_RTOL``.
+    delay
+        The pure delay ``tau`` (s) removed from the data before fitting ``R``.
+    delay_source
+        Where ``delay`` came from: ``"none"``, ``"stated"`` (the data's), ``"given"`` or ``"estimated"``.
+    order_errors
+        With ``order="auto"``: the RMS log error ``|ln(P_fit / P)|`` per order tried; else None.
+    noise
+        With ``order="auto"``: the RMS relative noise estimated from the data's scatter; else None.
     """
 
     system: StateSpace
     poles: NDArray[np.complex128]
     zeros: NDArray[np.complex128]
     data: FrequencyResponse
-    response: NDArray[np.complex128]
     error_db: NDArray[np.float64]
     error_deg: NDArray[np.float64]
     integrators: int
     relative_degree: int
     iterations: int
     converged: bool
+    delay: float = 0.0
+    delay_source: str = "none"
+    order_errors: dict[int, float] | None = None
+    noise: float | None = None
+
+    def response(self, omega: ArrayLike | None = None) -> NDArray[np.complex128]:
+        """The fit as measured, ``R(j omega) e^{-j omega tau}`` (the delay included).
+
+        Parameters
+        ----------
+        omega
+            Frequencies (rad/s), any shape; None: the data's.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex, the shape of ``omega``.
+        """
+        w = self.data.omega if omega is None else finite_array("omega", omega)
+        g = self.system.frequency_response(w)
+        return g * np.exp(-1j * w * self.delay) if self.delay else g
+
+    @property
+    def rms_log_error(self) -> float:
+        """RMS of ``|ln(P_fit / P)|`` (relative error, nepers and radians combined)."""
+        return float(np.sqrt(np.mean((self.error_db / _DB_PER_NEPER) ** 2 + np.radians(self.error_deg) ** 2)))
 
     @property
     def omega(self) -> NDArray[np.float64]:
@@ -117,9 +160,10 @@ class FitResult:
         return float(np.sqrt(np.mean(self.error_deg**2)))
 
     def __str__(self) -> str:
+        delay = f", delay {self.delay:.4g} s ({self.delay_source})" if self.delay else ""
         return (
             f"fit of order {self.system.order} ({self.integrators} integrator(s), relative degree "
-            f"{self.relative_degree}) to {self.data!r}: error max {self.max_error_db:.3g} dB / "
+            f"{self.relative_degree}{delay}) to {self.data!r}: error max {self.max_error_db:.3g} dB / "
             f"{self.max_error_deg:.3g} deg, rms {self.rms_error_db:.3g} dB / {self.rms_error_deg:.3g} deg"
         )
 
@@ -300,18 +344,114 @@ def _sort(values: NDArray[np.complex128]) -> NDArray[np.complex128]:
     return v[np.lexsort((v.imag, np.abs(v)))]
 
 
+class _Core:
+    """The vector fit of ``h`` with ``order`` poles, ``integrators`` of them at s = 0, relative degree ``rel``."""
+
+    def __init__(
+        self,
+        omega: NDArray[np.float64],
+        h: NDArray[np.complex128],
+        order: int,
+        integrators: int,
+        rel: int,
+        wt: NDArray[np.float64],
+        stable: bool,
+        iters: int,
+    ) -> None:
+        k = integrators
+        s = 1j * omega
+        g = h * s**k
+        w = np.sqrt(wt) / np.abs(g)
+        n_g, rel_g = order - k, rel - k
+        basis = _Basis(_starting_poles(n_g, float(omega[0]), float(omega[-1])))
+        converged, done, move = n_g == 0, 0, 0.0
+        while not converged and done < iters:
+            new = _relocate(basis, s, g, w, direct=rel_g == 0)
+            if stable:
+                new = np.where(new.real > 0, -new.real + 1j * new.imag, new)
+            nb = _Basis(new)
+            move = float(np.max(np.abs(_sort(nb.poles) - _sort(basis.poles)) / np.abs(_sort(basis.poles))))
+            basis, done = nb, done + 1
+            converged = bool(move < POLE_RTOL)
+        c, d = _residues(basis, s, g, w, rel_g)
+        a, b, cc = basis.state_space(c)
+        model = StateSpace(a, b, cc, d) if n_g else StateSpace(np.zeros((0, 0)), [], [], d)
+        if k:
+            model = series(model, tf([1.0], [1.0] + [0.0] * k)).base
+        self.model = model
+        self.poles = _sort(np.concatenate([basis.poles, np.zeros(k, complex)]))
+        self.iterations, self.converged, self.move = done, converged, move
+        self.ratio = model.frequency_response(omega) / h
+
+    def cost(self, wt: NDArray[np.float64]) -> float:
+        """The weighted sum of squares of the log error ``ln(P_fit / P)`` (what the fit minimizes, to first
+        order)."""
+        e = np.log(self.ratio)
+        return float(np.sum(wt * (e.real**2 + e.imag**2)))
+
+
+def _structure(
+    data: FrequencyResponse, n: int, relative_degree: int | None, integrators: int | None
+) -> tuple[int, int, int | None]:
+    """``(integrators, relative degree, slope-suggested relative degree that was raised or None)``."""
+    if integrators is None:
+        k = int(np.clip(round(-_slope(data, low=True)), 0, n))
+    else:
+        k = _count("integrators", integrators, 0, n)
+    raised = None
+    if relative_degree is None:
+        suggested = round(-_slope(data, low=False))
+        rel = int(np.clip(suggested, max(1, k), n))
+        if suggested < k:
+            raised = suggested
+    else:
+        rel = _count("relative_degree", relative_degree, 1, n)
+        if rel < k:
+            raise invalid(
+                "relative_degree",
+                relative_degree,
+                f"must be >= integrators = {k} (the model is G(s) / s^k with a proper G)",
+            )
+    return k, rel, raised
+
+
+def _weights(weight: ArrayLike | None, npts: int) -> NDArray[np.float64]:
+    if weight is None:
+        return np.ones(npts)
+    wt = finite_array("weight", weight, 1)
+    if wt.size != npts or np.any(wt < 0) or not np.any(wt > 0):
+        raise invalid("weight", wt.tolist(), f"must be {npts} non-negative numbers, not all zero")
+    return wt
+
+
+def _order(order: Any, npts: int) -> int:
+    """``order`` as an integer ``1 .. min(MAX_PLANT_ORDER, npts - 1)``; the error names both limits."""
+    top = min(MAX_PLANT_ORDER, npts - 1)
+    if isinstance(order, bool) or not isinstance(order, int | np.integer) or not 1 <= order <= top:
+        raise invalid(
+            "order",
+            order,
+            f"must be an integer in [1, {top}] or 'auto': at most {MAX_PLANT_ORDER}, the largest plant a Loop "
+            f"simulates (resetband.plant.MAX_PLANT_ORDER), and below the number of points ({npts})",
+        )
+    return int(order)
+
+
 def fit(
     frd: Any,
-    order: int,
+    order: int | str,
     relative_degree: int | None = None,
     weight: ArrayLike | None = None,
     stable: bool = True,
     *,
     integrators: int | None = None,
     max_iter: int = 50,
+    delay: float | str | None = None,
+    max_order: int = MAX_PLANT_ORDER,
 ) -> FitResult:
     """A strictly proper continuous model of ``order`` states fitted to frequency-response data by relaxed
-    vector fitting (Gustavsen and Semlyen 1999; Gustavsen 2006), with rigid-body poles at s = 0.
+    vector fitting (Gustavsen and Semlyen 1999; Gustavsen 2006), with rigid-body poles at s = 0 and an optional
+    pure delay: the model of the data is ``P(s) = R(s) e^{-s tau}`` with ``R`` rational (``.system``).
 
     Parameters
     ----------
@@ -319,11 +459,15 @@ def fit(
         The data: :func:`resetband.frd` / :class:`~resetband.FrequencyResponse` or python-control
         ``FrequencyResponseData``.
     order
-        Number of states (poles), integrators included, ``1 <= order <= 40`` and below the number of points.
+        Number of states (poles) of ``R``, integrators included: ``1 <= order <= 16``
+        (:data:`~resetband.plant.MAX_PLANT_ORDER`, the largest plant a :class:`~resetband.Loop` simulates) and
+        below the number of points; or ``"auto"``: the lowest order (up to ``max_order``) whose RMS log error is
+        within the noise estimated from the data's scatter (see :attr:`FitResult.order_errors`).
     relative_degree
-        Denominator minus numerator degree, ``max(1, integrators) .. order``; None: the rounded high-frequency
-        slope of ``|P|`` (in decades per decade, over the top 10 % of the points). Give it when the data ends
-        near a resonance.
+        Denominator minus numerator degree of ``R``, ``max(1, integrators) .. order``; None: the rounded
+        high-frequency slope of ``|P|`` (in decades per decade, over the top 10 % of the points), raised to the
+        integrator count if below it (with a :class:`~resetband.FitWarning`). Give it when the data ends near a
+        resonance.
     weight
         Non-negative weight per data point on the squared relative error ``|P_fit/P - 1|^2`` (default 1).
     stable
@@ -334,69 +478,201 @@ def fit(
         slope of ``|P|`` (over the lowest 10 % of the points).
     max_iter
         Pole-relocation iterations at most.
+    delay
+        The pure delay ``tau`` (s) in the data: a number, ``"estimate"`` (:func:`resetband.estimate_delay` with
+        this order), or None: the data's stated :attr:`~resetband.FrequencyResponse.delay` (0 if none). ``R`` is
+        fitted to ``P e^{j omega tau}``.
+    max_order
+        The highest order ``order="auto"`` tries.
 
     Returns
     -------
     FitResult
-        ``.system``, ``.poles``, ``.zeros``, the error per frequency and its max / RMS in dB and deg, ``.plot()``.
+        ``.system`` (``R``), ``.delay``, ``.poles``, ``.zeros``, the error per frequency of ``R e^{-j omega tau}``
+        against the data and its max / RMS in dB and deg, ``.response(omega)``, ``.plot()``. Warns
+        :class:`~resetband.FitWarning` when the relocation did not converge, when the relative degree was raised
+        to the integrator count, when poles inside the data are more lightly damped than the data resolve, and
+        when a right-half-plane zero pair near the top of the data suggests an absorbed delay.
     """
     data = as_frd(frd, "frd")
     npts = data.omega.size
-    n = _count("order", order, 1, min(40, 2 * npts - 1))
-    if integrators is None:
-        k = int(np.clip(round(-_slope(data, low=True)), 0, n))
-    else:
-        k = _count("integrators", integrators, 0, n)
-    if relative_degree is None:
-        rel = int(np.clip(round(-_slope(data, low=False)), max(1, k), n))
-    else:
-        rel = _count("relative_degree", relative_degree, 1, n)
-        if rel < k:
-            raise invalid(
-                "relative_degree",
-                relative_degree,
-                f"must be >= integrators = {k} (the model is G(s) / s^k with a proper G)",
-            )
-    if weight is None:
-        wt = np.ones(npts)
-    else:
-        wt = finite_array("weight", weight, 1)
-        if wt.size != npts or np.any(wt < 0) or not np.any(wt > 0):
-            raise invalid("weight", wt.tolist(), f"must be {npts} non-negative numbers, not all zero")
+    wt = _weights(weight, npts)
     iters = _count("max_iter", max_iter, 1, 10_000)
-
-    s = 1j * data.omega
-    g = data.response * s**k
-    w = np.sqrt(wt) / np.abs(g)
-    n_g, rel_g = n - k, rel - k
-    basis = _Basis(_starting_poles(n_g, *data.omega_range))
-    converged, done = n_g == 0, 0
-    while not converged and done < iters:
-        new = _relocate(basis, s, g, w, direct=rel_g == 0)
-        if stable:
-            new = np.where(new.real > 0, -new.real + 1j * new.imag, new)
-        nb = _Basis(new)
-        move = np.max(np.abs(_sort(nb.poles) - _sort(basis.poles)) / np.abs(_sort(basis.poles)))
-        basis, done = nb, done + 1
-        converged = bool(move < POLE_RTOL)
-    c, d = _residues(basis, s, g, w, rel_g)
-    a, b, cc = basis.state_space(c)
-    model = StateSpace(a, b, cc, d) if n_g else StateSpace(np.zeros((0, 0)), [], [], d)
-    if k:
-        model = series(model, tf([1.0], [1.0] + [0.0] * k)).base
-    poles = _sort(np.concatenate([basis.poles, np.zeros(k, complex)]))
-    response = model.frequency_response(data.omega)
-    ratio = response / data.response
-    return FitResult(
-        system=model,
-        poles=poles,
-        zeros=_zeros(model, n - rel),
+    if isinstance(order, str):
+        if order != "auto":
+            raise invalid("order", order, "must be an integer number of states or 'auto'")
+        top = _order(max_order, npts)
+        return _auto(data, top, relative_degree, wt, stable, integrators, iters, delay)
+    n = _order(order, npts)
+    k, rel, raised = _structure(data, n, relative_degree, integrators)
+    tau, how = _fit_delay(data, delay, n, rel, k, wt)
+    h = data.response * np.exp(1j * data.omega * tau) if tau else data.response
+    core = _Core(data.omega, h, n, k, rel, wt, bool(stable), iters)
+    result = FitResult(
+        system=core.model,
+        poles=core.poles,
+        zeros=_zeros(core.model, n - rel),
         data=data,
-        response=response,
-        error_db=20 * np.log10(np.abs(ratio)),
-        error_deg=np.degrees(np.angle(ratio)),
+        error_db=20 * np.log10(np.abs(core.ratio)),
+        error_deg=np.degrees(np.angle(core.ratio)),
         integrators=k,
         relative_degree=rel,
-        iterations=done,
-        converged=converged,
+        iterations=core.iterations,
+        converged=core.converged,
+        delay=tau,
+        delay_source=how,
     )
+    _warn(result, core, raised, iters)
+    return result
+
+
+def _fit_delay(
+    data: FrequencyResponse, delay: Any, n: int, rel: int, k: int, wt: NDArray[np.float64]
+) -> tuple[float, str]:
+    """``(tau, source)`` of :func:`fit`'s ``delay`` argument."""
+    if delay is None:
+        return (0.0, "none") if data.delay is None else (data.delay, "stated")
+    if isinstance(delay, str):
+        if delay != "estimate":
+            raise invalid("delay", delay, "must be a delay in s (>= 0), 'estimate' or None")
+        from .delay import estimate_delay
+
+        est = estimate_delay(data, order=n, integrators=k, relative_degree=rel, weight=wt)
+        return est.delay, "estimated"
+    tau = finite("delay", delay)
+    if tau < 0:
+        raise invalid("delay", delay, "the pure delay must be >= 0 s")
+    return tau, "given"
+
+
+def _light_poles(result: FitResult) -> list[tuple[float, float]]:
+    """``(omega_n, zeta)`` of the fitted poles inside the data that the data cannot support: a half-power width
+    ``2 zeta omega_n`` below the point spacing there, with a zero closer than that spacing (a pole-zero dipole
+    between two points, which the data neither show nor exclude: the spurious poles of an over-sized order)."""
+    w = result.data.omega
+    out = []
+    for p in result.poles:
+        wn = abs(p)
+        if p.imag <= 0 or not w[0] < wn < w[-1]:
+            continue
+        i = int(np.clip(np.searchsorted(w, wn), 1, w.size - 1))
+        step = w[i] - w[i - 1]
+        near = np.min(np.abs(result.zeros - p), initial=math.inf)
+        if 2 * abs(p.real) < step and near < step:
+            out.append((float(wn), float(-p.real / wn)))
+    return out
+
+
+def _delay_zeros(result: FitResult) -> NDArray[np.complex128]:
+    """Right-half-plane complex zero pairs (upper halves) at ``|z| >= DELAY_ZERO_FRACTION * omega_max``: a
+    rational fit's stand-in for ``e^{-s tau}`` (the Pade approximant's zeros are at ``|z| ~ 3.5 / tau``)."""
+    z = result.zeros
+    top = result.data.omega[-1]
+    return z[(z.real > 0) & (z.imag > 1e-9 * np.abs(z)) & (np.abs(z) >= DELAY_ZERO_FRACTION * top)]
+
+
+def _warn(result: FitResult, core: _Core, raised: int | None, iters: int) -> None:
+    """The :class:`~resetband.FitWarning` of a fit that may be wrong (see :func:`fit`)."""
+    from .units import format_frequency as f
+
+    problems = []
+    if not result.converged:
+        problems.append(
+            f"the pole relocation did not converge in {iters} iterations (last relative pole move {core.move:.2g} > "
+            f"{POLE_RTOL:g}): raise max_iter or change the order"
+        )
+    if raised is not None:
+        problems.append(
+            f"the data's high-frequency slope gives relative degree {raised}, below the {result.integrators} "
+            f"integrator(s): it was raised to {result.relative_degree}, so the model cannot follow the data's top "
+            f"(error up to {result.max_error_db:.3g} dB); give integrators= and relative_degree= or fit a range "
+            "where the slope is reached"
+        )
+    light = _light_poles(result)
+    if light:
+        shown = ", ".join(f"{f(wn)} damping {zeta:.2g}" for wn, zeta in light)
+        problems.append(
+            f"pole(s) inside the data more lightly damped than the data resolve ({shown}: half-power width below "
+            "the point spacing): likely spurious; lower the order or measure more densely there"
+        )
+    rhp = _delay_zeros(result)
+    if rhp.size:
+        shown = ", ".join(f"{z:.4g}" for z in rhp)
+        hint = (
+            "the delay estimate may be off"
+            if result.delay_source == "estimated"
+            else "the data may contain a delay: try delay='estimate'"
+        )
+        problems.append(f"a right-half-plane zero pair near the top of the data (s = {shown} rad/s): {hint}")
+    for text in problems:
+        warnings.warn(f"fit of order {result.system.order}: {text}", FitWarning, stacklevel=3)
+
+
+def _noise_level(data: FrequencyResponse) -> float:
+    """RMS relative noise ``|ln(P_meas / P)|`` estimated from the data's scatter: the robust (MAD) spread of the
+    second difference of ``ln P`` over neighbouring points, ``Var(e[k+1] - 2 e[k] + e[k-1]) = 6 Var(e)`` for
+    independent errors, per real component (log magnitude, phase).
+
+    Parameters
+    ----------
+    data
+        The measured data (at least 3 points).
+
+    Returns
+    -------
+    float
+        The RMS of the complex relative error (e.g. 0.02 for 2 % noise).
+    """
+    log = np.log(np.abs(data.response)) + 1j * np.unwrap(np.angle(data.response))
+    d2 = log[2:] - 2 * log[1:-1] + log[:-2]
+    parts = np.concatenate([d2.real, d2.imag])
+    mad = float(np.median(np.abs(parts - np.median(parts))))
+    return math.sqrt(2.0) * 1.4826 * mad / math.sqrt(6.0)
+
+
+def _auto(
+    data: FrequencyResponse,
+    top: int,
+    relative_degree: int | None,
+    wt: NDArray[np.float64],
+    stable: bool,
+    integrators: int | None,
+    iters: int,
+    delay: Any,
+) -> FitResult:
+    """``order="auto"``: the lowest order whose RMS log error is within ``AUTO_NOISE_FACTOR`` times the noise."""
+    noise = _noise_level(data)
+    k0 = _structure(data, top, None, integrators)[0]
+    errors: dict[int, float] = {}
+    best: FitResult | None = None
+    for n in range(max(1, k0), top + 1):
+        if relative_degree is not None and relative_degree > n:
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FitWarning)
+            r = fit(data, n, relative_degree, wt, stable, integrators=integrators, max_iter=iters, delay=delay)
+        errors[n] = r.rms_log_error
+        if best is None or r.rms_log_error < best.rms_log_error:
+            best = r
+        if r.rms_log_error <= AUTO_NOISE_FACTOR * noise:
+            best = r
+            break
+    if best is None:
+        raise invalid("max_order", top, f"leaves no order to try (relative_degree = {relative_degree})")
+    shown = ", ".join(f"{n}: {e:.3g}" for n, e in errors.items())
+    if best.rms_log_error > AUTO_NOISE_FACTOR * noise:
+        warnings.warn(
+            f"fit(order='auto'): no order up to {top} fits within the noise ({noise:.3g} rms, estimated from the "
+            f"data's scatter); returning order {best.system.order}, the smallest error (rms log error per order: "
+            f"{shown})",
+            FitWarning,
+            stacklevel=3,
+        )
+    chosen = fit(
+        data, best.system.order, relative_degree, wt, stable, integrators=integrators, max_iter=iters,
+        delay=best.delay if best.delay_source == "estimated" else delay,
+    )  # fmt: skip
+    return dataclasses.replace(
+        chosen, order_errors=errors, noise=noise,
+        delay_source=best.delay_source,
+    )  # fmt: skip

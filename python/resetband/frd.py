@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._files import CSV_MAX_BYTES, RefusedFileError, read_regular
-from ._validate import finite_array, invalid
+from ._validate import finite, finite_array, invalid
 from .errors import InvalidParameterError
 
 if TYPE_CHECKING:
@@ -54,14 +54,19 @@ class FrequencyResponse:
         Complex response at each ``omega``, nonzero (the interpolation is on its magnitude in dB).
     name
         A label for messages and legends.
+    delay
+        The pure delay ``tau`` (s, >= 0) the data contain (ZOH, computation delay, amplifier lag), None: not
+        stated. With it the interpolation is made on ``P e^{j omega tau}`` (smooth in ``log omega``) and the
+        delay multiplied back; :meth:`without_delay` removes it, :func:`resetband.estimate_delay` estimates it.
     """
 
     omega: NDArray[np.float64]
     response: NDArray[np.complex128]
     name: str = ""
+    delay: float | None = None
     _log: tuple[NDArray[np.float64], ...] = field(init=False, repr=False)
 
-    def __init__(self, omega: ArrayLike, response: ArrayLike, name: str = "") -> None:
+    def __init__(self, omega: ArrayLike, response: ArrayLike, name: str = "", delay: float | None = None) -> None:
         w = finite_array("omega", omega, 1)
         if w.size < 2:
             raise invalid("omega", w.tolist(), "give at least 2 measured frequencies")
@@ -89,12 +94,17 @@ class FrequencyResponse:
             raise invalid("name", name, "must be a string")
         object.__setattr__(self, "omega", w)
         object.__setattr__(self, "response", g)
+        tau = _delay(delay)
         object.__setattr__(self, "name", name)
-        # the interpolated quantities: ln omega, ln |P| and the unwrapped phase (rad)
-        object.__setattr__(self, "_log", (np.log(w), np.log(np.abs(g)), np.unwrap(np.angle(g))))
+        object.__setattr__(self, "delay", tau)
+        # the interpolated quantities: ln omega, ln |P| and the unwrapped phase (rad) of the data without the delay
+        g0 = g * np.exp(1j * w * tau) if tau else g
+        object.__setattr__(self, "_log", (np.log(w), np.log(np.abs(g)), np.unwrap(np.angle(g0))))
 
     @classmethod
-    def from_hz(cls, freq_hz: ArrayLike, response: ArrayLike, name: str = "") -> FrequencyResponse:
+    def from_hz(
+        cls, freq_hz: ArrayLike, response: ArrayLike, name: str = "", delay: float | None = None
+    ) -> FrequencyResponse:
         """Data measured at ``freq_hz`` (Hz): ``omega = 2 pi freq_hz``.
 
         Parameters
@@ -105,6 +115,8 @@ class FrequencyResponse:
             Complex response ``P(j 2 pi freq_hz)`` at each frequency, nonzero.
         name
             A label for messages and legends.
+        delay
+            The pure delay (s) the data contain, None: not stated.
 
         Returns
         -------
@@ -113,10 +125,10 @@ class FrequencyResponse:
         f = finite_array("freq_hz", freq_hz, 1)
         if np.any(f <= 0):
             raise invalid("freq_hz", f.tolist(), "frequencies must be > 0 Hz")
-        return cls(2 * np.pi * f, response, name)
+        return cls(2 * np.pi * f, response, name, delay)
 
     @classmethod
-    def from_csv(cls, path: str | Path, name: str | None = None) -> FrequencyResponse:
+    def from_csv(cls, path: str | Path, name: str | None = None, delay: float | None = None) -> FrequencyResponse:
         """Reads a CSV file with a header row naming its columns (UTF-8, optionally with a byte-order mark).
 
         Columns: ``freq_hz`` (Hz) or ``omega`` (rad/s), and ``re, im`` or ``mag, phase_deg`` (linear magnitude) or
@@ -130,6 +142,9 @@ class FrequencyResponse:
             The CSV file.
         name
             A label for messages and legends; None: the file's stem.
+        delay
+            The pure delay (s) the measurement contains (e.g. ZOH and computation delay, about
+            ``(d + 0.5) / fs``), None: not stated.
 
         Returns
         -------
@@ -148,7 +163,7 @@ class FrequencyResponse:
         except OSError as exc:
             raise InvalidParameterError(f"{label}: cannot read the FRD file: {exc.strerror or exc}") from exc
         omega, response = _parse_csv(text, label)
-        return cls(omega, response, p.stem if name is None else name)
+        return cls(omega, response, p.stem if name is None else name, delay)
 
     @property
     def freq_hz(self) -> NDArray[np.float64]:
@@ -167,8 +182,9 @@ class FrequencyResponse:
 
     @property
     def phase_deg(self) -> NDArray[np.float64]:
-        """The unwrapped phase (deg) at the measured points (the interpolated quantity)."""
-        return np.degrees(self._log[2])
+        """The unwrapped phase (deg) at the measured points (the interpolated quantity, minus ``omega tau`` when
+        a delay is stated)."""
+        return np.degrees(self._log[2] - self.omega * (self.delay or 0.0))
 
     def frequency_response(self, omega: ArrayLike, name: str = "omega") -> NDArray[np.complex128]:
         """``P(j omega)`` interpolated between the measured points, the shape of ``omega``.
@@ -205,7 +221,44 @@ class FrequencyResponse:
         logw, logmag, phase_data = self._log
         mag = np.interp(x, logw, logmag)
         phase = np.interp(x, logw, phase_data)
+        if self.delay:
+            phase = phase - w * self.delay
         return np.asarray(np.exp(mag + 1j * phase), dtype=np.complex128).reshape(np.shape(omega))
+
+    def without_delay(self) -> FrequencyResponse:
+        """The data with their stated delay removed: ``P(j omega) e^{j omega tau}``, ``delay = 0``.
+
+        Returns
+        -------
+        FrequencyResponse
+        """
+        if self.delay is None:
+            raise invalid(
+                "delay",
+                None,
+                f"{self._label()} states no delay to remove: give it (resetband.frd(..., delay=tau)) or estimate "
+                "it (resetband.estimate_delay)",
+            )
+        return FrequencyResponse(self.omega, self.response * np.exp(1j * self.omega * self.delay), self.name, 0.0)
+
+    def with_delay(self, delay: float) -> FrequencyResponse:
+        """The data delayed by a further ``delay``: ``P(j omega) e^{-j omega delay}``; the stated delay grows by
+        it (from 0 when none was stated).
+
+        Parameters
+        ----------
+        delay
+            The added pure delay (s, >= 0).
+
+        Returns
+        -------
+        FrequencyResponse
+        """
+        tau = _delay(delay)
+        assert tau is not None
+        return FrequencyResponse(
+            self.omega, self.response * np.exp(-1j * self.omega * tau), self.name, (self.delay or 0.0) + tau
+        )
 
     def __call__(self, omega: ArrayLike) -> NDArray[np.complex128]:
         """Same as :meth:`frequency_response`."""
@@ -232,12 +285,14 @@ class FrequencyResponse:
     def __repr__(self) -> str:
         lo, hi = self.omega_range
         label = f"{self.name!r}, " if self.name else ""
+        delay = "" if self.delay is None else f", delay {self.delay:.4g} s"
         return (
-            f"FrequencyResponse({label}{self.omega.size} points, {lo / 2 / math.pi:.4g} .. {hi / 2 / math.pi:.4g} Hz)"
+            f"FrequencyResponse({label}{self.omega.size} points, {lo / 2 / math.pi:.4g} .. {hi / 2 / math.pi:.4g} Hz"
+            f"{delay})"
         )
 
 
-def frd(omega: ArrayLike, response: ArrayLike, name: str = "") -> FrequencyResponse:
+def frd(omega: ArrayLike, response: ArrayLike, name: str = "", delay: float | None = None) -> FrequencyResponse:
     """Measured frequency-response data: ``response = P(j omega)`` at ``omega`` (rad/s, strictly ascending).
 
     See :class:`FrequencyResponse` (``from_hz``, ``from_csv``) and :func:`resetband.fit` for a model.
@@ -250,12 +305,25 @@ def frd(omega: ArrayLike, response: ArrayLike, name: str = "") -> FrequencyRespo
         Complex response at each ``omega``, nonzero (interpolated on its magnitude in dB and unwrapped phase).
     name
         A label for messages and legends.
+    delay
+        The pure delay ``tau`` (s, >= 0) the data contain (ZOH and computation delay of a drive: about
+        ``(d + 0.5) / fs``), None: not stated (see :func:`resetband.estimate_delay`).
 
     Returns
     -------
     FrequencyResponse
     """
-    return FrequencyResponse(omega, response, name)
+    return FrequencyResponse(omega, response, name, delay)
+
+
+def _delay(delay: Any) -> float | None:
+    """A stated pure delay: None or a finite number of seconds >= 0."""
+    if delay is None:
+        return None
+    tau = finite("delay", delay)
+    if tau < 0:
+        raise invalid("delay", delay, "the pure delay must be >= 0 s (None: not stated)")
+    return tau
 
 
 def _is_control_frd(system: Any) -> bool:

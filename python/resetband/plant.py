@@ -143,7 +143,7 @@ def as_plant(system: Any, name: str = "plant") -> Plant:
         return system
     if is_frd(system):
         data = as_frd(system, name)
-        return Plant(system, name, None, data, float(getattr(data, "delay", 0.0) or 0.0))
+        return Plant(system, name, None, data, data.delay or 0.0)
     from .fit import FitResult
 
     if isinstance(system, FitResult):

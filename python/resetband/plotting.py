@@ -449,12 +449,12 @@ def fit_plot(result: FitResult, ax: Any = None) -> ControlPlot:
     fig, axes = _axes(ax, 4)
     w = result.omega
     data_phase = result.data.phase_deg
-    fit_phase = np.degrees(np.unwrap(np.angle(result.response)))
+    fit_phase = np.degrees(np.unwrap(np.angle(result.response())))
     fit_phase += 360.0 * np.round((data_phase[0] - fit_phase[0]) / 360.0)
     lines: dict[str, list[Any]] = {}
     (dm,) = axes[0].semilogx(w, result.data.magnitude_db, ".", markersize=3, label="data")
     (dp,) = axes[1].semilogx(w, data_phase, ".", markersize=3, color=dm.get_color(), label="data")
-    (fm,) = axes[0].semilogx(w, 20 * np.log10(np.abs(result.response)), linewidth=1.5, label="fit")
+    (fm,) = axes[0].semilogx(w, 20 * np.log10(np.abs(result.response())), linewidth=1.5, label="fit")
     (fp,) = axes[1].semilogx(w, fit_phase, linewidth=1.5, color=fm.get_color(), label="fit")
     (em,) = axes[2].semilogx(w, result.error_db, linewidth=1.0, color="0.3", label="error")
     (ep,) = axes[3].semilogx(w, result.error_deg, linewidth=1.0, color="0.3", label="error")
