@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from resetband import _files, config, study, tune
+from resetband import _files, config, config_sections, study, tune
 from resetband.cli import main
 from resetband.config import ConfigError, load_config
 
@@ -186,7 +186,7 @@ def test_a_2000_block_chain_is_refused_before_it_is_built(tmp_path: Path, monkey
     def never(*blocks: object) -> None:
         raise AssertionError("the chain was built")
 
-    monkeypatch.setattr(config, "series", never)
+    monkeypatch.setattr(config_sections, "series", never)
     blocks = ", ".join(['{type = "fore", wr = 160.0}'] * 2000)
     text = MASS_TOML.split("[controller]")[0] + f'[controller]\ntype = "chain"\nblocks = [{blocks}]\n'
     text += "[sampling]" + MASS_TOML.split("[sampling]")[1]

@@ -1,6 +1,6 @@
 """tune_law against independent values: tune_delta's outputs recorded on main before the search was generalized
-(exact), the band family against tune_delta, the tau family against a brute-force grid of Loop.simulate runs
-written out here, and the reciprocal search of a family whose resets fall as its parameter falls.
+(to 1e-12: see _same), the band family against tune_delta, the tau family against a brute-force grid of
+Loop.simulate runs written out here, and the reciprocal search of a family whose resets fall as its parameter falls.
 
 ``python tests/test_tune_law.py --record`` rewrote ``data/tune_delta_main.json`` on main at ec4f03c (before
 tune_delta became tune_law's band search); it must not be re-recorded on a branch that changes the search.
@@ -83,10 +83,37 @@ def _text(value: Any) -> str:
 RECORDED = json.loads(DATA.read_text())
 
 
+def _same(got: Any, recorded: Any, where: str = "") -> None:
+    """``got`` equals ``recorded``: the same keys, lengths, integers, flags and strings; floats to 1e-12 relative.
+
+    Floats are not compared bit for bit: the recording was made on a CPU with AVX-512, where numpy's vectorized
+    transcendental functions (its SIMD dispatch) round differently in the last bit than on an AVX2-only CPU, and
+    the Lemma 2 seed of every search (bands.delta_lemma2, numpy) differs there by ~2e-15 relative.
+    """
+    if isinstance(recorded, dict):
+        assert isinstance(got, dict), where
+        assert sorted(got) == sorted(recorded), where
+        for k in recorded:
+            _same(got[k], recorded[k], f"{where}.{k}")
+    elif isinstance(recorded, list):
+        assert isinstance(got, list), where
+        assert len(got) == len(recorded), where
+        for i, (a, b) in enumerate(zip(got, recorded, strict=True)):
+            _same(a, b, f"{where}[{i}]")
+    elif isinstance(recorded, float) and not isinstance(got, bool):
+        assert isinstance(got, float | int), where
+        assert got == recorded or (math.isnan(got) and math.isnan(recorded)) or math.isclose(
+            got, recorded, rel_tol=1e-12, abs_tol=0.0
+        ), f"{where}: {got!r} != {recorded!r}"
+    else:
+        assert type(got) is type(recorded), where
+        assert got == recorded, f"{where}: {got!r} != {recorded!r}"
+
+
 @pytest.mark.parametrize("name", [n for n, _ in tune_delta_cases()])
-def test_tune_delta_gives_exactly_what_main_gave_before_it_became_tune_laws_band_search(name: str) -> None:
+def test_tune_delta_gives_what_main_gave_before_it_became_tune_laws_band_search(name: str) -> None:
     run = dict(tune_delta_cases())[name]
-    assert _text(dump(run())) == _text(RECORDED[name])
+    _same(json.loads(_text(dump(run()))), json.loads(_text(RECORDED[name])))
 
 
 # --- the band family is tune_delta --------------------------------------------------------------------------------

@@ -1,0 +1,212 @@
+"""Running a sweep's scenarios in the core: one call per chunk, locally (with a progress bar on long sweeps) or on
+any :class:`concurrent.futures.Executor` (a Dask ``distributed.Client`` works too), and the result fields from
+the core's metrics. Every scenario's result depends on its own parameters and seed only, never on the chunking,
+the executor or the thread count."""
+
+from __future__ import annotations
+
+import concurrent.futures
+import itertools
+import math
+import time
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _core
+from ._validate import invalid
+from .errors import DivergenceWarning
+
+if TYPE_CHECKING:
+    from .loop import Loop
+    from .signals import Signal
+    from .sweep import _Plan
+
+__all__ = ["CHUNK_MULTIPLE", "CHUNK_RUN_STEPS", "run_scenarios", "warn_diverged"]
+
+#: Target work of one chunk in run-steps (about a second on two cores) when chunks are chosen automatically.
+CHUNK_RUN_STEPS = 3e8
+#: Automatic chunks are multiples of this many scenarios (SIMD lanes times a few threads).
+CHUNK_MULTIPLE = 16
+
+
+def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[str, NDArray[np.float64]]:
+    """Metrics of each ``(loop, reference, duration, window_start)`` run (arrays in input order; ``diverged_at``
+    is NaN where the run stayed bounded). Identical loops are discretized once."""
+    loops: list[Any] = []
+    loop_index: dict[int, int] = {}
+    signals: list[Any] = []
+    signal_index: dict[int, int] = {}  # one copy of each distinct signal object, however many runs share it
+    scenarios = []
+    for lp, ref, duration, start in specs:
+        key = id(lp)
+        if key not in loop_index:
+            loop_index[key] = len(loops)
+            loops.append(lp._wire_loop())
+        n = lp._steps(duration)
+        k0 = lp._window_step(start, n)
+        scenario, wired = lp._wire_scenario(ref, n, k0, loop_index[key])
+        ix = []
+        for obj, w in zip((ref, lp.disturbance), wired, strict=True):
+            if id(obj) not in signal_index:
+                signal_index[id(obj)] = len(signals)
+                signals.append(w)
+            ix.append(signal_index[id(obj)])
+        scenarios.append((*scenario[:5], *ix, *scenario[7:]))
+    return _core.sweep(loops, signals, scenarios)
+
+
+def warn_diverged(diverged: NDArray[np.bool_], describe: Callable[[int], str], stacklevel: int = 3) -> None:
+    """One :class:`~resetband.errors.DivergenceWarning` naming how many runs diverged and the first one
+    (``describe(flat index)``); nothing if none did."""
+    flat = np.asarray(diverged, dtype=bool).reshape(-1)
+    n = int(np.count_nonzero(flat))
+    if n:
+        warnings.warn(
+            f"{n} of {flat.size} scenarios diverged (their S_sigma and error metrics are NaN, diverged=True); the "
+            f"first: {describe(int(np.flatnonzero(flat)[0]))}",
+            DivergenceWarning,
+            stacklevel=stacklevel,
+        )
+
+
+def _run_chunk(loops: list[Any], signals: list[Any], scenarios: list[Any]) -> dict[str, NDArray[np.float64]]:
+    """One core call (module level so that executors can pickle it by name)."""
+    return _core.sweep(loops, signals, scenarios)
+
+
+def _as_executor(executor: Any) -> concurrent.futures.Executor | None:
+    if executor is None or isinstance(executor, concurrent.futures.Executor):
+        return executor
+    if callable(getattr(executor, "get_executor", None)):  # a Dask distributed.Client
+        ex = executor.get_executor()
+        if isinstance(ex, concurrent.futures.Executor):
+            return ex
+    raise invalid("executor", executor, "must be a concurrent.futures.Executor, a Dask distributed.Client or None")
+
+
+def _progress_bar(progress: bool | None, total: int) -> Any:
+    if progress is False:
+        return None
+    if progress is not None and not isinstance(progress, bool):
+        raise invalid("progress", progress, "must be True, False or None (a bar only on a terminal)")
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:  # pragma: no cover - tqdm is a dependency
+        return None
+    bar = tqdm(
+        total=total,
+        unit="run",
+        desc="resetband sweep",
+        disable=None if progress is None else not progress,
+        delay=0.5 if progress is None else 0.0,
+    )
+    return None if bar.disable else bar
+
+
+def _execute(
+    plan: _Plan,
+    n_steps: NDArray[np.int64],
+    structure: NDArray[np.int64],
+    group: NDArray[np.int64],
+    executor: Any,
+    chunk_size: int | None,
+    progress: bool | None,
+) -> tuple[dict[str, NDArray[np.float64]], dict[str, Any]]:
+    """Runs the plan's scenarios in chunks (locally or on ``executor``) and returns the core's metrics in plan
+    order with run information."""
+    ex = _as_executor(executor)
+    n = len(plan.scenarios)
+    total_steps = int(n_steps.sum())
+    if chunk_size is not None:
+        if isinstance(chunk_size, bool) or not isinstance(chunk_size, int | np.integer) or chunk_size < 1:
+            raise invalid("chunk_size", chunk_size, "must be a positive integer or None")
+        size = int(chunk_size)
+    else:
+        size = CHUNK_MULTIPLE * math.ceil(n * CHUNK_RUN_STEPS / max(total_steps, 1) / CHUNK_MULTIPLE)
+    bar = _progress_bar(progress, n)
+    if chunk_size is None and ex is None and bar is None:
+        size = n
+    size = min(size, n)
+    # Chunks of similar runs keep the SIMD batches full (results do not depend on the order). Scenarios of
+    # different sample rates never share a core call: the core's batches assume one sample period.
+    if size < n or group.any():
+        order = np.lexsort((n_steps, structure, group))
+        cuts = [0, *(np.flatnonzero(np.diff(group[order])) + 1).tolist(), n]
+        chunks = [order[i : min(i + size, b)] for a, b in itertools.pairwise(cuts) for i in range(a, b, size)]
+    else:
+        chunks = [np.arange(n)]
+    out = {k: np.empty(n) for k in ("max_abs_e", "rms_e", "max_abs_e_q", "rms_e_q", "resets_window", "resets_total")}
+    out["diverged_at"] = np.empty(n)
+    core_time = 0.0
+    scen = plan.scenarios
+
+    def store(ix: NDArray[np.intp], res: Mapping[str, NDArray[np.float64]]) -> None:
+        for k, v in out.items():
+            v[ix] = res[k]
+        if bar is not None:
+            bar.update(len(ix))
+
+    try:
+        if ex is None:
+            for ix in chunks:
+                part = scen if len(chunks) == 1 else [scen[i] for i in ix]
+                t0 = time.perf_counter()
+                res = _core.sweep(plan.loops, plan.signals, part)
+                core_time += time.perf_counter() - t0
+                store(ix, res)
+        else:
+            futures = {ex.submit(_run_chunk, plan.loops, plan.signals, [scen[i] for i in ix]): ix for ix in chunks}
+            try:
+                for fut in concurrent.futures.as_completed(futures):
+                    store(futures[fut], fut.result())
+            except BaseException:
+                for fut in futures:
+                    fut.cancel()
+                raise
+    finally:
+        if bar is not None:
+            bar.close()
+    info = {
+        "n_scenarios": n,
+        "n_chunks": len(chunks),
+        "run_steps": total_steps,
+        "core_time": core_time if ex is None else math.nan,
+    }
+    return out, info
+
+
+def _fields(
+    m: dict[str, NDArray[np.float64]],
+    amp: NDArray[np.float64],
+    window_periods: NDArray[np.float64],
+    shape: tuple[int, ...],
+) -> dict[str, NDArray[Any]]:
+    """The result fields from the core's metrics (flat, in scenario order), reshaped to ``shape``."""
+    diverged = ~np.isnan(m["diverged_at"])
+
+    def error(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.where(diverged, np.nan, x)
+
+    def normalized(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        out = np.full(x.shape, np.nan)
+        np.divide(x, amp, out=out, where=~diverged & (amp > 0))
+        return out
+
+    fields = {
+        "s": normalized(m["max_abs_e"]),
+        "s_q": normalized(m["max_abs_e_q"]),
+        "max_abs_e": error(m["max_abs_e"]),
+        "max_abs_e_q": error(m["max_abs_e_q"]),
+        "rms": error(m["rms_e"]),
+        "rms_q": error(m["rms_e_q"]),
+        "resets_per_period": m["resets_window"] / window_periods,
+        "resets_window": m["resets_window"].astype(np.int64),
+        "resets_total": m["resets_total"].astype(np.int64),
+        "diverged": diverged,
+        "diverged_at": m["diverged_at"].copy(),
+    }
+    return {k: v.reshape(shape) for k, v in fields.items()}
