@@ -5,6 +5,8 @@ reset band (Lemma 2 and the simulation-verified tune_delta) on the fit against t
 
 from __future__ import annotations
 
+import re
+
 import control
 import numpy as np
 import pytest
@@ -232,3 +234,61 @@ def test_tune_delta_on_the_fit_of_noisy_data_is_within_3_percent_of_the_true_mod
     lemma_true = rb.delta_lemma2(ex.plant, ex.controller, ref.amplitude, ref.omega, q)
     lemma_data = rb.delta_lemma2(exact, ex.controller, ref.amplitude, ref.omega, q)
     assert lemma_data.delta == pytest.approx(lemma_true.delta, rel=5e-3)
+
+
+def assert_warned(record: pytest.WarningsRecorder, pattern: str) -> None:
+    messages = [str(w.message) for w in record]
+    assert any(re.search(pattern, m) for m in messages), messages
+
+
+# --- fits that say when they are wrong --------------------------------------------------------------------------
+@pytest.mark.parametrize("sign", [1.0, -1.0], ids=["lhp_zero", "rhp_zero"])
+def test_a_relative_degree_raised_to_the_integrator_count_warns(sign: float) -> None:
+    w = np.geomspace(10.0, 1e5, 300)
+    true = control.tf([sign / 2000.0, 1.0], [1.0, 0.0, 0.0])  # (1 +- s/2000)/s^2: relative degree 1
+    data = rb.frd(w, np.asarray(true(1j * w), complex))
+    with pytest.warns(rb.FitWarning) as record:  # and unconverged: no 3-pole model of that form fits
+        result = rb.fit(data, 3)
+    assert_warned(record, r"relative degree 1, below the 2 integrator\(s\): it was raised to 2")
+    assert result.relative_degree == 2
+    assert result.max_error_db > 20  # G = s^2 P is improper: the model cannot follow the top of the data
+
+
+def test_an_unconverged_relocation_warns_and_says_so() -> None:
+    data, _ = measured("stage", NOISE)
+    with pytest.warns(rb.FitWarning, match=r"did not converge in 1 iterations"):
+        result = rb.fit(data, 4, max_iter=1)
+    assert not result.converged
+
+
+def test_poles_the_data_cannot_support_warn() -> None:
+    data, _ = measured("stage", NOISE)
+    with pytest.warns(rb.FitWarning) as record:
+        rb.fit(data, 12)
+    assert_warned(record, r"pole\(s\) inside the data more lightly damped than the data resolve")
+
+
+def test_auto_order_is_the_lowest_within_the_noise_and_reports_each_order_tried() -> None:
+    data, true = measured("two_mass", NOISE)
+    result = rb.fit(data, "auto")
+    assert result.system.order == 4
+    assert result.noise == pytest.approx(NOISE, rel=0.15)  # the data's scatter gives the noise back
+    assert result.order_errors is not None
+    assert list(result.order_errors) == [2, 3, 4]
+    assert result.order_errors[4] <= 1.25 * result.noise < min(result.order_errors[2], result.order_errors[3])
+    assert result.order_errors[4] == pytest.approx(result.rms_log_error, rel=1e-6)
+    assert_roots_match(result.poles, np.roots(true.den[0][0]), 0.02)
+
+
+def test_auto_order_that_never_reaches_the_noise_warns_with_the_errors() -> None:
+    data, _ = measured("two_mass", NOISE)
+    with pytest.warns(rb.FitWarning, match=r"no order up to 3 fits within the noise .*2: [\d.]+, 3: [\d.]+"):
+        result = rb.fit(data, "auto", max_order=3)
+    assert result.system.order in (2, 3)
+
+
+def test_the_rms_log_error_combines_magnitude_and_phase() -> None:
+    data, _ = measured("stage", NOISE)
+    result = rb.fit(data, 2)
+    ratio = result.response() / data.response
+    assert result.rms_log_error == pytest.approx(float(np.sqrt(np.mean(np.abs(np.log(ratio)) ** 2))), rel=1e-9)

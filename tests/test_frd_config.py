@@ -99,7 +99,7 @@ def test_a_subfolder_inside_the_config_folder_is_fine(tmp_path: Path) -> None:
     ("plant", "message"),
     [
         ('frd = "frf.csv"', r"\[plant\] missing key 'fit_order'"),
-        ('frd = "frf.csv"\nfit_order = 2.5', r"\[plant\] fit_order = 2\.5: must be an integer in \[1, 40\]"),
+        ('frd = "frf.csv"\nfit_order = 2.5', r"\[plant\] fit_order = 2\.5: must be an integer in \[1, 16\]"),
         ('frd = "frf.csv"\nfit_order = 2\nnum = [1.0]', r"\[plant\] unknown key 'num'"),
         ('frd = 3\nfit_order = 2', r"\[plant\] frd = 3: must be a string"),
         ('frd = "nope.csv"\nfit_order = 2', r"\[plant\] frd = \"nope\.csv\": file not found"),
@@ -108,7 +108,9 @@ def test_a_subfolder_inside_the_config_folder_is_fine(tmp_path: Path) -> None:
         ('frd = "frf.csv"\nfit_order = 2\nfit_range_hz = [3e3, 4e3]', r"keeps fewer than 2 of the measured points"),
         ('frd = "frf.csv"\nfit_order = 2\nfit_integrators = 3', r"fit_integrators = 3: must be an integer in \[0, 2\]"),
         ('frd = "frf.csv"\nfit_order = 2\nfit_relative_degree = 0', r"fit_relative_degree = 0: must be an integer"),
-        ('frd = "frf.csv"\nfit_order = 250', r"fit_order = 250: must be an integer in \[1, 40\]"),
+        ('frd = "frf.csv"\nfit_order = 2\nfrd_delay = -1e-6', r"frd_delay = -1e-06: must be a number >= 0"),
+        ('frd = "frf.csv"\nfit_order = 2\nfrd_delay = "guess"', r"frd_delay = \"guess\": must be the delay in s"),
+        ('frd = "frf.csv"\nfit_order = 250', r"fit_order = 250: must be an integer in \[1, 16\]"),
     ],
 )
 def test_bad_frd_keys_give_one_error_naming_the_key(tmp_path: Path, plant: str, message: str) -> None:
@@ -140,6 +142,50 @@ def test_data_outside_the_config_folder_is_refused(tmp_path: Path, where: str) -
     path = config(folder, f"frd = {json.dumps(name)}\nfit_order = 2", csv=None)
     with pytest.raises(ConfigError, match=r"\[plant\] frd = .*: must be a file inside the config file's folder"):
         load_config(path)
+
+
+# --- the delay the data contain -----------------------------------------------------------------------------------
+TAU = 1.5 / 10e3  # ZOH + one sample of computation delay at the stage's 10 kHz
+G_DELAYED = G * np.exp(-1j * 2 * np.pi * F_HZ * TAU)
+CSV_DELAYED = "freq_hz,re,im\n" + "\n".join(
+    f"{f!r},{g.real!r},{g.imag!r}" for f, g in zip(F_HZ.tolist(), G_DELAYED.tolist(), strict=True)
+)
+
+
+def delayed_config(folder: Path, plant: str, delay: int) -> Path:
+    path = config(folder, plant, csv=CSV_DELAYED)
+    path.write_text(path.read_text().replace("fs = 10e3 ", f"delay = {delay}\nfs = 10e3 "))
+    return path
+
+
+@pytest.mark.parametrize("frd_delay", ["150e-6", '"estimate"'])
+def test_frd_delay_fits_the_data_without_it_and_the_loop_counts_it_once(tmp_path: Path, frd_delay: str) -> None:
+    cfg = load_config(delayed_config(tmp_path, f'frd = "frf.csv"\nfit_order = 2\nfrd_delay = {frd_delay}', 1))
+    assert cfg.fit is not None
+    assert cfg.fit.delay == pytest.approx(TAU, abs=0.05 / 10e3)
+    np.testing.assert_allclose(cfg.fit.system.frequency_response(2 * np.pi * F_HZ), G, rtol=1e-4)
+    assert cfg.loop.plant is cfg.fit.system
+    assert cfg.loop.plant_delay == cfg.fit.delay
+    assert cfg.frd is not None
+    assert cfg.frd.delay == pytest.approx(cfg.fit.delay, rel=1e-12)
+
+
+def test_frd_delay_against_a_loop_without_computation_delay_warns_naming_both(tmp_path: Path) -> None:
+    path = delayed_config(tmp_path, 'frd = "frf.csv"\nfit_order = 2\nfrd_delay = 150e-6', 0)
+    with pytest.warns(rb.DelayWarning, match=r"150 us is 1\.5 samples .* 0\.5 \(ZOH\) \+ 0 \(delay\) = 0\.5 samples"):
+        load_config(path)
+
+
+def test_tune_reports_the_delay_and_its_split(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = delayed_config(tmp_path / "cfg", 'frd = "frf.csv"\nfit_order = 2\nfrd_delay = "estimate"', 1)
+    assert main(["tune", str(path), "--quick", "--out", str(tmp_path / "out")]) == 0
+    capsys.readouterr()
+    d = json.loads((tmp_path / "out" / "results.json").read_text())["measured_plant"]["delay"]
+    assert d["source"] == "estimated"
+    assert d["samples"] == pytest.approx(1.5, abs=0.05)
+    assert (d["zoh_samples"], d["computation_samples"]) == (0.5, 1)
+    assert d["remainder_samples"] == pytest.approx(0.0, abs=0.05)
+    assert "0.5 (ZOH) + 1 (computation delay)" in (tmp_path / "out" / "report.md").read_text()
 
 
 # --- the command line ----------------------------------------------------------------------------------------------

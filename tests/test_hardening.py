@@ -238,7 +238,7 @@ def _scenarios(**extra: object) -> rb.SweepResult:
         ),
         (lambda: _scenarios(noise_std=True), "scenarios[0] noise_std", "must be a finite number >= 0"),
         (lambda: _scenarios(loop=0), "scenarios[0] loop", "must be a resetband.Loop"),
-        (lambda: rb.Loop(rb.ss(-np.eye(9), np.ones(9), np.ones(9)), MASS.controller, 1e4), "plant", "at most 8"),
+        (lambda: rb.Loop(rb.ss(-np.eye(17), np.ones(17), np.ones(17)), MASS.controller, 1e4), "plant", "at most 16"),
         (lambda: rb.Loop(MASS.plant, rb.series(*[rb.fore(100.0)] * 17), 1e4), "controller", "at most 16"),
     ],
 )
@@ -280,7 +280,7 @@ def test_the_order_limit_is_checked_before_the_plant_is_converted(monkeypatch: p
 
     monkeypatch.setattr(rb.loop, "as_plant", never)
     big = control.tf([1.0], np.poly(-np.linspace(1.0, 2.0, 3000)))
-    with pytest.raises(rb.InvalidParameterError, match=r"invalid plant = 'a system of order 3000': .* at most 8"):
+    with pytest.raises(rb.InvalidParameterError, match=r"invalid plant = 'a system of order 3000': .* at most 16"):
         rb.Loop(big, MASS.controller, 1e4)
 
 
@@ -590,8 +590,11 @@ def test_a_panic_while_holding_the_gil_is_a_resetband_error() -> None:
 
 
 def test_the_order_limits_are_the_cores() -> None:
-    assert (rb.loop.MAX_PLANT_ORDER, rb.loop.MAX_CONTROLLER_ORDER) == (_core.MAX_PLANT_ORDER, 16)
-    assert rb.loop.MAX_PLANT_ORDER == 8
+    # one plant limit for Loop and fit (resetband.plant); the core's kernels take up to it (16 with the kernel
+    # branch's size classes, 8 before: a 9..16-state plant is then refused by the core)
+    assert rb.loop.MAX_PLANT_ORDER == rb.plant.MAX_PLANT_ORDER == 16
+    assert _core.MAX_PLANT_ORDER <= rb.plant.MAX_PLANT_ORDER
+    assert rb.loop.MAX_CONTROLLER_ORDER == _core.MAX_CONTROLLER_ORDER == 16
 
 
 SWEEP_CODE = (

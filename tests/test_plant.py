@@ -27,7 +27,7 @@ def test_a_model_is_evaluable_everywhere_and_is_its_own_rational_part() -> None:
     assert p.omega_range is None
     assert p.measured_range is None
     assert not p.is_data
-    assert p.delay == 0.0
+    assert p.delay is None
     assert p.rational().order == 2
     assert p.source is STAGE_TF
 

@@ -462,7 +462,7 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             loop = Loop(
-                plant.model,
+                plant.model if plant.fit is None else plant.fit,
                 controller,
                 fs,
                 quantizer,

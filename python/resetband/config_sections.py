@@ -57,7 +57,7 @@ def _degree(coefficients: NDArray[np.float64]) -> int:
     return np.trim_zeros(coefficients.reshape(-1), "f").size - 1
 
 
-_FRD_KEYS = ("frd", "fit_order", "fit_range_hz", "fit_integrators", "fit_relative_degree")
+_FRD_KEYS = ("frd", "frd_delay", "fit_order", "fit_range_hz", "fit_integrators", "fit_relative_degree")
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,10 +93,13 @@ def _measured_plant(t: _Table) -> _Plant:
     path = _inside(t, "frd")
     if not t.has("fit_order"):
         raise t.missing(["fit_order"], "the order of the model fitted to the data for simulation, e.g. fit_order = 2")
-    order = t.integer("fit_order", lo=1, hi=40)
+    order = t.integer("fit_order", lo=1, hi=MAX_PLANT_ORDER)
+    delay = _frd_delay(t)
     with t.constructing("frd: "):
-        data = FrequencyResponse.from_csv(path)
+        data = FrequencyResponse.from_csv(path, delay=None if isinstance(delay, str) else delay)
     spec: dict[str, Any] = {"frd": str(path), "fit_order": order}
+    if delay is not None:
+        spec["frd_delay"] = delay
     fitted = data
     if t.has("fit_range_hz"):
         value = t.data["fit_range_hz"]
@@ -109,15 +112,28 @@ def _measured_plant(t: _Table) -> _Plant:
         if np.count_nonzero(keep) < 2:
             f0, f1 = data.freq_hz[0], data.freq_hz[-1]
             raise t.bad("fit_range_hz", f"keeps fewer than 2 of the measured points ({f0:.6g} .. {f1:.6g} Hz)")
-        fitted = FrequencyResponse(data.omega[keep], data.response[keep], data.name)
+        fitted = FrequencyResponse(data.omega[keep], data.response[keep], data.name, data.delay)
         spec["fit_range_hz"] = [lo, hi]
     options: dict[str, Any] = {}
     for key, arg in (("fit_integrators", "integrators"), ("fit_relative_degree", "relative_degree")):
         if t.has(key):
             options[arg] = spec[key] = t.integer(key, lo=0 if arg == "integrators" else 1, hi=order)
     with t.constructing("fit: "):
-        result = fit(fitted, order, **options)
+        result = fit(fitted, order, **options, delay="estimate" if delay == "estimate" else None)
+    if delay == "estimate":  # the data as measured contain the delay found
+        data = FrequencyResponse(data.omega, data.response, data.name, result.delay)
     return _Plant(result.system, spec, data, result)
+
+
+def _frd_delay(t: _Table) -> float | str | None:
+    """``frd_delay``: the pure delay (s) the measured data contain, or ``"estimate"``."""
+    if not t.has("frd_delay"):
+        return None
+    if t.data["frd_delay"] == "estimate":
+        return "estimate"
+    if isinstance(t.data["frd_delay"], str):
+        raise t.bad("frd_delay", "must be the delay in s the data contain (e.g. 75e-6) or \"estimate\"")
+    return float(t.number("frd_delay", lo=0.0, unit="s"))
 
 
 def _plant(t: _Table) -> _Plant:

@@ -19,6 +19,7 @@ parameters), which supposes independent errors and the right order.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,12 +29,15 @@ import scipy.signal
 from numpy.typing import ArrayLike
 
 from ._validate import finite_array, invalid, positive
+from .errors import DelayWarning
 from .fit import _Core, _count, _order, _slope, _structure, _weights
 from .frd import FrequencyResponse, as_frd
 from .plant import MAX_PLANT_ORDER
 
-__all__ = ["DelayEstimate", "DelaySplit", "delay_split", "estimate_delay"]
+__all__ = ["QUARTER_SAMPLE", "DelayEstimate", "DelaySplit", "check_delay", "delay_split", "estimate_delay"]
 
+#: A plant's delay and the loop's ZOH + delay may differ by this many samples before :class:`DelayWarning`.
+QUARTER_SAMPLE = 0.25
 #: The line search's grid: a step of this phase (rad) at the top of the data ...
 _GRID_PHASE = 0.5
 #: ... up to this phase (rad) at the top of the data, unless ``max_delay`` is given.
@@ -233,7 +237,7 @@ class DelaySplit:
     def __str__(self) -> str:
         return (
             f"{self.total:.3f} samples = 0.5 (ZOH) + {self.computation} (computation delay) + {self.remainder:+.3f} "
-            "(remainder, not simulated)"
+            "(remainder: not represented by the loop)"
         )
 
 
@@ -257,3 +261,30 @@ def delay_split(tau: float, fs: float, delay: int) -> DelaySplit:
     total = float(tau) * positive("fs", fs)
     return DelaySplit(total=total, zoh=0.5, computation=int(delay), remainder=total - 0.5 - int(delay))
 
+
+def check_delay(tau: float, fs: float, delay: int, stacklevel: int = 3) -> DelaySplit:
+    """Warns :class:`~resetband.DelayWarning` when the plant's measured delay ``tau`` and what the sampled loop
+    represents, ``(delay + 0.5) / fs``, differ by more than :data:`QUARTER_SAMPLE`; returns the split.
+
+    Parameters
+    ----------
+    tau, fs, delay
+        As in :func:`delay_split`.
+    stacklevel
+        Passed to :func:`warnings.warn`.
+
+    Returns
+    -------
+    DelaySplit
+    """
+    split = delay_split(tau, fs, delay)
+    if abs(split.remainder) > QUARTER_SAMPLE:
+        what = "is not simulated" if split.remainder > 0 else "is counted twice"
+        warnings.warn(
+            f"the plant's measured delay {tau * 1e6:.4g} us is {split.total:.3g} samples at fs = {fs:g} Hz, but the "
+            f"loop represents 0.5 (ZOH) + {delay} (delay) = {0.5 + delay:g} samples: {abs(split.remainder):.3g} "
+            f"sample(s) {what}; set delay = {max(round(split.total - 0.5), 0)} or state the delay the data contain",
+            DelayWarning,
+            stacklevel=stacklevel,
+        )
+    return split

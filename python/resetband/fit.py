@@ -20,6 +20,14 @@ Algorithm (vector fitting, Gustavsen and Semlyen 1999, with the relaxed non-triv
 4. State space: complex pairs as real 2 x 2 blocks ``[[Re p, Im p], [-Im p, Re p]]`` (``B = [2, 0]``,
    ``C = [Re r, Im r]``), then the ``k`` integrators in series: ``P = G / s^k``, strictly proper.
 
+A pure delay ``tau`` (``delay=``: given, stated by the data, or estimated by :func:`resetband.estimate_delay`) is
+removed first: the rational part ``R`` (``FitResult.system``) is fitted to ``P e^{j omega tau}`` and the error
+is that of ``R e^{-j omega tau}`` against the data as measured. Without it, a rational fit of a delayed FRF
+absorbs the delay into a right-half-plane zero pair near the top of the data (a Pade approximant), which the
+:class:`~resetband.FitWarning` names, with the other signs of a wrong fit (:func:`fit`). ``order="auto"`` tries
+orders upwards and keeps the first whose RMS log error is within ``AUTO_NOISE_FACTOR`` times the noise estimated
+from the data's scatter (the MAD of second differences of ``ln P``).
+
 The weight of frequency ``k`` is ``weight_k / |H_k|^2`` on the squared error, i.e. the relative error
 ``|P_fit/P - 1|``, which for small errors is the log error ``|ln P_fit - ln P|`` (dB and radians) that the result
 reports; a Levenberg-Marquardt refinement on the log error was not needed to meet the tests' accuracy.

@@ -18,7 +18,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._validate import finite, finite_array, invalid, positive
-from .plant import as_plant
+from .plant import MAX_PLANT_ORDER as _PLANT_ORDER
+from .plant import Plant, as_plant
 from .quantizer import Quantizer
 from .reset import Law, Schedule, ZeroCrossing, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
@@ -67,8 +68,9 @@ _BYTES_PER_SAMPLE = 7 * 8 + 1 + 8
 #: Largest peak of a reference (m): its default divergence bound ``1e6`` times that, and the squares of the RMS
 #: sums over a run, stay finite.
 MAX_AMPLITUDE = 1e100
-#: Largest plant order the core's kernels take (``MAX_PLANT_ORDER`` of ``rb-core/closed_loop.rs``).
-MAX_PLANT_ORDER: int = _core.MAX_PLANT_ORDER
+#: Largest plant order a loop takes, the same as :func:`resetband.fit`'s (:data:`resetband.plant.MAX_PLANT_ORDER`;
+#: ``MAX_PLANT_ORDER`` of ``rb-core/closed_loop.rs``).
+MAX_PLANT_ORDER: int = _PLANT_ORDER
 #: Largest controller order the core's kernels take (``MAX_CONTROLLER_ORDER`` of ``rb-core/closed_loop.rs``).
 MAX_CONTROLLER_ORDER: int = _core.MAX_CONTROLLER_ORDER
 
@@ -269,7 +271,9 @@ class Loop:
     Parameters
     ----------
     plant
-        Strictly proper continuous plant (``StateSpace`` or python-control system), discretized by exact ZOH.
+        Strictly proper continuous plant (``StateSpace`` or python-control system), discretized by exact ZOH; or
+        a :func:`~resetband.fit` result: its rational part is simulated and its measured delay compared with the
+        ZOH + ``delay`` samples the loop represents (:class:`~resetband.DelayWarning` beyond a quarter sample).
     controller
         ``ResetSystem`` (or linear system), discretized by the trapezoidal rule with the reset-timing rule.
     fs
@@ -311,7 +315,8 @@ class Loop:
         u_limit: float | tuple[float, float] | None = None,
     ) -> None:
         check_orders(plant, controller)
-        self.plant = as_plant(plant, "plant").rational()
+        value = as_plant(plant, "plant")
+        self.plant = value.rational()
         if self.plant.D != 0:
             raise invalid("plant", self.plant, "the plant must be strictly proper (D = 0)")
         if self.plant.order == 0:
@@ -331,6 +336,12 @@ class Loop:
         self.divergence_bound = None if divergence_bound is None else positive("divergence_bound", divergence_bound)
         self.delay = _delay(delay)
         self.u_limit = _u_limit(u_limit)
+        #: The plant's measured delay (s) of a fit or data (None: a model); compared with ZOH + ``delay``.
+        self.plant_delay = value.delay
+        if value.delay is not None:
+            from .delay import check_delay
+
+            check_delay(value.delay, self.fs, self.delay)
 
     def __repr__(self) -> str:
         return (
@@ -353,7 +364,7 @@ class Loop:
         Loop
         """
         args = {
-            "plant": self.plant,
+            "plant": Plant(self.plant, "plant", self.plant, None, self.plant_delay),
             "controller": self.controller,
             "fs": self.fs,
             "quantizer": self.quantizer,

@@ -63,14 +63,15 @@ class Plant:
         The measured data, None for a model alone.
     delay
         The pure delay ``tau`` (s) of the plant as measured: contained in ``data`` (measured data) or multiplied
-        onto ``model`` as ``exp(-j omega tau)`` (a fit).
+        onto ``model`` as ``exp(-j omega tau)`` (a fit); None where none is known (a model, data without a stated
+        delay, a fit made without one).
     """
 
     source: Any
     name: str
     model: StateSpace | None
     data: FrequencyResponse | None
-    delay: float = 0.0
+    delay: float | None = None
 
     @property
     def is_data(self) -> bool:
@@ -143,11 +144,11 @@ def as_plant(system: Any, name: str = "plant") -> Plant:
         return system
     if is_frd(system):
         data = as_frd(system, name)
-        return Plant(system, name, None, data, data.delay or 0.0)
+        return Plant(system, name, None, data, data.delay)
     from .fit import FitResult
 
     if isinstance(system, FitResult):
-        delay = float(getattr(system, "delay", 0.0) or 0.0)
+        delay = None if system.delay_source == "none" else system.delay
         return Plant(system, name, system.system, system.data, delay)
     return Plant(system, name, as_statespace(system, name), None)
 

@@ -31,6 +31,7 @@ import numpy as np
 from . import bands, describing, plotting, search
 from ._files import prepare_out
 from .config import TuneConfig, load_config
+from .delay import delay_split
 from .examples import Example
 from .export import export_c, prepare_export_folder
 from .loop import SSigmaResult, steady_state_window
@@ -211,9 +212,9 @@ def _measured(st: Study, cfg: TuneConfig, rule: bands.DeltaRule) -> None:
     """The measured plant beside its fit: crossover, phase margin and Lemma 2 on each, the fit error, a figure."""
     assert cfg.fit is not None
     fit, ctrl = cfg.fit, cfg.loop.controller
-    on_fit = cfg.lemma2(cfg.loop.plant)
+    on_fit = cfg.lemma2(fit)  # the fit as measured: its rational part times the data's delay
     side = {}
-    for name, p, r in (("data", cfg.plant, rule), ("fit", cfg.loop.plant, on_fit)):
+    for name, p, r in (("data", cfg.plant, rule), ("fit", fit, on_fit)):
         side[name] = {
             "crossover_df_hz": describing.crossover(p, ctrl, "df") / (2 * math.pi),
             "phase_margin_df_deg": describing.phase_margin(p, ctrl, "df"),
@@ -234,6 +235,17 @@ def _measured(st: Study, cfg: TuneConfig, rule: bands.DeltaRule) -> None:
             "rms_error_deg": fit.rms_error_deg,
         },
     }
+    delay_text = ""
+    if fit.delay_source != "none":
+        split = delay_split(fit.delay, cfg.loop.fs, cfg.loop.delay)
+        st.results["measured_plant"]["delay"] = {
+            "delay_s": fit.delay, "source": fit.delay_source, "samples": split.total, "zoh_samples": split.zoh,
+            "computation_samples": split.computation, "remainder_samples": split.remainder,
+        }  # fmt: skip
+        delay_text = (
+            f" The data contain a delay of {fit.delay * 1e6:.4g} us ({fit.delay_source}): {split}; the fit is made on "
+            "the data without it, the simulations represent the ZOH and the computation delay."
+        )
     rows = [
         ("crossover (DF)", *(f"{side[k]['crossover_df_hz']:.4g} Hz" for k in side)),
         ("phase margin (DF)", *(f"{side[k]['phase_margin_df_deg']:.4g} deg" for k in side)),
@@ -245,7 +257,7 @@ def _measured(st: Study, cfg: TuneConfig, rule: bands.DeltaRule) -> None:
         f"The closed-form analysis uses the measured data; the simulations use a fit of order {fit.system.order} "
         f"({fit.integrators} integrator(s), relative degree {fit.relative_degree}; vector fitting) with an error of "
         f"{fit.max_error_db:.3g} dB / {fit.max_error_deg:.3g} deg at most (rms {fit.rms_error_db:.3g} dB / "
-        f"{fit.rms_error_deg:.3g} deg) over the fitted points.",
+        f"{fit.rms_error_deg:.3g} deg) over the fitted points.{delay_text}",
         "",
         "| | measured data | fitted model |",
         "|---|---|---|",
