@@ -153,7 +153,8 @@ def test_unstable_poles_are_reflected_unless_stable_is_false() -> None:
     data = rb.frd(w, np.asarray(control.tf(num, den)(1j * w), complex))
     free = rb.fit(data, 2, stable=False)
     assert_roots_match(free.poles, np.roots(den), 1e-6)
-    stable = rb.fit(data, 2)
+    with pytest.warns(rb.FitWarning, match=r"well above the data's noise"):  # stable poles cannot follow them
+        stable = rb.fit(data, 2)
     assert np.all(stable.poles.real < 0)
 
 
@@ -256,8 +257,9 @@ def test_a_relative_degree_raised_to_the_integrator_count_warns(sign: float) -> 
 
 def test_an_unconverged_relocation_warns_and_says_so() -> None:
     data, _ = measured("stage", NOISE)
-    with pytest.warns(rb.FitWarning, match=r"did not converge in 1 iterations"):
+    with pytest.warns(rb.FitWarning) as record:  # and an error far above the noise
         result = rb.fit(data, 4, max_iter=1)
+    assert_warned(record, r"did not converge in 1 iterations")
     assert not result.converged
 
 
@@ -282,9 +284,19 @@ def test_auto_order_is_the_lowest_within_the_noise_and_reports_each_order_tried(
 
 def test_auto_order_that_never_reaches_the_noise_warns_with_the_errors() -> None:
     data, _ = measured("two_mass", NOISE)
-    with pytest.warns(rb.FitWarning, match=r"no order up to 3 fits within the noise .*2: [\d.]+, 3: [\d.]+"):
+    with pytest.warns(rb.FitWarning) as record:  # and the order-3 fit's own: far above the noise
         result = rb.fit(data, "auto", max_order=3)
+    assert_warned(record, r"no order up to 3 fits within the noise .*2: [\d.]+, 3: [\d.]+")
     assert result.system.order in (2, 3)
+
+
+def test_a_fit_far_above_the_noise_warns_and_suggests_the_delay() -> None:
+    w = np.geomspace(2 * np.pi * 1.0, 2 * np.pi * 2000.0, 300)
+    g = np.asarray(control.tf([3.038e4], [1.0, 0.7413, 243.3])(1j * w), complex) * np.exp(-1j * w * 3e-4)
+    with pytest.warns(rb.FitWarning, match=r"well above the data's noise .*try delay='estimate'"):
+        result = rb.fit(rb.frd(w, g), 2)
+    assert result.max_error_deg > 90  # 3 samples of delay at 10 kHz: 216 deg at 2 kHz
+    rb.fit(rb.frd(w, g), 2, delay=3e-4)  # with the delay: exact, no warning (filterwarnings=error)
 
 
 def test_the_rms_log_error_combines_magnitude_and_phase() -> None:

@@ -7,6 +7,7 @@ Loop(plant=fit, delay=1) against python-control's sampled loop of the true model
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import control
@@ -64,10 +65,18 @@ def test_the_delay_and_the_physical_order_fit_recover_the_stage(noise: float) ->
 
 
 def test_the_order_8_fit_without_the_delay_warns_that_it_absorbed_one() -> None:
-    with pytest.warns(rb.FitWarning, match=r"right-half-plane zero pair near the top.*try delay='estimate'"):
+    with pytest.warns(rb.FitWarning) as record:
         result = rb.fit(measured(0.0), 8)
+    messages = [str(w.message) for w in record]
+    assert any(re.search(r"right-half-plane zero pair near the top.*try delay='estimate'", m) for m in messages)
     assert result.max_error_deg < 3  # it looks good, which is why it must say so
     assert np.any((result.zeros.real > 0) & (result.zeros.imag != 0))
+
+
+def test_the_physical_order_fit_without_the_delay_says_its_error_is_far_above_the_noise() -> None:
+    with pytest.warns(rb.FitWarning, match=r"well above the data's noise.*try delay='estimate'"):
+        result = rb.fit(measured(0.0), 6)
+    assert result.max_error_deg > 90
 
 
 def _controller() -> rb.ResetSystem:

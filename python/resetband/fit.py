@@ -59,7 +59,7 @@ from .systems import StateSpace, series, tf
 if TYPE_CHECKING:
     from .plotting import ControlPlot
 
-__all__ = ["AUTO_NOISE_FACTOR", "DELAY_ZERO_FRACTION", "FitResult", "fit"]
+__all__ = ["ABOVE_NOISE_FACTOR", "AUTO_NOISE_FACTOR", "DELAY_ZERO_FRACTION", "FitResult", "fit"]
 
 #: Starting poles: ``-START_DAMPING b +- j b`` (Gustavsen's recommendation of 1/100).
 START_DAMPING = 0.01
@@ -69,6 +69,10 @@ POLE_RTOL = 1e-10
 _DB_PER_NEPER = 20 / math.log(10)
 #: ``order="auto"`` accepts an order whose RMS log error is at most this times the noise estimated from the data.
 AUTO_NOISE_FACTOR = 1.25
+#: A fit whose weighted RMS log error exceeds this times the noise from the data's scatter warns ...
+ABOVE_NOISE_FACTOR = 3.0
+#: ... and exceeds this (relative): errors below it are not worth a warning on near-exact data.
+_LOG_ERROR_FLOOR = 1e-3
 #: A right-half-plane zero pair at or above this fraction of the top of the data is the signature of a delay.
 DELAY_ZERO_FRACTION = 0.25
 #: ``|dt|`` below this (relative) makes sigma's zeros ill defined: fix ``dt`` instead (Gustavsen 2006, eq. (9)).
@@ -499,8 +503,9 @@ def fit(
         ``.system`` (``R``), ``.delay``, ``.poles``, ``.zeros``, the error per frequency of ``R e^{-j omega tau}``
         against the data and its max / RMS in dB and deg, ``.response(omega)``, ``.plot()``. Warns
         :class:`~resetband.FitWarning` when the relocation did not converge, when the relative degree was raised
-        to the integrator count, when poles inside the data are more lightly damped than the data resolve, and
-        when a right-half-plane zero pair near the top of the data suggests an absorbed delay.
+        to the integrator count, when poles inside the data are more lightly damped than the data resolve, when
+        the error is well above the data's noise (``ABOVE_NOISE_FACTOR`` times the scatter), and when a
+        right-half-plane zero pair near the top of the data suggests an absorbed delay.
     """
     data = as_frd(frd, "frd")
     npts = data.omega.size
@@ -530,7 +535,7 @@ def fit(
         delay=tau,
         delay_source=how,
     )
-    _warn(result, core, raised, iters)
+    _warn(result, core, raised, iters, wt)
     return result
 
 
@@ -579,7 +584,7 @@ def _delay_zeros(result: FitResult) -> NDArray[np.complex128]:
     return z[(z.real > 0) & (z.imag > 1e-9 * np.abs(z)) & (np.abs(z) >= DELAY_ZERO_FRACTION * top)]
 
 
-def _warn(result: FitResult, core: _Core, raised: int | None, iters: int) -> None:
+def _warn(result: FitResult, core: _Core, raised: int | None, iters: int, wt: NDArray[np.float64]) -> None:
     """The :class:`~resetband.FitWarning` of a fit that may be wrong (see :func:`fit`)."""
     from .units import format_frequency as f
 
@@ -602,6 +607,15 @@ def _warn(result: FitResult, core: _Core, raised: int | None, iters: int) -> Non
         problems.append(
             f"pole(s) inside the data more lightly damped than the data resolve ({shown}: half-power width below "
             "the point spacing): likely spurious; lower the order or measure more densely there"
+        )
+    noise = _noise_level(result.data)
+    e = np.log(core.ratio)
+    rms = float(np.sqrt(np.sum(wt * np.abs(e) ** 2) / np.sum(wt)))
+    if rms > ABOVE_NOISE_FACTOR * noise and rms > _LOG_ERROR_FLOOR:
+        hint = "" if result.delay_source != "none" else "; the data may contain a delay: try delay='estimate'"
+        problems.append(
+            f"its error (rms {rms:.3g}, max {result.max_error_db:.3g} dB / {result.max_error_deg:.3g} deg) is well "
+            f"above the data's noise ({noise:.3g} rms, from their scatter): raise the order{hint}"
         )
     rhp = _delay_zeros(result)
     if rhp.size:
