@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# Builds the release artifacts into dist/: the source distribution and, from it (which checks that the sdist is
-# complete), the abi3 wheel (one wheel for CPython >= 3.11) in the `dist` profile (fat LTO, one codegen unit; `pip install .` uses `release`: thin LTO), stripped.
+# Builds the release artifacts into dist/: the source distribution and the abi3 wheel (one wheel for CPython
+# >= 3.11), stripped, in the `dist` profile (fat LTO, one codegen unit: what the release wheels use), or with
+# `--profile release` in the profile `pip install .` uses (thin LTO over 16 codegen units: about a third of the
+# CPU time, see docs/performance.md). dist/SOURCE-STAMP records the tree the wheel was built from, so that
+# scripts/test.sh reuses the wheel instead of compiling the core again.
 #
 # The wheel gets a manylinux tag that maturin audits (the symbol versions the library needs from glibc): with zig
 # installed (`pip install ziglang`, as scripts/test.sh does) maturin cross-links for manylinux_2_28 (or
@@ -18,6 +21,14 @@ if [[ "${RUSTFLAGS:-} ${CARGO_ENCODED_RUSTFLAGS:-}" == *target-cpu* ]]; then
     echo "build-wheels.sh: RUSTFLAGS sets target-cpu: a wheel must run on every CPU of its platform" >&2
     exit 1
 fi
+profile=dist
+if [[ $# -gt 0 ]]; then
+    if [[ $# -ne 2 || "$1" != --profile || ! "$2" =~ ^(dist|release)$ ]]; then
+        echo "usage: build-wheels.sh [--profile dist|release]   (default dist: fat LTO, the release wheels)" >&2
+        exit 2
+    fi
+    profile=$2
+fi
 rm -rf dist
 compat=()
 # With zig (the `ziglang` package from PyPI) maturin links against an older glibc than this machine's, so the
@@ -33,7 +44,7 @@ if "$python" -m ziglang version > /dev/null 2>&1; then
 elif [[ -n "${RESETBAND_MANYLINUX:-}" ]]; then
     compat=(--compatibility "$RESETBAND_MANYLINUX")
 fi
-maturin build --profile dist --strip --sdist --locked --out dist "${compat[@]}"
+maturin build --profile "$profile" --strip --sdist --locked --out dist "${compat[@]}"
 shopt -s nullglob
 wheels=(dist/resetband-*.whl)
 sdists=(dist/resetband-*.tar.gz)
@@ -45,4 +56,5 @@ if [[ "$(uname -s)" == Linux && "${wheels[0]}" != *manylinux* ]]; then
     echo "build-wheels.sh: ${wheels[0]} has no manylinux tag" >&2
     exit 1
 fi
+bash scripts/source-stamp.sh > dist/SOURCE-STAMP
 ls -l dist

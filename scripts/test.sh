@@ -3,9 +3,11 @@
 # documentation site, and the release wheel without Rust. Starts from nothing but the machine's Rust toolchain and
 # python3; Rust crates come from crates.io and Python packages from PyPI.
 #
-# The release wheel is built once (scripts/build-wheels.sh: the sdist, and from it the abi3 manylinux wheel, fat
-# LTO) and used twice: installed here with the test and docs extras, and by scripts/test-wheel.sh in a fresh
-# environment without cargo or rustc on the PATH.
+# The wheel is built once (scripts/build-wheels.sh: the sdist and the abi3 manylinux wheel, fat LTO) and used
+# twice: installed here with the test and docs extras, and by scripts/test-wheel.sh in a fresh environment without
+# cargo or rustc on the PATH. A wheel already in dist/ built from this very tree (dist/SOURCE-STAMP matches
+# scripts/source-stamp.sh, e.g. the README's `bash scripts/build-wheels.sh --profile release`) is reused, not
+# compiled again; CI starts from a clean clone, so it always builds and tests the release profile.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export MPLBACKEND=Agg
@@ -22,8 +24,12 @@ python3 -m venv .venv
 # shellcheck disable=SC1091
 . .venv/bin/activate
 python -m pip install --quiet --upgrade pip 'maturin>=1.9.4,<2' 'ziglang>=0.13'  # zig: manylinux_2_28 wheels
-step "build the wheel and the sdist"
-bash scripts/build-wheels.sh
+if [[ -f dist/SOURCE-STAMP && "$(cat dist/SOURCE-STAMP)" == "$(bash scripts/source-stamp.sh)" ]]; then
+    step "reuse the wheel of dist/, built from this tree: $(cd dist && echo resetband-*.whl)"
+else
+    step "build the wheel and the sdist"
+    bash scripts/build-wheels.sh
+fi
 step "install the wheel with its test and docs extras"
 wheels=(dist/resetband-*.whl)
 python -m pip uninstall --quiet --yes resetband 2> /dev/null || true
