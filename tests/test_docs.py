@@ -71,7 +71,7 @@ def test_version_is_the_cargo_workspace_version_everywhere() -> None:
     assert f"\n## {cargo}\n" in (ROOT / "CHANGELOG.md").read_text()
 
 
-def test_python_blocks_of_the_pages_run(tmp_path, monkeypatch) -> None:
+def test_python_blocks_of_the_pages_run_in_the_base_install(tmp_path, monkeypatch, base_install) -> None:
     import matplotlib.pyplot as plt
 
     monkeypatch.chdir(tmp_path)

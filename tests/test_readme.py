@@ -11,14 +11,15 @@ ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 
 
-def test_readme_python_example_runs(capsys) -> None:
+def test_readme_python_example_runs_in_the_base_install(capsys, base_install) -> None:
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
     assert blocks, "the README has a Python example"
     namespace: dict[str, object] = {}
     exec(compile(blocks[0], "README.md", "exec"), namespace)
     plt.close("all")
     assert namespace["tuned"].delta > namespace["rule"].delta  # type: ignore[attr-defined]
-    assert "omega" in capsys.readouterr().out
+    assert "Margins of the DF loop" in capsys.readouterr().out
+    assert namespace["res"]["s_q"].shape == (3, 3)  # type: ignore[index]
 
 
 def _quick_start() -> list[str]:

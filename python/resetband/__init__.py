@@ -28,11 +28,18 @@ from .describing import (
 )
 from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
-from .errors import DivergenceError, DivergenceWarning, InvalidParameterError, ResetbandError, UnstableLoopError
+from .errors import (
+    DivergenceError,
+    DivergenceWarning,
+    InvalidParameterError,
+    ResetbandError,
+    ResetbandWarning,
+    UnstableLoopError,
+)
 from .export import CExport, export_c
 from .fit import FitResult, fit
 from .frd import FrequencyResponse, frd
-from .loop import Loop, SimulationResult, SSigmaResult
+from .loop import Loop, SimulationResult, SSigmaResult, TustinWarpingWarning
 from .margins import Margins, MultipleCrossoverWarning, margins
 from .observer import Observer, kalman_observer, observer
 from .pseudo import PseudoSensitivity, pseudo_sensitivity
@@ -49,7 +56,7 @@ from .reset import (
     ZeroCrossing,
 )
 from .sampled import SampledStability, sampled_stability
-from .search import TuneLawResult, TuneResult, delta_sensitivity, linear_range, tune_delta, tune_law
+from .search import TuneLawResult, TuneResult, TuningWarning, delta_sensitivity, linear_range, tune_delta, tune_law
 from .signals import MultiSine, Sampled, Sine
 from .stability import HBetaResult, hbeta
 from .sweep import SweepResult, sweep, sweep_scenarios
@@ -86,6 +93,7 @@ __all__ = [
     "ResetBand",
     "ResetSystem",
     "ResetbandError",
+    "ResetbandWarning",
     "SSigmaResult",
     "Sampled",
     "SampledStability",
@@ -98,6 +106,8 @@ __all__ = [
     "TimeRegularized",
     "TuneLawResult",
     "TuneResult",
+    "TuningWarning",
+    "TustinWarpingWarning",
     "UnitsWarning",
     "UnstableLoopError",
     "ZeroCrossing",

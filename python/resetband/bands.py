@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, finite_array, invalid, positive
 from .describing import process_sensitivity_bls, sensitivity_bls
+from .errors import ResetbandWarning
 from .frd import measured_range
 from .margins import margins
 from .sampled import require_stable_bls
@@ -55,12 +56,12 @@ NEAR_BANDWIDTH_FACTOR = 1 / 3
 _DC_OMEGA = 1e-9
 
 
-class LimitCycleWarning(UserWarning):
+class LimitCycleWarning(ResetbandWarning):
     """``delta / E`` is close to 1 near the bandwidth: the loop may limit-cycle (paper, "Stability" of the
     reset band, after Banos et al. 2009)."""
 
 
-class NoResetWarning(UserWarning):
+class NoResetWarning(ResetbandWarning):
     """The controller has no resetting state (every ``A_rho`` entry is 1): a reset band changes nothing."""
 
 

@@ -23,10 +23,9 @@ from collections.abc import Sequence
 from typing import Any, Literal
 
 import numpy as np
-import scipy.linalg
-import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
+from ._lazy import scipy
 from ._validate import finite, finite_array, invalid, positive
 from .frd import plant_response
 from .reset import NoReset, ResetBand, Shaped, ZeroCrossing

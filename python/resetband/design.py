@@ -26,9 +26,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
+from ._lazy import scipy
 from ._validate import finite, in_range, invalid, positive
 from .describing import Method, calibrate_gain, loop_bls, loop_df, sidf
 from .elements import cglp as cglp_element

@@ -5,7 +5,14 @@ Every message names the parameter, its value and what is allowed.
 
 from __future__ import annotations
 
-__all__ = ["DivergenceError", "DivergenceWarning", "InvalidParameterError", "ResetbandError", "UnstableLoopError"]
+__all__ = [
+    "DivergenceError",
+    "DivergenceWarning",
+    "InvalidParameterError",
+    "ResetbandError",
+    "ResetbandWarning",
+    "UnstableLoopError",
+]
 
 
 class ResetbandError(Exception):
@@ -25,5 +32,10 @@ class UnstableLoopError(ResetbandError):
     its sensitivity, means nothing. The message names the unstable pole and what to change."""
 
 
-class DivergenceWarning(UserWarning):
+class ResetbandWarning(UserWarning):
+    """Base class of every resetband warning: ``warnings.simplefilter("error", rb.ResetbandWarning)`` turns them
+    all into exceptions, ``warnings.simplefilter("ignore", rb.ResetbandWarning)`` silences them."""
+
+
+class DivergenceWarning(ResetbandWarning):
     """Some scenarios of a batch (S_sigma, a sweep) diverged; their rows are NaN."""

@@ -37,9 +37,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from ._lazy import scipy
 from ._validate import finite_array, invalid
 from .frd import FrequencyResponse, as_frd
 from .systems import StateSpace, series, tf
@@ -122,6 +122,10 @@ class FitResult:
             f"{self.relative_degree}) to {self.data!r}: error max {self.max_error_db:.3g} dB / "
             f"{self.max_error_deg:.3g} deg, rms {self.rms_error_db:.3g} dB / {self.rms_error_deg:.3g} deg"
         )
+
+    def to_control(self) -> Any:
+        """The fitted model as a python-control ``StateSpace`` (see :meth:`StateSpace.to_control`)."""
+        return self.system.to_control()
 
     def plot(self, ax: Any = None) -> ControlPlot:
         """Data and fit (magnitude in dB and phase in deg) with the fit error below (dB and deg).

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._files import CSV_MAX_BYTES, RefusedFileError, read_regular
+from ._lazy import optional
 from ._validate import finite_array, invalid
 from .errors import InvalidParameterError
 
@@ -229,6 +230,12 @@ class FrequencyResponse:
         from .plotting import bode_plot
 
         return bode_plot(self, self.omega, **kwargs)
+
+    def to_control(self) -> Any:
+        """The data as a python-control ``FrequencyResponseData`` at the measured frequencies (rad/s; needs
+        ``pip install control``)."""
+        control = optional("control", "FrequencyResponse.to_control()")
+        return control.frd(self.response, self.omega, name=self.name or None)
 
     def __repr__(self) -> str:
         lo, hi = self.omega_range

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._validate import finite, finite_array, invalid, positive
+from .errors import ResetbandWarning
 from .quantizer import Quantizer
 from .reset import Law, Schedule, ZeroCrossing, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
@@ -39,7 +40,7 @@ __all__ = [
 ]
 
 
-class TustinWarpingWarning(UserWarning):
+class TustinWarpingWarning(ResetbandWarning):
     """A controller pole or zero lies above the Nyquist frequency: the trapezoidal rule warps it."""
 
 

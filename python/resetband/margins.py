@@ -24,11 +24,12 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.optimize
 from numpy.typing import NDArray
 
+from ._lazy import scipy
 from ._validate import finite, invalid, positive
 from .describing import Method, loop_bls, loop_df
+from .errors import ResetbandWarning
 from .frd import measured_range
 from .systems import as_reset_system, as_statespace
 
@@ -52,7 +53,7 @@ _LIGHT_DAMPING = 0.05
 _DECADES = 3
 
 
-class MultipleCrossoverWarning(UserWarning):
+class MultipleCrossoverWarning(ResetbandWarning):
     """The open loop crosses ``|L| = 1`` more than once (a resonance): one crossover does not describe it."""
 
 

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from ._lazy import scipy
 from ._validate import finite_array, invalid, positive
 from .systems import StateSpace, as_statespace
 

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
+from ._lazy import scipy
 from ._validate import finite_array, invalid
 from .describing import _band_inputs, _describing, _omega, sensitivity_bls
 from .frd import measured_range, plant_response

@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._validate import finite, finite_array, in_range, invalid, positive
 from .bands import DeltaRule, _loop_rule, check_loop
 from .describing import sensitivity_bls
+from .errors import ResetbandWarning
 from .families import Family
 from .loop import MAX_STEPS, Loop, SSigmaDecibels, s_sigma_fields
 from .reset import Law, NoReset, ResetBand, Schedule, ZeroCrossing
@@ -56,7 +57,7 @@ __all__ = [
 STARTS = ("cold", "after_zero_crossing", "after_linear")
 
 
-class TuningWarning(UserWarning):
+class TuningWarning(ResetbandWarning):
     """The simulation search could not establish a reset-free ``delta``."""
 
 

@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
+from ._lazy import scipy
 from ._validate import invalid, positive
 from .systems import as_reset_system, as_statespace
 

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._lazy import optional
 from ._validate import finite, invalid, positive
 from .errors import DivergenceWarning
 from .loop import (
@@ -42,6 +43,7 @@ from .units import check_units, widest_band
 
 if TYPE_CHECKING:
     import pandas as pd
+    import xarray as xr
 
     from .plotting import ControlPlot
 
@@ -398,8 +400,11 @@ class SweepResult(SSigmaDecibels):
         return s_sigma_plot(median, bands=bands, **kwargs)
 
     def to_pandas(self) -> pd.DataFrame:
-        """A long table, one row per scenario: a column per coordinate (fixed ones repeated), then the fields."""
-        import pandas as pd
+        """A long table, one row per scenario: a column per coordinate (fixed ones repeated), then the fields.
+
+        Needs pandas (``pip install pandas``, or the ``pandas`` extra); without it an ``ImportError`` says so.
+        """
+        pd = optional("pandas", "SweepResult.to_pandas()")
 
         n = self.size
         columns: dict[str, Any] = {}
@@ -413,6 +418,17 @@ class SweepResult(SSigmaDecibels):
         for k, v in self.data.items():
             columns[k] = v.reshape(-1)
         return pd.DataFrame(columns)
+
+    def to_xarray(self) -> xr.Dataset:
+        """The result as an ``xarray.Dataset``: the same dims, coords (a fixed parameter is a scalar coordinate),
+        data variables and attrs.
+
+        Needs xarray (``pip install xarray``, or the ``xarray`` extra); without it an ``ImportError`` says so.
+        """
+        xr = optional("xarray", "SweepResult.to_xarray()")
+        coords = {k: ((k,) if k in self.dims else () if v.ndim == 0 else self.dims, v) for k, v in self.coords.items()}
+        data = {k: (self.dims, v) for k, v in self.data.items()}
+        return xr.Dataset(data, coords=coords, attrs=dict(self.attrs))
 
 
 def _item(value: Any) -> Any:

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._lazy import optional
 from ._validate import finite_array, invalid
 
 __all__ = ["DiscreteStateSpace", "ResetSystem", "StateSpace", "as_statespace", "series", "ss", "tf"]
@@ -127,6 +128,14 @@ class StateSpace:
         """
         return DiscreteStateSpace(*_core.tustin(self.A, self.B, self.C, self.D, float(dt)), dt=float(dt))
 
+    def to_control(self) -> Any:
+        """The model as a python-control ``StateSpace`` (the same A, B, C, D; needs ``pip install control``).
+
+        For a :class:`ResetSystem` this is its base linear system: python-control has no reset, ``A_rho`` stays
+        in resetband. ``control.tf(sys.to_control())`` gives the transfer function.
+        """
+        return _to_control(self)
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}(order={self.order}, poles={np.round(self.poles(), 6).tolist()})"
 
@@ -140,6 +149,11 @@ class DiscreteStateSpace:
     C: NDArray[np.float64]
     D: float
     dt: float
+
+    def to_control(self) -> Any:
+        """The model as a discrete python-control ``StateSpace`` with sample period ``dt`` (needs
+        ``pip install control``)."""
+        return _to_control(self, self.dt)
 
 
 class ResetSystem(StateSpace):
@@ -177,6 +191,12 @@ class ResetSystem(StateSpace):
 
     def __repr__(self) -> str:
         return f"ResetSystem(order={self.order}, A_rho={self.A_rho.tolist()})"
+
+
+def _to_control(system: StateSpace | DiscreteStateSpace, dt: float = 0.0) -> Any:
+    control = optional("control", f"{type(system).__name__}.to_control()")
+    b, c = system.B[:, None], system.C[None, :]
+    return control.ss(system.A, b, c, [[system.D]], dt)
 
 
 def as_reset_system(system: Any) -> ResetSystem:

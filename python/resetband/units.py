@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ResetbandWarning
+
 __all__ = [
     "UnitsWarning",
     "check_units",
@@ -23,7 +25,7 @@ __all__ = [
 ]
 
 
-class UnitsWarning(UserWarning):
+class UnitsWarning(ResetbandWarning):
     """A length does not fit the reference amplitude: most likely a unit slip (mm or um given as m)."""
 
 
