@@ -37,6 +37,8 @@ cd "$tmp"
 run resetband --version
 run resetband study --quick --out study
 test -s study/report.md && test -s study/results.json && test -s study/s_sigma.png
+run resetband init --example stage_frd cfg/stage.toml   # the templates ship in the wheel, with their data
+test -s cfg/stage.toml && test -s cfg/stage_frf.csv
 run python - "$tmp/venv" <<'PY'
 import sys
 from pathlib import Path

@@ -65,7 +65,7 @@ def test_unknown_example_is_a_usage_error(capsys: pytest.CaptureFixture[str]) ->
 
 
 @pytest.mark.parametrize(
-    ("entry", "shows"), [(["-m", "resetband"], "{study,tune}"), (["-m", "resetband.study"], "--example")]
+    ("entry", "shows"), [(["-m", "resetband"], "{study,init,tune}"), (["-m", "resetband.study"], "--example")]
 )
 def test_module_entry_points_show_help(entry: list[str], shows: str) -> None:
     out = subprocess.run([sys.executable, *entry, "--help"], capture_output=True, text=True, check=True).stdout

@@ -1,5 +1,6 @@
 """The ``resetband`` command line: ``resetband study`` reproduces the paper on a built-in example,
-``resetband tune CONFIG.toml`` answers it for a user's own loop."""
+``resetband init FILE.toml`` writes a commented configuration, ``resetband tune FILE.toml`` answers the paper's
+question for the loop it describes."""
 
 from __future__ import annotations
 
@@ -26,19 +27,37 @@ def _debug_option(parser: argparse.ArgumentParser, default: object) -> None:
     parser.add_argument("--debug", action="store_true", default=default, help="show the traceback of an error")
 
 
+#: What ``resetband --help`` says (plain text: argparse prints it as is).
+DESCRIPTION = (
+    "Reset controllers with quantized sensors and reset bands. 'resetband study' reproduces the paper on a built-in "
+    "example; 'resetband init FILE.toml' writes a commented configuration of your loop to edit; 'resetband tune "
+    "FILE.toml' tunes its reset band and writes the report."
+)
+
+#: The Python keywords of messages shared with the API, as the command line spells them.
+_CLI_TERMS = (("--force (force=True)", "--force"), ("force=True", "--force"))
+
+
+def _cli_terms(message: str) -> str:
+    for api, cli in _CLI_TERMS:
+        message = message.replace(api, cli)
+    return message
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``resetband``; returns the exit status."""
-    from . import study, tune
+    from . import study, templates, tune
 
-    parser = argparse.ArgumentParser(prog="resetband", description=__doc__)
+    parser = argparse.ArgumentParser(prog="resetband", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"resetband {__version__}")
     _debug_option(parser, False)
     sub = parser.add_subparsers(dest="command", required=True)
     for name, module, text in (
         ("study", study, "the paper's study on a built-in example"),
-        ("tune", tune, "the reset band for your own loop, from a TOML file"),
+        ("init", templates, "write a commented configuration file (TOML) to start from"),
+        ("tune", tune, "the reset band for your own loop, from a TOML file (resetband init writes one)"),
     ):
-        p = sub.add_parser(name, help=text)
+        p = sub.add_parser(name, help=text, description=f"resetband {name}: {text}.")
         module.add_arguments(p)
         _debug_option(p, argparse.SUPPRESS)  # --debug before or after the command
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
@@ -49,11 +68,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"resetband study ({args.example}): wrote {len(result.files) + 2} files to {result.out}/ "
                   f"in {result.results['wall_time_s']:.1f} s; see {result.out / 'report.md'}")  # fmt: skip
             return 0
+        if command == "init":
+            return templates.run(args)
         return tune.run(args)
     except (ResetbandError, OSError, RecursionError, OverflowError, MemoryError) as exc:
         if args.debug:
             raise
-        message = str(exc) if isinstance(exc, ResetbandError) else _failure(exc)
+        message = _cli_terms(str(exc) if isinstance(exc, ResetbandError) else _failure(exc))
         print(f"resetband {command}: error: {' '.join(message.split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

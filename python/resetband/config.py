@@ -256,6 +256,12 @@ class _Reader:
         return ConfigError(f"{prefix}{where}{message}", self.source, section, key)
 
 
+def _did_you_mean(word: str, allowed: Iterable[str]) -> str:
+    """``"; did you mean 'cglp_pid'?"`` for the closest of ``allowed`` (difflib), else ``""``."""
+    close = difflib.get_close_matches(word, list(allowed), n=1)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
 class _Table:
     """One table of the config: typed getters whose errors name the file, the section and the key."""
 
@@ -291,8 +297,7 @@ class _Table:
         allowed = list(allowed)
         for key in self.data:
             if key not in allowed:
-                close = difflib.get_close_matches(key, allowed, n=1)
-                hint = f"; did you mean '{close[0]}'?" if close else ""
+                hint = _did_you_mean(key, allowed)
                 raise self.error(f"unknown key {_quoted(key)} (allowed: {listing or ', '.join(allowed)}){hint}", key)
 
     def missing(self, keys: Iterable[str], what: str = "") -> ConfigError:
@@ -356,7 +361,7 @@ class _Table:
             allowed = f" ({', '.join(choices)})" if choices else ""
             raise self.bad(key, f"must be a string{allowed}, got {_kind(value)}")
         if choices is not None and value not in choices:
-            raise self.bad(key, f"unknown {what or key} (allowed: {', '.join(choices)})")
+            raise self.bad(key, f"unknown {what or key} (allowed: {', '.join(choices)}){_did_you_mean(value, choices)}")
         return value
 
     def boolean(self, key: str, default: bool) -> bool:
@@ -1171,8 +1176,7 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
         if key in SECTIONS or key in _TOP_KEYS:
             continue
         allowed = f"sections {', '.join(f'[{s}]' for s in SECTIONS)}; top-level keys {', '.join(_TOP_KEYS)}"
-        close = difflib.get_close_matches(key, SECTIONS + _TOP_KEYS, n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
+        hint = _did_you_mean(key, SECTIONS + _TOP_KEYS)
         what = f"section [{_key(key)}]" if isinstance(value, dict) else f"top-level key {_quoted(key)}"
         raise reader.error(f"unknown {what} (allowed: {allowed}){hint}", key=key)
     missing = [s for s in _REQUIRED if s not in doc]

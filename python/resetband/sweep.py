@@ -1086,6 +1086,7 @@ def _progress_bar(progress: bool | None, total: int) -> Any:
         total=total,
         unit="run",
         desc="resetband sweep",
+        leave=None,  # kept alone, removed when nested in a stage bar (resetband tune, study): no stale bars
         disable=None if progress is None else not progress,
         delay=0.5 if progress is None else 0.0,
     )

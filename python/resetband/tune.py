@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -45,7 +46,11 @@ __all__ = ["add_arguments", "run", "tune_config"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``resetband tune``."""
-    parser.add_argument("config", help="TOML file describing the loop (see examples/mass.toml)")
+    parser.add_argument(
+        "config",
+        metavar="FILE.toml",
+        help="TOML file describing the loop; 'resetband init FILE.toml [--example NAME]' writes a commented one",
+    )
     parser.add_argument("--out", default="resetband-tune", help="output folder (default: ./resetband-tune)")
     parser.add_argument("--quick", action="store_true", help="reduced grids")
     parser.add_argument("--csv", help="CSV file of the reference samples ([reference] csv), read wherever it lies")
@@ -60,6 +65,31 @@ def _omega_grid(omega_ref: float, omega_c: float, fs: float, n: int) -> np.ndarr
     return np.geomspace(min(omega_ref / 10, hi / 100), hi, n)
 
 
+class _Stages:
+    """The progress of ``resetband tune`` on stderr: a line as each stage starts (its number and the time so far)
+    above a bar over the stages, which tqdm removes when done (no stale bar). Shown on a terminal (``progress``
+    None), always (True) or never (False)."""
+
+    def __init__(self, total: int, progress: bool | None) -> None:
+        from tqdm.auto import tqdm
+
+        self.bar = tqdm(total=total, desc="resetband tune", unit="stage", leave=False, file=sys.stderr,
+                        disable=None if progress is None else not progress)  # fmt: skip
+        self.t0 = time.perf_counter()
+        self.started = 0
+
+    def __call__(self, stage: str) -> None:
+        if self.started:
+            self.bar.update()
+        self.started += 1
+        if not self.bar.disable:
+            elapsed = time.perf_counter() - self.t0
+            self.bar.write(f"resetband tune [{self.started}/{self.bar.total}, {elapsed:.1f} s] {stage}", sys.stderr)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
 def tune_config(
     path: str | Path,
     out: str | Path = "resetband-tune",
@@ -68,25 +98,48 @@ def tune_config(
     csv: str | Path | None = None,
     export_dir: str | Path | None = None,
     force: bool = False,
+    progress: bool | None = None,
 ) -> Study:
     """Tunes the reset band of the loop in ``path`` (with the reference samples of ``csv``, if given: see
     :func:`~resetband.config.load_config`) and writes the report to ``out`` (see
     :func:`~resetband.study.run_study` for the folder rules); with ``export_dir``, also the C code of the
     controller with the recommended band (see :func:`~resetband.export.prepare_export_folder` for the folder
-    rules); returns the study."""
+    rules); returns the study. ``progress``: a line per stage and a bar on stderr (None: on a terminal only)."""
     t0 = time.perf_counter()
     cfg = load_config(path, csv=csv)
     lp = cfg.loop
     folder = prepare_out(out, force)
     c_folder = None if export_dir is None else prepare_export_folder(export_dir, force=force)
+    require_stable_bls(lp.plant, lp.controller, lp.fs, lp.delay, "resetband tune")
+    stage = _Stages(8 + (c_folder is not None) + (cfg.fit is not None), progress)
+    try:
+        return _tune(cfg, path, folder, c_folder, quick, force, stage, t0)
+    finally:
+        stage.close()
+
+
+def _tune(
+    cfg: TuneConfig,
+    path: str | Path,
+    folder: Path,
+    c_folder: Path | None,
+    quick: bool,
+    force: bool,
+    stage: _Stages,
+    t0: float,
+) -> Study:
+    """The stages of :func:`tune_config`, after its checks."""
+    lp = cfg.loop
     plant, ctrl = cfg.plant, lp.controller
-    require_stable_bls(lp.plant, ctrl, lp.fs, lp.delay, "resetband tune")
+    stage("margins of the BLS and describing-function loops")
     loops = {"bls": margins(plant, ctrl, "bls"), "df": margins(plant, ctrl, "df")}
     omega_c = loops["df"].crossover
     amp = cfg.amplitude
     ex = Example(cfg.name or Path(path).stem, lp.plant, ctrl, lp.fs, lp.quantizer, amp, omega_c, cfg.description)
     st = Study(ex, folder, quick)
+    stage("the Lemma 2 band")
     rule = cfg.lemma2()
+    stage("the simulation-verified band (a search over the start conditions)")
     tuned = cfg.tune(**({"periods": 20} if quick else {}))
     robust = tuned.delta * cfg.safety_factor
     st.results["config"] = cfg.to_dict()
@@ -130,7 +183,9 @@ def tune_config(
     )
 
     if cfg.fit is not None:
+        stage("the measured plant beside its fit")
         _measured(st, cfg, rule)
+    stage("the open loop")
     top = max((float(m.crossovers.max()) for m in loops.values() if m.crossovers.size), default=1e3)
     w = np.geomspace(min(1.0, omega_c / 1e3), max(1e5, 100 * top), 300) if cfg.frd is None else cfg.frd.omega
     st.figure("open_loop", plotting.open_loop_plot(plant, ctrl, w),
@@ -144,6 +199,7 @@ def tune_config(
 
     omega_ref = 2 * math.pi / cfg.period
     grid = _omega_grid(omega_ref, omega_c, lp.fs, 8 if quick else 30)
+    stage(f"S_sigma at {grid.size} frequencies")
     curves: list[SSigmaResult] = [
         lp.with_(quantizer=None).s_sigma(grid, amp, label="no quantization, zero crossing"),
         lp.with_(reset=ZeroCrossing()).s_sigma(grid, amp, label="quantized, zero crossing"),
@@ -168,11 +224,13 @@ def tune_config(
     st.table("s_sigma", {"omega_rad_s": grid, **{c.label: c.s_db for c in curves}})
 
     deltas = np.linspace(0.0, 2.5 * tuned.delta, 11 if quick else 31)
+    stage(f"S_sigma at {deltas.size} bands")
     sens = search.delta_sensitivity(lp, cfg.simulation_reference(cfg.tune_duration()), deltas, period=cfg.period)
     st.figure("s_sigma_vs_delta", plotting.delta_sensitivity_plot(sens, {"Lemma 2": rule.delta, "recommended": robust}),
               "S_sigma against the band at the configured reference.")  # fmt: skip
     st.table("s_sigma_vs_delta", {"delta_m": deltas, "s_db": sens.s_db, "resets_per_period": sens.resets_per_period})
 
+    stage("the steady state with the recommended band")
     start, duration = steady_state_window(omega_ref, periods=2)
     ref = cfg.simulation_reference(duration)
     runs = {
@@ -185,6 +243,7 @@ def tune_config(
               "Steady state with zero-crossing resets and with the recommended band.")  # fmt: skip
     st.results["time_responses"] = {k: r.metrics for k, r in runs.items()}
     if c_folder is not None:
+        stage("the controller as C code")
         exp = export_c(lp.with_(reset=ResetBand(robust)), c_folder, reference=ref, duration=duration, force=force)
         st.results["export_c"] = {
             "folder": str(c_folder),
@@ -203,6 +262,7 @@ def tune_config(
         )
     st.results["wall_time_s"] = time.perf_counter() - t0
     st.text(f"The tuning took {st.results['wall_time_s']:.1f} s.")
+    stage("figures and report")
     st.finish()
     return st
 
