@@ -6,6 +6,10 @@ copyright: Copyright &copy; 2026 the resetband developers (MIT)
 strict: true
 exclude_docs: |
   griffe_roles.py
+  hooks/
+hooks:
+  - docs/hooks/offline_math.py
+  - docs/hooks/tutorial_outputs.py
 
 theme:
   name: material
@@ -70,9 +74,12 @@ markdown_extensions:
       base_path: ["."]
       check_paths: true
 
+extra_css:
+  - stylesheets/extra.css
+
 extra_javascript:
   - javascripts/mathjax.js
-  - https://unpkg.com/mathjax@3/es5/tex-mml-chtml.js
+  - javascripts/mathjax/tex-svg-full.js   # MathJax from the site itself (docs/hooks/offline_math.py), no CDN
 
 plugins:
   - search
@@ -91,6 +98,7 @@ plugins:
             show_source: false
             show_signature_annotations: true
             separate_signature: true
+            line_length: 80   # signatures formatted by ruff (docs extra) to fit the page
             members_order: source
             merge_init_into_class: true
             show_if_no_docstring: false

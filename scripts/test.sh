@@ -20,6 +20,17 @@ if ! command -v cc > /dev/null; then
     fi
     echo "warning: no C compiler (cc) on the PATH: tests/test_export.py will skip" >&2
 fi
+# tests/test_docs_render.py renders the documentation in a headless browser: Debian's chromium-headless-shell.
+if ! command -v chromium-headless-shell > /dev/null && ! command -v chromium > /dev/null; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get > /dev/null; then
+        apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium-headless-shell > /dev/null
+    elif [ -n "${CI:-}" ]; then
+        echo "error: no headless browser; CI must run tests/test_docs_render.py: install chromium-headless-shell" >&2
+        exit 1
+    else
+        echo "warning: no headless browser (chromium-headless-shell): tests/test_docs_render.py will skip" >&2
+    fi
+fi
 python3 -m venv .venv
 # shellcheck disable=SC1091
 . .venv/bin/activate
@@ -39,11 +50,12 @@ step "Rust: fmt, clippy, test"
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
 cargo test --workspace --locked
+step "docs: mkdocs build --strict (runs the tutorials, embeds their output)"
+site=$(mktemp -d)
+NO_MKDOCS_2_WARNING=1 mkdocs build --strict --quiet --site-dir "$site"
 step "Python: ruff, pytest"
 ruff check python tests benches docs
-(cd tests && python -m pytest -q -p no:cacheprovider "$@")
-step "docs: mkdocs build --strict"
-NO_MKDOCS_2_WARNING=1 mkdocs build --strict --quiet --site-dir "$(mktemp -d)"
+(cd tests && RESETBAND_SITE="$site" python -m pytest -q -p no:cacheprovider "$@")  # test_docs_render.py: that site
 step "wheel: install and run without Rust"
 bash scripts/test-wheel.sh
 step "done"
