@@ -90,15 +90,27 @@ def test_s_sigma_plot_accepts_an_omega_s_pair_and_a_given_axes() -> None:
     np.testing.assert_allclose(cp.lines["simulated 1"][0].get_ydata(), [-60.0, -20.0])
 
 
-def test_time_response_plot_shows_error_in_um_and_marks_every_reset() -> None:
+def test_time_response_plot_shows_error_in_um_and_marks_resets_decimated_to_what_can_be_seen() -> None:
+    from resetband.plotting import MAX_RESET_MARKERS
+
     res = MASS.loop().simulate(Sine(5e-3, 50.0), 0.3)
+    assert res.n_resets > MAX_RESET_MARKERS
     cp = res.plot()
     ax = cp.axes[0]
     assert "µm" in ax.get_ylabel()
     assert "s" in ax.get_xlabel()
     np.testing.assert_allclose(cp.lines["error"][0].get_ydata(), res.e * 1e6)
-    assert len(cp.lines["resets"][0].get_xdata()) == res.n_resets > 0
-    assert ax.get_legend() is not None
+    marked = cp.lines["resets"][0].get_xdata()
+    assert len(marked) == MAX_RESET_MARKERS
+    assert set(marked) <= set(res.t[res.reset]), "only reset instants are marked"
+    assert marked[0] == res.t[res.reset][0]
+    assert marked[-1] == res.t[res.reset][-1]
+    assert f"resets ({res.n_resets}, {MAX_RESET_MARKERS} marked)" in cp.lines["resets"][0].get_label()
+    short = MASS.loop().simulate(Sine(5e-3, 50.0), 0.03)
+    assert len(short.plot().lines["resets"][0].get_xdata()) == short.n_resets  # few: every one marked
+    legend = ax.get_legend()
+    assert legend is not None
+    assert legend.get_bbox_to_anchor().x0 >= ax.get_window_extent().x1 - 1, "the legend is outside the data"
 
 
 def test_time_response_plot_window_and_unit() -> None:
@@ -200,3 +212,25 @@ def test_sine_from_hz_is_the_sine_at_2_pi_f() -> None:
     assert s.freq_hz == pytest.approx(6.4)
     with pytest.raises(InvalidParameterError, match="freq_hz"):
         Sine.from_hz(1e-3, -1.0)
+
+
+def test_laws_get_distinct_colours_and_shapes_so_that_identical_curves_stay_visible() -> None:
+    import matplotlib.colors as mcolors
+
+    from resetband.loop import SSigmaResult
+    from resetband.plotting import s_sigma_plot
+
+    w = np.array([10.0, 100.0])
+    same = {"s": np.array([1e-3, 1e-1]), "s_q": np.array([1e-3, 1e-1]), "resets_per_period": np.zeros(2)}
+    curves = [SSigmaResult(omega=w, amplitude=1e-3, label=f"law {k}", **same) for k in range(6)]  # one curve
+    cp = s_sigma_plot(curves, resets=True)
+    lines = [cp.lines[f"law {k}"][0] for k in range(6)]
+    colours = {mcolors.to_hex(ln.get_color()) for ln in lines}
+    assert len(colours) == 6, "no two laws share a colour"
+    assert len({ln.get_marker() for ln in lines}) == 6
+    assert all(ln.get_markerfacecolor() == "none" for ln in lines), "hollow markers show the curves below"
+    sizes = [ln.get_markersize() for ln in lines]
+    assert sizes == sorted(sizes, reverse=True), "earlier curves drawn larger, so a later one does not hide them"
+    assert sizes[0] > sizes[-1]
+    a = cp.axes[0]
+    assert a.get_legend().get_bbox_to_anchor().x0 >= a.get_window_extent().x1 - 1, "the legend is outside the data"

@@ -18,6 +18,7 @@ from .describing import hosidf, loop_bls, loop_df, sidf
 from .frd import is_frd, plant_response
 from .pseudo import PseudoSensitivity
 from .systems import as_reset_system
+from .units import length_unit
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -44,6 +45,10 @@ __all__ = [
 
 #: Legends list at most this many entries (more curves: evenly spaced ones are labelled).
 MAX_LEGEND = 11
+#: At most this many reset instants are marked in a time response (evenly spaced ones; the legend gives the count).
+MAX_RESET_MARKERS = 150
+#: Marker shapes of successive curves (hollow), so that curves lying on top of each other stay distinguishable.
+_MARKERS = ("o", "s", "^", "v", "D", "<", ">", "p", "h", "*", "X")
 _UNITS = {"m": 1.0, "mm": 1e3, "um": 1e6, "nm": 1e9}
 _UNIT_LABEL = {"m": "m", "mm": "mm", "um": "µm", "nm": "nm"}
 
@@ -82,7 +87,7 @@ def _axes(ax: Any, n: int, sharex: bool = True) -> tuple[Figure, np.ndarray]:
     import matplotlib.pyplot as plt
 
     if ax is None:
-        fig, axes = plt.subplots(n, 1, sharex=sharex, squeeze=False, figsize=(6.4, 2.6 + 2.0 * n))
+        fig, axes = plt.subplots(n, 1, sharex=sharex, squeeze=False, figsize=(8.4, 2.6 + 2.0 * n), layout="constrained")
         return fig, axes[:, 0]
     axes = np.atleast_1d(np.asarray(ax, dtype=object)).reshape(-1)
     if axes.size != n:
@@ -175,7 +180,7 @@ def _bode(
     axes[1].set_xlabel(_xlabel(hz))
     for a in axes:
         a.grid(True, which="both", alpha=0.3)
-    axes[0].legend(loc="best", fontsize="small")
+    _outside(axes[0])
     return ControlPlot(fig, axes, lines)
 
 
@@ -231,7 +236,15 @@ def _legend(a: Axes, max_entries: int = MAX_LEGEND) -> None:
         note = f"({len(handles)} curves, {keep.size} labelled)"
         handles = [handles[i] for i in keep] + [Line2D([], [], linestyle="none")]
         labels = [labels[i] for i in keep] + [note]
-    a.legend(handles, labels, loc="best", fontsize="small")
+    _outside(a, handles, labels)
+
+
+def _outside(a: Axes, handles: list[Any] | None = None, labels: list[str] | None = None) -> None:
+    """The legend to the right of the axes, outside the data (the figure's constrained layout makes room)."""
+    if handles is None or labels is None:
+        handles, labels = a.get_legend_handles_labels()
+    if handles:
+        a.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize="small")
 
 
 def s_sigma_plot(
@@ -280,9 +293,12 @@ def s_sigma_plot(
     lines: dict[str, list[Any]] = {}
     for k, res in enumerate(results):
         name = res.label or f"simulated {k + 1}"
-        style = {"color": colors[k]} if many else {}
+        style = {"color": colors[k]} if many else {"color": f"C{k % 10}"}
         x = _x(res.omega, hz)
-        (ln,) = a.semilogx(x, res.s_db, marker="o", markersize=3, label=name, **style)
+        # hollow markers of a shape per curve, larger for the earlier ones: a curve under another stays visible
+        shape = {"marker": _MARKERS[k % len(_MARKERS)], "markersize": 3 + 2.5 * max(0, 3 - k) * (not many),
+                 "markerfacecolor": "none", "zorder": 2 + 0.01 * k}  # fmt: skip
+        (ln,) = a.semilogx(x, res.s_db, label=name, **shape, **style)
         lines[name] = [ln]
         if bands is not None:
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -323,9 +339,9 @@ def s_sigma_plot(
         for k, res in enumerate(results):
             name = res.label or f"simulated {k + 1}"
             color = lines[name][0].get_color()
-            (lr,) = b.semilogx(
-                _x(res.omega, hz), res.resets_per_period, marker="o", markersize=3, color=color, label=name
-            )
+            (lr,) = b.semilogx(_x(res.omega, hz), res.resets_per_period, color=color, label=name,
+                               marker=lines[name][0].get_marker(), markersize=lines[name][0].get_markersize(),
+                               markerfacecolor="none")  # fmt: skip
             lines[name].append(lr)
         b.set_yscale("symlog", linthresh=1.0)
         b.set_ylabel("resets per period")
@@ -379,14 +395,18 @@ def time_response_plot(
     (le,) = a.plot(t, result.e[sel] * k, linewidth=1.2, label=f"{prefix}error r − y")
     lines[f"{prefix}error"] = [le]
     if resets:
-        hit = result.reset[sel]
-        (lr,) = a.plot(t[hit], result.e_q[sel][hit] * k, linestyle="none", marker="x", markersize=4, color="C3",
-                       label=f"{prefix}resets ({int(hit.sum())})")  # fmt: skip
+        hit = np.flatnonzero(result.reset[sel])
+        shown = hit
+        if hit.size > MAX_RESET_MARKERS:  # evenly spaced ones: more overlap into a bar at the figure's resolution
+            shown = hit[np.unique(np.linspace(0, hit.size - 1, MAX_RESET_MARKERS).round().astype(int))]
+        note = f", {shown.size} marked" if shown.size < hit.size else ""
+        (lr,) = a.plot(t[shown], result.e_q[sel][shown] * k, linestyle="none", marker="x", markersize=4, color="C3",
+                       label=f"{prefix}resets ({hit.size}{note})")  # fmt: skip
         lines[f"{prefix}resets"] = [lr]
     a.set_xlabel("time (s)")
     a.set_ylabel(f"error ({_UNIT_LABEL[unit]})")
     a.grid(True, alpha=0.3)
-    a.legend(loc="best", fontsize="small")
+    _outside(a)
     return ControlPlot(fig, axes, lines)
 
 
@@ -463,7 +483,7 @@ def fit_plot(result: FitResult, ax: Any = None) -> ControlPlot:
         a.set_ylabel(label)
         a.grid(True, which="both", alpha=0.3)
     axes[3].set_xlabel("frequency ω (rad/s)")
-    axes[0].legend(loc="best", fontsize="small")
+    _outside(axes[0])
     axes[0].set_title(
         f"order {result.system.order} fit: max error {result.max_error_db:.2g} dB, {result.max_error_deg:.2g} deg",
         fontsize="medium",
@@ -541,8 +561,8 @@ def margins_plot(m: Any, omega: ArrayLike | None = None, ax: Any = None, hz: boo
     )
     axes[0].axhline(0.0, color="k", linewidth=0.6)
     axes[1].axhline(-180.0, color="k", linewidth=0.6)
-    axes[0].legend(loc="best", fontsize="small")
-    axes[1].legend(loc="best", fontsize="small")
+    _outside(axes[0])
+    _outside(axes[1])
     return cp
 
 
@@ -568,7 +588,8 @@ def time_responses_plot(runs: dict[str, SimulationResult], ncols: int = 1, unit:
     if not runs:
         raise invalid("runs", runs, "give at least one run")
     nrows = -(-len(runs) // ncols)
-    fig, grid = plt.subplots(nrows, ncols, squeeze=False, figsize=(6.0 * ncols, 2.4 * nrows + 0.6))
+    size = (8.0 * ncols, 2.4 * nrows + 0.6)
+    fig, grid = plt.subplots(nrows, ncols, squeeze=False, figsize=size, layout="constrained")
     axes = grid.reshape(-1)
     lines: dict[str, list[Any]] = {}
     for a, (title, res) in zip(axes, runs.items(), strict=False):
@@ -578,7 +599,6 @@ def time_responses_plot(runs: dict[str, SimulationResult], ncols: int = 1, unit:
             lines[f"{title}: {name}"] = ln
     for a in axes[len(runs) :]:
         a.set_visible(False)
-    fig.tight_layout()
     return ControlPlot(fig, axes, lines)
 
 
@@ -598,23 +618,24 @@ def delta_sensitivity_plot(result: DeltaSensitivityResult, marks: dict[str, floa
     ControlPlot
     """
     fig, axes = _axes(None, 2)
-    d_um = result.delta * 1e6
+    scale, unit = length_unit(float(np.max(result.delta)) if result.delta.size else 1e-6)
+    d = result.delta / scale
     lines: dict[str, list[Any]] = {}
-    (ls,) = axes[0].plot(d_um, result.s_db, marker="o", markersize=3, label="true error r − y")
-    (lq,) = axes[0].plot(d_um, result.s_q_db, linestyle=":", label="measured error r − y_q")
-    (lr,) = axes[1].plot(d_um, result.resets_per_period, marker="o", markersize=3, color="C3")
+    (ls,) = axes[0].plot(d, result.s_db, marker="o", markersize=3, label="true error r − y")
+    (lq,) = axes[0].plot(d, result.s_q_db, linestyle=":", label="measured error r − y_q")
+    (lr,) = axes[1].plot(d, result.resets_per_period, marker="o", markersize=3, color="C3")
     lines.update({"true error": [ls], "measured error": [lq], "resets per period": [lr]})
     for k, (name, delta) in enumerate((marks or {}).items()):
         for a in axes:
             a.axvline(
-                delta * 1e6, color=f"C{k + 4}", linewidth=1.0, linestyle="--", label=name if a is axes[0] else None
+                delta / scale, color=f"C{k + 4}", linewidth=1.0, linestyle="--", label=name if a is axes[0] else None
             )
     axes[0].set_ylabel("S_σ (dB)")
     axes[1].set_ylabel("resets per period")
-    axes[1].set_xlabel("reset band δ (µm)")
+    axes[1].set_xlabel(f"reset band δ ({_UNIT_LABEL[unit]})")
     for a in axes:
         a.grid(True, alpha=0.3)
-    axes[0].legend(loc="best", fontsize="small")
+    _outside(axes[0])
     return ControlPlot(fig, axes, lines)
 
 
@@ -650,5 +671,5 @@ def error_estimate_plot(
         cp.lines["ideal error"] = [li]
     (le,) = a.plot(result.t[sel], est[sel] * k, color="k", linewidth=1.0, label="linear estimate Σ S_BLS R_i")
     cp.lines["estimate"] = [le]
-    a.legend(loc="best", fontsize="small")
+    _outside(a)
     return cp
