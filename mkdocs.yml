@@ -10,6 +10,7 @@ exclude_docs: |
 hooks:
   - docs/hooks/offline_math.py
   - docs/hooks/tutorial_outputs.py
+  - docs/hooks/study_numbers.py
 
 theme:
   name: material

@@ -117,3 +117,13 @@ def test_the_tutorials_code_fits_its_blocks_on_a_1280_px_screen(site: Path, brow
         overflow = [int(x) for x in found.group(1).split(",") if x]
         assert overflow, f"{page.parent.name}: no block with the tutorial's script"
         assert max(overflow) <= 0, f"{page.parent.name}: code wider than its block by {max(overflow)} px"
+
+
+def test_the_key_numbers_of_getting_started_are_the_study_s_not_typed(site: Path) -> None:
+    source = (ROOT / "docs" / "index.md").read_text()
+    assert "<!-- study: key numbers of the mass example -->" in source
+    section = source.split("## What the study shows")[1].split("## In Python")[0]
+    assert not re.search(r"\d+(\.\d+)? (dB|µm|um|Hz)\b", section), "a typed number in the key-numbers section"
+    page = (site / "index.html").read_text()
+    for quantity in ("DF-loop crossover", "Lemma 2 delta at 50 rad/s", "verified delta at 50 rad/s"):
+        assert re.search(rf"<td>{quantity}</td>\s*<td>[\d.]+ (Hz|µm)", page), quantity
