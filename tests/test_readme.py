@@ -51,3 +51,9 @@ def test_readme_says_how_to_install_today_not_only_from_the_index() -> None:
     assert first_command is not None
     assert "pip install resetband " not in first_command.group(1) + " "
     assert "once a release is published" in install
+
+
+def test_no_placeholder_is_left_in_the_readme_or_the_docs() -> None:
+    pages = [README, *sorted((ROOT / "docs").rglob("*.md"))]
+    left = [p.name for p in pages if re.search(r"@[A-Z_]+@", p.read_text())]
+    assert not left, f"unfilled @NAME@ placeholders in {left}"
