@@ -3,9 +3,11 @@
 # documentation site, and the release wheel without Rust. Starts from nothing but the machine's Rust toolchain and
 # python3; Rust crates come from crates.io and Python packages from PyPI.
 #
-# The release wheel is built once (scripts/build-wheels.sh: the sdist, and from it the abi3 manylinux wheel, fat
-# LTO) and used twice: installed here with the test and docs extras, and by scripts/test-wheel.sh in a fresh
-# environment without cargo or rustc on the PATH.
+# The wheel is built once (scripts/build-wheels.sh: the sdist and the abi3 manylinux wheel, fat LTO) and used
+# twice: installed here with the test and docs extras, and by scripts/test-wheel.sh in a fresh environment without
+# cargo or rustc on the PATH. A wheel already in dist/ built from this very tree (dist/SOURCE-STAMP matches
+# scripts/source-stamp.sh, e.g. the README's `bash scripts/build-wheels.sh --profile release`) is reused, not
+# compiled again; CI starts from a clean clone, so it always builds and tests the release profile.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export MPLBACKEND=Agg
@@ -18,12 +20,27 @@ if ! command -v cc > /dev/null; then
     fi
     echo "warning: no C compiler (cc) on the PATH: tests/test_export.py will skip" >&2
 fi
+# tests/test_docs_render.py renders the documentation in a headless browser: Debian's chromium-headless-shell.
+if ! command -v chromium-headless-shell > /dev/null && ! command -v chromium > /dev/null; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get > /dev/null; then
+        apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium-headless-shell > /dev/null
+    elif [ -n "${CI:-}" ]; then
+        echo "error: no headless browser; CI must run tests/test_docs_render.py: install chromium-headless-shell" >&2
+        exit 1
+    else
+        echo "warning: no headless browser (chromium-headless-shell): tests/test_docs_render.py will skip" >&2
+    fi
+fi
 python3 -m venv .venv
 # shellcheck disable=SC1091
 . .venv/bin/activate
 python -m pip install --quiet --upgrade pip 'maturin>=1.9.4,<2' 'ziglang>=0.13'  # zig: manylinux_2_28 wheels
-step "build the wheel and the sdist"
-bash scripts/build-wheels.sh
+if [[ -f dist/SOURCE-STAMP && "$(cat dist/SOURCE-STAMP)" == "$(bash scripts/source-stamp.sh)" ]]; then
+    step "reuse the wheel of dist/, built from this tree: $(cd dist && echo resetband-*.whl)"
+else
+    step "build the wheel and the sdist"
+    bash scripts/build-wheels.sh
+fi
 step "install the wheel with its test and docs extras"
 wheels=(dist/resetband-*.whl)
 python -m pip uninstall --quiet --yes resetband 2> /dev/null || true
@@ -33,11 +50,12 @@ step "Rust: fmt, clippy, test"
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
 cargo test --workspace --locked
+step "docs: mkdocs build --strict (runs the tutorials, embeds their output)"
+site=$(mktemp -d)
+NO_MKDOCS_2_WARNING=1 mkdocs build --strict --quiet --site-dir "$site"
 step "Python: ruff, pytest"
 ruff check python tests benches docs
-(cd tests && python -m pytest -q -p no:cacheprovider "$@")
-step "docs: mkdocs build --strict"
-NO_MKDOCS_2_WARNING=1 mkdocs build --strict --quiet --site-dir "$(mktemp -d)"
+(cd tests && RESETBAND_SITE="$site" python -m pytest -q -p no:cacheprovider "$@")  # test_docs_render.py: that site
 step "wheel: install and run without Rust"
 bash scripts/test-wheel.sh
 step "done"

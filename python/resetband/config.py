@@ -78,7 +78,6 @@ any matrix is built.
 from __future__ import annotations
 
 import copy
-import difflib
 import inspect
 import math
 import os
@@ -93,7 +92,7 @@ import numpy as np
 
 from . import bands, search
 from ._files import CONFIG_MAX_BYTES, RefusedFileError, read_regular
-from .config_reader import ConfigError, _constructor_message, _key, _quoted, _Reader, _Table
+from .config_reader import ConfigError, _constructor_message, _did_you_mean, _key, _quoted, _Reader, _Table
 from .config_sections import (
     BLOCK_TYPES,
     CONTROLLER_TYPES,
@@ -383,8 +382,7 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
         if key in SECTIONS or key in _TOP_KEYS:
             continue
         allowed = f"sections {', '.join(f'[{s}]' for s in SECTIONS)}; top-level keys {', '.join(_TOP_KEYS)}"
-        close = difflib.get_close_matches(key, SECTIONS + _TOP_KEYS, n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
+        hint = _did_you_mean(key, SECTIONS + _TOP_KEYS)
         what = f"section [{_key(key)}]" if isinstance(value, dict) else f"top-level key {_quoted(key)}"
         raise reader.error(f"unknown {what} (allowed: {allowed}){hint}", key=key)
     missing = [s for s in _REQUIRED if s not in doc]

@@ -24,10 +24,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.optimize
-import scipy.signal
 from numpy.typing import ArrayLike
 
+from ._lazy import scipy
 from ._validate import finite_array, invalid, positive
 from .errors import DelayWarning
 from .fit import _Core, _count, _order, _slope, _structure, _weights

@@ -12,6 +12,7 @@ __all__ = [
     "FitWarning",
     "InvalidParameterError",
     "ResetbandError",
+    "ResetbandWarning",
     "UnstableLoopError",
 ]
 
@@ -33,16 +34,21 @@ class UnstableLoopError(ResetbandError):
     its sensitivity, means nothing. The message names the unstable pole and what to change."""
 
 
-class DivergenceWarning(UserWarning):
+class ResetbandWarning(UserWarning):
+    """Base class of every resetband warning: ``warnings.simplefilter("error", rb.ResetbandWarning)`` turns them
+    all into exceptions, ``warnings.simplefilter("ignore", rb.ResetbandWarning)`` silences them."""
+
+
+class DivergenceWarning(ResetbandWarning):
     """Some scenarios of a batch (S_sigma, a sweep) diverged; their rows are NaN."""
 
 
-class FitWarning(UserWarning):
+class FitWarning(ResetbandWarning):
     """A fit (:func:`resetband.fit`) may be wrong: the pole relocation did not converge, the relative degree was
     raised to the integrator count, poles are more lightly damped than the data resolve, or a right-half-plane
     zero pair near the top of the data suggests a delay the fit absorbed."""
 
 
-class DelayWarning(UserWarning):
+class DelayWarning(ResetbandWarning):
     """A plant's measured delay and the delay a sampled loop represents (ZOH + ``delay`` samples) differ by more
     than a quarter sample: the loop counts the delay twice or misses part of it."""

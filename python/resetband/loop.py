@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._validate import finite, finite_array, invalid, positive
+from .errors import ResetbandWarning
 from .plant import MAX_PLANT_ORDER as _PLANT_ORDER
 from .plant import Plant, as_plant
 from .quantizer import Quantizer
@@ -41,7 +42,7 @@ __all__ = [
 ]
 
 
-class TustinWarpingWarning(UserWarning):
+class TustinWarpingWarning(ResetbandWarning):
     """A controller pole or zero lies above the Nyquist frequency: the trapezoidal rule warps it."""
 
 
