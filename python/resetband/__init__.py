@@ -28,8 +28,17 @@ from .describing import (
 )
 from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
-from .errors import DivergenceError, DivergenceWarning, InvalidParameterError, ResetbandError, UnstableLoopError
+from .errors import (
+    DesignError,
+    DivergenceError,
+    DivergenceWarning,
+    InvalidParameterError,
+    ResetbandError,
+    UnstableDesignWarning,
+    UnstableLoopError,
+)
 from .export import CExport, export_c
+from .filters import Filter, lowpass, lowpass2, lti_filter, notch
 from .fit import FitResult, fit
 from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
@@ -63,9 +72,11 @@ __all__ = [
     "CgLpPIDDesign",
     "Controller",
     "DeltaRule",
+    "DesignError",
     "DiscreteStateSpace",
     "DivergenceError",
     "DivergenceWarning",
+    "Filter",
     "FitResult",
     "FrequencyResponse",
     "HBetaResult",
@@ -99,6 +110,7 @@ __all__ = [
     "TuneLawResult",
     "TuneResult",
     "UnitsWarning",
+    "UnstableDesignWarning",
     "UnstableLoopError",
     "ZeroCrossing",
     "__version__",
@@ -133,7 +145,11 @@ __all__ = [
     "linear_range",
     "loop_bls",
     "loop_df",
+    "lowpass",
+    "lowpass2",
+    "lti_filter",
     "margins",
+    "notch",
     "numeric_hosidf",
     "observer",
     "phase_margin",

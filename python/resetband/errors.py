@@ -5,7 +5,15 @@ Every message names the parameter, its value and what is allowed.
 
 from __future__ import annotations
 
-__all__ = ["DivergenceError", "DivergenceWarning", "InvalidParameterError", "ResetbandError", "UnstableLoopError"]
+__all__ = [
+    "DesignError",
+    "DivergenceError",
+    "DivergenceWarning",
+    "InvalidParameterError",
+    "ResetbandError",
+    "UnstableDesignWarning",
+    "UnstableLoopError",
+]
 
 
 class ResetbandError(Exception):
@@ -27,3 +35,13 @@ class UnstableLoopError(ResetbandError):
 
 class DivergenceWarning(UserWarning):
     """Some scenarios of a batch (S_sigma, a sweep) diverged; their rows are NaN."""
+
+
+class DesignError(ResetbandError):
+    """A design cannot meet what was asked (e.g. :func:`resetband.shape_loop` with ``max_notches`` too few): the
+    message names the requirement that fails and by how much."""
+
+
+class UnstableDesignWarning(UserWarning):
+    """A designed loop is unstable (its base linear loop, its describing-function prediction or its sampled loop):
+    the message names the closed-loop pole or Nyquist encirclement and its frequency, and what to change."""
