@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -30,12 +30,15 @@ from numpy.typing import NDArray
 from ._validate import finite, invalid, positive
 from .describing import Method, loop_bls, loop_df
 from .frd import measured_range
+from .nyquist import Verdict, count_open_loop, nyquist_verdict, pole_verdict
 from .systems import as_reset_system, as_statespace
 
 if TYPE_CHECKING:
     from .plotting import ControlPlot
 
 __all__ = [
+    "CLUSTER_RTOL",
+    "OMEGA_LIMITS",
     "POINTS_PER_DECADE",
     "Margins",
     "MultipleCrossoverWarning",
@@ -46,6 +49,10 @@ __all__ = [
 
 #: Density of the bracketing grid.
 POINTS_PER_DECADE = 500
+#: Phase crossovers of measured data closer than this (relative) to their neighbour are one crossing.
+CLUSTER_RTOL = 0.03
+#: A given ``omega_range`` lies within these bounds (rad/s).
+OMEGA_LIMITS = (1e-15, 1e15)
 #: Poles and zeros with a damping ratio below this get a fine mesh across their resonance.
 _LIGHT_DAMPING = 0.05
 #: Decades the default range extends below the slowest and above the fastest non-zero pole or zero.
@@ -64,6 +71,14 @@ def _loop(plant: Any, controller: Any, method: Method, delta: float | None, ampl
             raise invalid("delta", delta, "a reset band applies to the describing-function loop (method='df')")
         return lambda w: loop_bls(plant, controller, w)
     raise invalid("method", method, "must be 'df' (describing-function loop) or 'bls' (base linear loop)")
+
+
+def _label(method: str, delta: float | None, amplitude: float | None) -> str:
+    if method == "bls":
+        return "BLS loop"
+    if delta is None:
+        return "DF loop (SIDF)"
+    return f"DF loop (reset-band SIDF, delta/E = {delta / amplitude:.3g})"  # type: ignore[operator]
 
 
 def _roots(plant: Any, controller: Any) -> NDArray[np.complex128]:
@@ -129,7 +144,11 @@ def _crossings(f: Callable[[float], float], x: NDArray[np.float64], v: NDArray[n
     s = np.sign(v)
     out = [math.exp(x[i]) for i in np.flatnonzero(s[1:-1] == 0) + 1 if s[i - 1] * s[i + 1] < 0]
     for i in np.flatnonzero(s[:-1] * s[1:] < 0):
-        out.append(math.exp(scipy.optimize.brentq(f, x[i], x[i + 1], xtol=1e-14, rtol=4 * np.finfo(float).eps)))
+        fa, fb = f(x[i]), f(x[i + 1])
+        if fa * fb < 0:
+            out.append(math.exp(scipy.optimize.brentq(f, x[i], x[i + 1], xtol=1e-14, rtol=4 * np.finfo(float).eps)))
+        else:  # the root is a grid point: the scalar and the vectorized evaluation differ in the last bits
+            out.append(math.exp(x[i] if abs(fa) <= abs(fb) else x[i + 1]))
     return np.sort(np.array(out, dtype=np.float64))
 
 
@@ -156,6 +175,20 @@ class Margins:
     amplitude: float | None = None
     plant: Any = field(default=None, repr=False)
     controller: Any = field(default=None, repr=False)
+    stability: Verdict | None = field(default=None, repr=False)
+    notes: tuple[str, ...] = ()
+
+    @property
+    def stable(self) -> bool | None:
+        """The loop's stability verdict (see :func:`margins`): True, False, or None where none can be given
+        (measured data with ``|L| >= 1`` at the top of the range)."""
+        return None if self.stability is None else self.stability.stable
+
+    @property
+    def verdict(self) -> str:
+        """One line: stable, or which closed-loop pole / which encirclement of -1 makes the loop unstable, and at
+        what frequency."""
+        return "no verdict" if self.stability is None else self.stability.text
 
     @property
     def crossover(self) -> float:
@@ -192,11 +225,7 @@ class Margins:
     @property
     def label(self) -> str:
         """``"BLS loop"``, ``"DF loop (SIDF)"`` or ``"DF loop (reset-band SIDF, delta/E = ...)"``."""
-        if self.method == "bls":
-            return "BLS loop"
-        if self.delta is None:
-            return "DF loop (SIDF)"
-        return f"DF loop (reset-band SIDF, delta/E = {self.delta / self.amplitude:.3g})"  # type: ignore[operator]
+        return _label(self.method, self.delta, self.amplitude)
 
     def loop(self, omega: Any) -> NDArray[np.complex128]:
         """``L(j omega)`` of this loop (the BLS, SIDF or reset-band SIDF open loop) at ``omega`` (rad/s).
@@ -241,6 +270,8 @@ class Margins:
         )
         if self.crossovers.size > 1:
             lines.append(f"  {self.crossovers.size} gain crossovers: the bandwidth is the lowest")
+        lines += [f"  note: {n}" for n in self.notes]
+        lines.append(f"  verdict: {self.verdict}")
         return "\n".join(lines)
 
     def plot(self, omega: Any = None, ax: Any = None, hz: bool = False) -> ControlPlot:
@@ -268,9 +299,18 @@ def margins(
     omega_range: tuple[float, float] | None = None,
     delta: float | None = None,
     amplitude: float | None = None,
+    open_loop_unstable: int = 0,
 ) -> Margins:
-    """Every gain and phase crossover of the open loop with its margin, the peak sensitivity and the modulus
-    margin (module docstring for the definitions).
+    """Every gain and phase crossover of the open loop with its margin, the peak sensitivity, the modulus
+    margin (module docstring for the definitions) and the loop's stability verdict.
+
+    The verdict (``.stable``, ``.verdict``): for a model's base linear loop, its closed-loop poles; for measured
+    data, and for the describing-function loop, the Nyquist count of :mod:`resetband.nyquist` over
+    :func:`default_omega_range` (poles at s = 0 of measured data from its low-frequency slope, ``open_loop_unstable``
+    its unstable poles; no verdict when ``|L| >= 1`` at the top of the measured range). The DF loop's count is the
+    describing-function prediction (harmonic balance), not a proof: :func:`resetband.hbeta` is the proof.
+    On measured data, a cluster of phase crossovers within :data:`CLUSTER_RTOL` of each other (noise on the data)
+    is merged into the one of smallest ``|GM|``, with a note (``.notes``).
 
     Parameters
     ----------
@@ -284,13 +324,24 @@ def margins(
     delta, amplitude
         A reset band (same unit as the error) and the error amplitude ``E`` at the controller's input: the loop
         then uses the reset-band SIDF (``method="df"`` only; ``delta >= E`` gives the BLS).
+    open_loop_unstable
+        Unstable poles of measured plant data (``P_ol`` of the Nyquist count; a model's are counted from it).
 
     Returns
     -------
     Margins
         ``crossovers``, ``phase_margins``, ``phase_crossovers``, ``gain_margins``, ``phase_margin``,
-        ``gain_margin``, ``peak_sensitivity``, ``modulus_margin``, ``.plot()``.
+        ``gain_margin``, ``peak_sensitivity``, ``modulus_margin``, ``stable``, ``verdict``, ``.plot()``.
     """
+    measured = measured_range(plant)
+    if isinstance(open_loop_unstable, bool) or not isinstance(open_loop_unstable, int | np.integer) or (
+        open_loop_unstable < 0
+    ):
+        raise invalid("open_loop_unstable", open_loop_unstable, "must be a whole number of poles >= 0")
+    if open_loop_unstable and measured is None:
+        raise invalid(
+            "open_loop_unstable", open_loop_unstable, "applies to measured data: a model's unstable poles are counted"
+        )
     if delta is not None:
         d = finite("delta", delta)
         if d < 0:
@@ -311,12 +362,16 @@ def margins(
             raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high") from exc
         if not lo < hi:
             raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high")
-        measured = measured_range(plant)
+        if lo < OMEGA_LIMITS[0] or hi > OMEGA_LIMITS[1]:
+            raise invalid(
+                "omega_range", omega_range, f"must lie within [{OMEGA_LIMITS[0]:g}, {OMEGA_LIMITS[1]:g}] rad/s"
+            )
         if measured is not None:  # the search stays within the measured data
             lo, hi = max(lo, measured[0]), min(hi, measured[1])
             if not lo < hi:
                 raise invalid("omega_range", omega_range, f"does not overlap the measured plant data {measured} rad/s")
-    w = frequency_grid(lo, hi, _roots(plant, controller))
+    roots = _roots(plant, controller)
+    w = frequency_grid(lo, hi, roots)
     x = np.log(w)
     loop = fn(w)
 
@@ -343,6 +398,9 @@ def margins(
     wp, l_wp = wp[l_wp.real < 0], l_wp[l_wp.real < 0]
     with np.errstate(divide="ignore"):
         gm = -20 * np.log10(np.abs(l_wp))
+    notes: list[str] = []
+    if measured is not None:
+        wp, gm = _merge_clusters(wp, gm, notes)
 
     dist = np.abs(1 + loop)
     k = int(np.nanargmin(dist))
@@ -366,7 +424,59 @@ def margins(
         amplitude=None if amplitude is None else float(amplitude),
         plant=plant,
         controller=controller,
+        stability=_verdict(plant, controller, method, delta, amplitude, open_loop_unstable, (w, loop), (lo, hi)),
+        notes=tuple(notes),
     )
+
+
+def _merge_clusters(
+    wp: NDArray[np.float64], gm: NDArray[np.float64], notes: list[str]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Phase crossovers closer than :data:`CLUSTER_RTOL` to their neighbour merged into the one of smallest
+    ``|GM|`` (noise on measured data makes ``Im L`` change sign several times where it crosses once)."""
+    if wp.size < 2:
+        return wp, gm
+    from .units import format_frequency as f
+
+    groups = np.split(np.arange(wp.size), np.flatnonzero(wp[1:] / wp[:-1] > 1 + CLUSTER_RTOL) + 1)
+    keep = []
+    for g in groups:
+        k = int(g[np.argmin(np.abs(gm[g]))])
+        keep.append(k)
+        if g.size > 1:
+            notes.append(
+                f"{g.size} phase crossovers within {f(wp[g[0]])} .. {f(wp[g[-1]])} (noise on the measured data) "
+                f"merged into one at {f(wp[k])}"
+            )
+    return wp[keep], gm[keep]
+
+
+def _verdict(
+    plant: Any,
+    controller: Any,
+    method: Method,
+    delta: float | None,
+    amplitude: float | None,
+    open_loop_unstable: int,
+    evaluated: tuple[NDArray[np.float64], NDArray[np.complex128]],
+    searched: tuple[float, float],
+) -> Verdict:
+    """The loop's verdict: a model's BLS from its closed-loop poles, otherwise the Nyquist count over
+    :func:`default_omega_range` (reusing the values ``evaluated`` when the range ``searched`` is that one)."""
+    what = _label(method, delta, amplitude)
+    if method == "bls" and measured_range(plant) is None:
+        return pole_verdict(plant, controller, what)
+    full = default_omega_range(plant, controller, method)
+    w, loop = evaluated
+    if full != searched:
+        w = frequency_grid(*full, _roots(plant, controller))
+        loop = _loop(plant, controller, method, delta, amplitude)(w)
+    k, p_ol = count_open_loop(plant, controller, open_loop_unstable)
+    v = nyquist_verdict(w, loop, k, p_ol, what)
+    if method == "df":
+        note = "; a describing-function prediction, not a proof (resetband.hbeta is the proof)"
+        v = replace(v, text=v.text + note)
+    return v
 
 
 def warn_multiple(m: Margins, stacklevel: int = 3) -> None:
