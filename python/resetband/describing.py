@@ -199,10 +199,14 @@ def _harmonic_order(n: Any) -> int:
 
 def _expm_scaled(a: NDArray[np.float64], s: NDArray[np.float64]) -> NDArray[np.float64]:
     """``e^(s_k A)`` for each ``s_k``: by the eigendecomposition of ``A`` when it is well conditioned (one
-    decomposition for the whole grid), else by ``scipy.linalg.expm`` (defective ``A``, e.g. repeated poles)."""
-    lam, vec = np.linalg.eig(a)
+    decomposition for the whole grid), else by ``scipy.linalg.expm`` (defective ``A``, e.g. repeated poles).
+    ``A`` is balanced first (``A = T A_b T^-1``, ``T`` diagonal): a chain with large gains between its blocks
+    (a CgLp-PID followed by filters) has badly scaled eigenvectors otherwise."""
+    bal, t = scipy.linalg.matrix_balance(a, permute=False)
+    lam, vec = np.linalg.eig(bal)
     if np.linalg.cond(vec) < 1e6:
-        inv = np.linalg.inv(vec)
+        inv = np.linalg.inv(vec) / np.diag(t)[None, :]
+        vec = np.diag(t)[:, None] * vec
         return ((vec[None, :, :] * np.exp(s[:, None] * lam[None, :])[:, None, :]) @ inv).real
     return np.asarray(scipy.linalg.expm(s[:, None, None] * a[None, :, :]))
 

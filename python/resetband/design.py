@@ -16,12 +16,18 @@ XZ-TUD/Phase_Lead_Shaped_Reset_Control, ``Shaped_CgLp_PID_sys_Design1.m``), on t
   ``d = tan((phi + 90 deg)/2)``, ``wd = omega_c / d``, ``wt = omega_c d`` (its phase at ``omega_c`` is
   ``2 atan(d) - 90 deg = phi``);
 - ``K`` from ``|L_DF(j omega_c)| = 1``.
+
+Loop-shaping filters (:mod:`resetband.filters`) sit in series after the CgLp-PID: their phase at ``omega_c``
+enters ``phi`` and their gain ``K``, so the loop with them still meets ``omega_c`` and ``pm``. Every design carries
+the verdicts of its base linear loop, its describing-function loop and, with ``fs`` on a model, its sampled loop
+(:mod:`resetband.nyquist`, :mod:`resetband.sampled`), and warns when one is unstable.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+import warnings
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -30,12 +36,16 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, in_range, invalid, positive
-from .describing import Method, calibrate_gain, loop_bls, loop_df, sidf
+from .describing import Method, calibrate_gain, sidf
 from .elements import cglp as cglp_element
 from .elements import cglp_pid, fore
-from .errors import InvalidParameterError
+from .errors import InvalidParameterError, UnstableDesignWarning
+from .filters import Filter, as_filters, check_nyquist
 from .frd import measured_range, plant_response
-from .systems import ResetSystem
+from .margins import Margins, margins
+from .resonances import find_resonances
+from .sampled import SampledStability, sampled_stability
+from .systems import ResetSystem, series
 
 if TYPE_CHECKING:
     from .plotting import ControlPlot
@@ -251,32 +261,6 @@ def _given_cglp(cglp: Any, omega_c: float) -> CgLpDesign:
 # --- CgLp-PID -----------------------------------------------------------------------------------------------------
 
 
-def _crossovers(fn: Any, lo: float, hi: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Every ``omega`` in [lo, hi] where ``|L(j omega)| = 1`` (grid of 200 points per decade, refined by Brent's
-    method on ``log |L|``) and the phase margin ``180 + arg L`` (deg, wrapped into (-180, 180]) at each.
-
-    To be replaced by ``resetband.margins`` at merge.
-    """
-    grid = np.geomspace(lo, hi, max(int(200 * math.log10(hi / lo)), 2) + 1)
-    mag = np.log(np.abs(fn(grid)))
-    idx = np.nonzero(np.sign(mag[:-1]) != np.sign(mag[1:]))[0]
-
-    def f(logw: float) -> float:
-        return float(np.log(np.abs(fn(np.array([math.exp(logw)]))[0])))
-
-    roots = []
-    for k in idx:
-        a, b = math.log(grid[k]), math.log(grid[k + 1])
-        fa, fb = f(a), f(b)
-        if fa * fb < 0:
-            roots.append(math.exp(scipy.optimize.brentq(f, a, b, xtol=1e-14)))
-        else:  # |L| = 1 to rounding at a grid point (e.g. a designed omega_c on the grid)
-            roots.append(float(grid[k] if abs(fa) <= abs(fb) else grid[k + 1]))
-    w = np.array(sorted(set(roots)))
-    pm = np.array([_wrap180(180.0 + math.degrees(float(np.angle(fn(np.array([wk]))[0])))) for wk in w])
-    return w, pm
-
-
 @dataclass(frozen=True, eq=False)
 class CgLpPIDDesign:
     """A CgLp-PID designed by :func:`design_cglp_pid`.
@@ -300,10 +284,18 @@ class CgLpPIDDesign:
         Every crossover (rad/s, ascending) of ``L_DF`` in ``omega_range`` and the phase margin (deg) at each.
     omega_range
         The frequency range (rad/s) searched for crossovers.
+    filters
+        The loop-shaping filters in series after the CgLp-PID (:mod:`resetband.filters`), in signal order.
+    bls_margins, df_margins
+        :func:`~resetband.margins.margins` of the base linear and of the describing-function loop over
+        ``omega_range``, each with its verdict.
+    sampled
+        With ``fs``: the sampled base linear loop's poles (:func:`~resetband.sampled.sampled_stability`) on the
+        plant model; None without ``fs`` or on measured data.
     """
 
     controller: ResetSystem
-    params: dict[str, float]
+    params: dict[str, Any]
     plant: Any
     omega_c: float
     pm: float
@@ -312,6 +304,31 @@ class CgLpPIDDesign:
     crossovers: NDArray[np.float64]
     phase_margins: NDArray[np.float64]
     omega_range: tuple[float, float]
+    filters: tuple[Filter, ...] = ()
+    bls_margins: Margins | None = None
+    df_margins: Margins | None = None
+    sampled: SampledStability | None = None
+
+    @property
+    def stable(self) -> bool | None:
+        """The base linear loop's verdict (closed-loop poles of a model, Nyquist count on measured data)."""
+        return None if self.bls_margins is None else self.bls_margins.stable
+
+    @property
+    def df_stable(self) -> bool | None:
+        """The describing-function loop's Nyquist count: a prediction, not a proof (:func:`resetband.hbeta`)."""
+        return None if self.df_margins is None else self.df_margins.stable
+
+    @property
+    def sampled_stable(self) -> bool | None:
+        """The sampled base linear loop's verdict (with ``fs`` on a model), None otherwise."""
+        return None if self.sampled is None else self.sampled.stable
+
+    @property
+    def verdicts(self) -> list[str]:
+        """One line per verdict: BLS, DF and (with ``fs``) the sampled loop."""
+        out = [m.verdict for m in (self.bls_margins, self.df_margins) if m is not None]
+        return out + ([str(self.sampled)] if self.sampled is not None else [])
 
     def margins(self, method: Method = "df") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Crossovers (rad/s) and phase margins (deg) of the DF (``"df"``) or base linear (``"bls"``) loop.
@@ -330,7 +347,8 @@ class CgLpPIDDesign:
         if method == "df":
             return self.crossovers, self.phase_margins
         if method == "bls":
-            return _crossovers(lambda w: loop_bls(self.plant, self.controller, w), *self.omega_range)
+            m = self.bls_margins or margins(self.plant, self.controller, "bls", omega_range=self.omega_range)
+            return m.crossovers, m.phase_margins
         raise invalid("method", method, "must be 'df' (describing-function loop) or 'bls' (base linear loop)")
 
     def plot(self, omega: ArrayLike | None = None, ax: Any = None) -> ControlPlot:
@@ -366,7 +384,7 @@ class CgLpPIDDesign:
 
 def _table(d: CgLpPIDDesign) -> str:
     """The design as text: the parameters, the phase budget at omega_c and every crossover with its margin."""
-    p = d.params
+    p = {k: v for k, v in d.params.items() if k != "filters"}
     lines = [
         f"CgLp-PID designed for crossover {d.omega_c:.6g} rad/s ({d.omega_c / (2 * math.pi):.5g} Hz), "
         f"phase margin {d.pm:g} deg on the describing-function loop",
@@ -381,6 +399,9 @@ def _table(d: CgLpPIDDesign) -> str:
         f"    {w:10.6g} rad/s ({w / (2 * math.pi):8.5g} Hz)  phase margin {m:8.3f} deg"
         for w, m in zip(d.crossovers, d.phase_margins, strict=True)
     ]
+    if d.filters:
+        lines.append("  filters after the CgLp-PID: " + "; ".join(repr(f) for f in d.filters))
+    lines += [f"  {v}" for v in d.verdicts]
     return "\n".join(lines)
 
 
@@ -414,6 +435,10 @@ def design_cglp_pid(
     cglp: Any = None,
     wi_ratio: float = 0.1,
     wf_ratio: float = 10.0,
+    filters: Sequence[Any] | None = None,
+    fs: float | None = None,
+    delay: int = 0,
+    open_loop_unstable: int = 0,
 ) -> CgLpPIDDesign:
     """A CgLp-PID whose describing-function loop crosses over at ``omega_c`` with phase margin ``pm``.
 
@@ -447,11 +472,26 @@ def design_cglp_pid(
         ``wi / omega_c`` (> 0).
     wf_ratio
         ``wf / omega_c`` of the designed CgLp (> 0). With ``cglp`` given, leave it at 10 or give the cglp's.
+    filters
+        Loop-shaping filters (:func:`~resetband.filters.notch`, ``lowpass``, ``lowpass2``, ``lti_filter``, or any
+        stable proper model) in series after the CgLp-PID: their gain at ``omega_c`` enters ``K`` and their phase
+        the lead budget (``budget["filters"]``), so the loop still crosses over at ``omega_c`` with ``pm``.
+    fs
+        Sampling rate (Hz) of the loop: filters must lie below its Nyquist frequency, and the sampled base linear
+        loop's verdict is computed on a plant model (``.sampled``).
+    delay
+        Computation delay (samples) of the sampled loop.
+    open_loop_unstable
+        Unstable poles of measured plant data, for the Nyquist verdicts.
 
     Returns
     -------
     CgLpPIDDesign
-        ``str()`` of it is the phase budget table with every crossover.
+        ``str()`` of it is the phase budget table with every crossover and the verdicts. ``.controller`` is
+        ``series(cglp_pid(**params), *filters)``; ``.params`` lists the filters (``{kind: params}``) under
+        ``"filters"`` when there are any. An unstable design (BLS, DF prediction or sampled loop) warns
+        :class:`~resetband.errors.UnstableDesignWarning` naming the frequency and, where it is a plant resonance
+        above ``omega_c``, a notch there or :func:`~resetband.loopshape.shape_loop`.
 
     Raises
     ------
@@ -467,9 +507,13 @@ def design_cglp_pid(
     wi = positive("wi_ratio", wi_ratio) * wc
     fr = positive("wf_ratio", wf_ratio)
     rng = _omega_range(plant, wc)
+    shaping = tuple(as_filters(filters))
+    if fs is not None:
+        check_nyquist(shaping, positive("fs", fs))
     pi_phase = -math.degrees(math.atan(wi / wc))
     p_phase = math.degrees(float(np.angle(plant_response(plant, [wc])[0])))
-    needed = _wrap180(-180.0 + margin - p_phase - pi_phase)
+    f_phase = sum(math.degrees(float(np.angle(f.frequency_response([wc])[0]))) for f in shaping)
+    needed = _wrap180(-180.0 + margin - p_phase - pi_phase - f_phase)
     if cglp is None:
         if cglp_phase is None:
             if needed <= 0:
@@ -510,11 +554,56 @@ def design_cglp_pid(
         )
     d = math.tan(math.radians((phi + 90.0) / 2.0))
     shape = {"wi": wi, "wd": wc / d, "wt": wc * d, **element.params}
-    k = calibrate_gain(plant, cglp_pid(K=1.0, **shape), wc, "df")
-    params = {"K": k, **shape}
-    controller = cglp_pid(**params)
+    k = calibrate_gain(plant, series(cglp_pid(K=1.0, **shape), *shaping), wc, "df")
+    params: dict[str, Any] = {"K": k, **shape}
+    controller = series(cglp_pid(**params), *shaping)
+    if shaping:
+        params["filters"] = [f.spec for f in shaping]
     budget = {"plant": p_phase - 360.0 * math.ceil(p_phase / 360.0), "PI": pi_phase, "CgLp": element.phase,
               "tamed lead": phi}  # fmt: skip
+    if shaping:
+        budget["filters"] = f_phase
     budget["total"] = sum(budget.values())
-    w, margins = _crossovers(lambda om: loop_df(plant, controller, om), *rng)
-    return CgLpPIDDesign(controller, params, plant, wc, margin, element, budget, w, margins, rng)
+    df = margins(plant, controller, "df", omega_range=rng, open_loop_unstable=open_loop_unstable)
+    bls = margins(plant, controller, "bls", omega_range=rng, open_loop_unstable=open_loop_unstable)
+    sampled = None
+    if fs is not None and measured_range(plant) is None:
+        sampled = sampled_stability(plant, controller, fs, delay)
+    design = CgLpPIDDesign(
+        controller, params, plant, wc, margin, element, budget, df.crossovers, df.phase_margins, rng,
+        filters=shaping, bls_margins=bls, df_margins=df, sampled=sampled,
+    )  # fmt: skip
+    warn_unstable(design, stacklevel=2)
+    return design
+
+
+def warn_unstable(d: CgLpPIDDesign, stacklevel: int = 2) -> None:
+    """Warns :class:`~resetband.errors.UnstableDesignWarning` when a verdict of ``d`` is unstable: the loop, the
+    frequency of its unstable pole or encirclement and, when that is a plant resonance above ``omega_c`` (within
+    20 %), a notch there or :func:`~resetband.loopshape.shape_loop`."""
+    bad = [(m.stability.omega, m.verdict) for m in (d.bls_margins, d.df_margins) if m is not None and m.stable is False]
+    if d.sampled is not None and not d.sampled.stable:
+        bad.append((d.sampled.natural_frequency, str(d.sampled)))
+    if not bad:
+        return
+    lines = [text for _, text in bad]
+    lines.append(advice(d.plant, d.omega_c, [w for w, _ in bad if w is not None], d.omega_range))
+    message = "the designed loop is unstable: " + "; ".join(lines)
+    warnings.warn(message, UnstableDesignWarning, stacklevel=stacklevel + 1)
+
+
+def advice(plant: Any, omega_c: float, omegas: Sequence[float], omega_range: tuple[float, float]) -> str:
+    """What to change for an instability at ``omegas`` (rad/s): a notch (or ``shape_loop``) where one is a plant
+    resonance above ``omega_c`` (within 20 %), otherwise phase lead at the crossover or a lower gain."""
+    from .units import format_frequency as f
+
+    found = find_resonances(plant, omega_c * 1.2, omega_range[1])
+    near = [r for r in found if any(abs(w / r.omega - 1) < 0.2 for w in omegas)]
+    if near:
+        r = near[0]
+        return (
+            f"the unstable frequency is the plant's {r} above the crossover {f(omega_c)}: add a notch there "
+            f"(resetband.notch({r.omega:.6g}, zeta_zero={r.zeta:.2g}, zeta_pole=0.3)) or let resetband.shape_loop "
+            "choose the filters (TOML: design = {..., shape = true})"
+        )
+    return "add phase lead at the crossover or lower the gain (see resetband.margins for every crossover)"

@@ -78,10 +78,14 @@ def _damping(name: str, value: Any, strict: bool) -> float:
 
 
 def _second_order(num: tuple[float, float, float], den: tuple[float, float, float]) -> StateSpace:
-    """``(n2 s^2 + n1 s + n0) / (s^2 + d1 s + d0)`` in controllable canonical form."""
+    """``(n2 s^2 + n1 s + n0) / (s^2 + d1 s + d0)`` as ``A = [[-d1, -w], [w, 0]], B = [1, 0]``, ``w = sqrt(d0)``
+    (the controllable canonical form with its second state scaled by ``w``, so that the entries are of the order
+    of ``w`` rather than ``w^2`` and the eigenvectors stay well conditioned), ``C = [n1 - n2 d1, (n0 - n2 d0) / w]``,
+    ``D = n2``."""
     n2, n1, n0 = num
     _, d1, d0 = den
-    return StateSpace([[-d1, -d0], [1.0, 0.0]], [1.0, 0.0], [n1 - n2 * d1, n0 - n2 * d0], n2)
+    w = math.sqrt(d0)
+    return StateSpace([[-d1, -w], [w, 0.0]], [1.0, 0.0], [n1 - n2 * d1, (n0 - n2 * d0) / w], n2)
 
 
 def notch(

@@ -49,6 +49,8 @@ __all__ = [
 
 #: Density of the bracketing grid.
 POINTS_PER_DECADE = 500
+#: Density of the grid of a Nyquist count on a range of its own (the count needs a continuous phase only).
+VERDICT_POINTS_PER_DECADE = 100
 #: Phase crossovers of measured data closer than this (relative) to their neighbour are one crossing.
 CLUSTER_RTOL = 0.03
 #: A given ``omega_range`` lies within these bounds (rad/s).
@@ -121,11 +123,13 @@ def default_omega_range(plant: Any, controller: Any, method: Method = "bls") -> 
     return lo, hi
 
 
-def frequency_grid(lo: float, hi: float, roots: NDArray[np.complex128]) -> NDArray[np.float64]:
-    """A log grid of :data:`POINTS_PER_DECADE` on [lo, hi] plus, across every lightly damped root (damping
-    ``zeta < 0.05``) of natural frequency ``omega_n``, 161 points spaced ``zeta omega_n / 16`` over
-    ``omega_n +- 5 zeta omega_n`` (the resonance is about ``2 zeta omega_n`` wide)."""
-    parts = [np.geomspace(lo, hi, max(int(POINTS_PER_DECADE * math.log10(hi / lo)), 2) + 1)]
+def frequency_grid(
+    lo: float, hi: float, roots: NDArray[np.complex128], per_decade: int = POINTS_PER_DECADE
+) -> NDArray[np.float64]:
+    """A log grid of ``per_decade`` (:data:`POINTS_PER_DECADE`) points a decade on [lo, hi] plus, across every
+    lightly damped root (damping ``zeta < 0.05``) of natural frequency ``omega_n``, 161 points spaced
+    ``zeta omega_n / 16`` over ``omega_n +- 5 zeta omega_n`` (the resonance is about ``2 zeta omega_n`` wide)."""
+    parts = [np.geomspace(lo, hi, max(int(per_decade * math.log10(hi / lo)), 2) + 1)]
     wn = np.abs(roots)
     keep = (wn > lo) & (wn < hi)
     zeta = np.abs(roots.real[keep]) / wn[keep]
@@ -309,8 +313,8 @@ def margins(
     :func:`default_omega_range` (poles at s = 0 of measured data from its low-frequency slope, ``open_loop_unstable``
     its unstable poles; no verdict when ``|L| >= 1`` at the top of the measured range). The DF loop's count is the
     describing-function prediction (harmonic balance), not a proof: :func:`resetband.hbeta` is the proof.
-    On measured data, a cluster of phase crossovers within :data:`CLUSTER_RTOL` of each other (noise on the data)
-    is merged into the one of smallest ``|GM|``, with a note (``.notes``).
+    On measured data, an odd cluster of gain or phase crossovers within :data:`CLUSTER_RTOL` of each other (noise
+    on the data) is merged into the one of smallest ``|PM|`` or ``|GM|``, with a note (``.notes``).
 
     Parameters
     ----------
@@ -400,7 +404,8 @@ def margins(
         gm = -20 * np.log10(np.abs(l_wp))
     notes: list[str] = []
     if measured is not None:
-        wp, gm = _merge_clusters(wp, gm, notes)
+        wc, pm = _merge_clusters(wc, pm, "gain crossovers", notes)
+        wp, gm = _merge_clusters(wp, gm, "phase crossovers", notes)
 
     dist = np.abs(1 + loop)
     k = int(np.nanargmin(dist))
@@ -430,25 +435,29 @@ def margins(
 
 
 def _merge_clusters(
-    wp: NDArray[np.float64], gm: NDArray[np.float64], notes: list[str]
+    w: NDArray[np.float64], margin: NDArray[np.float64], what: str, notes: list[str]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Phase crossovers closer than :data:`CLUSTER_RTOL` to their neighbour merged into the one of smallest
-    ``|GM|`` (noise on measured data makes ``Im L`` change sign several times where it crosses once)."""
-    if wp.size < 2:
-        return wp, gm
+    """An odd number (3, 5, ...) of crossings each closer than :data:`CLUSTER_RTOL` to the next merged into the
+    one of smallest ``|margin|``: noise on measured data makes ``Im L``, or ``|L| - 1``, change sign several times
+    where the curve crosses once. An even cluster (a narrow peak crossing up and down) is kept."""
+    if w.size < 2:
+        return w, margin
     from .units import format_frequency as f
 
-    groups = np.split(np.arange(wp.size), np.flatnonzero(wp[1:] / wp[:-1] > 1 + CLUSTER_RTOL) + 1)
+    groups = np.split(np.arange(w.size), np.flatnonzero(w[1:] / w[:-1] > 1 + CLUSTER_RTOL) + 1)
     keep = []
     for g in groups:
-        k = int(g[np.argmin(np.abs(gm[g]))])
+        if g.size % 2 == 0:
+            keep.extend(g.tolist())
+            continue
+        k = int(g[np.argmin(np.abs(margin[g]))])
         keep.append(k)
         if g.size > 1:
             notes.append(
-                f"{g.size} phase crossovers within {f(wp[g[0]])} .. {f(wp[g[-1]])} (noise on the measured data) "
-                f"merged into one at {f(wp[k])}"
+                f"{g.size} {what} within {f(w[g[0]])} .. {f(w[g[-1]])} (noise on the measured data) merged into "
+                f"one at {f(w[k])}"
             )
-    return wp[keep], gm[keep]
+    return w[keep], margin[keep]
 
 
 def _verdict(
@@ -469,7 +478,7 @@ def _verdict(
     full = default_omega_range(plant, controller, method)
     w, loop = evaluated
     if full != searched:
-        w = frequency_grid(*full, _roots(plant, controller))
+        w = frequency_grid(*full, _roots(plant, controller), VERDICT_POINTS_PER_DECADE)
         loop = _loop(plant, controller, method, delta, amplitude)(w)
     k, p_ol = count_open_loop(plant, controller, open_loop_unstable)
     v = nyquist_verdict(w, loop, k, p_ol, what)
