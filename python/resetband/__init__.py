@@ -42,6 +42,7 @@ from .filters import Filter, lowpass, lowpass2, lti_filter, notch
 from .fit import FitResult, fit
 from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
+from .loopshape import ShapedDesign, ShapingStep, shape_loop
 from .margins import Margins, MultipleCrossoverWarning, margins
 from .observer import Observer, kalman_observer, observer
 from .pseudo import PseudoSensitivity, pseudo_sensitivity
@@ -102,6 +103,8 @@ __all__ = [
     "SampledStability",
     "Schedule",
     "Shaped",
+    "ShapedDesign",
+    "ShapingStep",
     "SimulationResult",
     "Sine",
     "StateSpace",
@@ -162,6 +165,7 @@ __all__ = [
     "sensitivity_bls",
     "sensitivity_df",
     "series",
+    "shape_loop",
     "sidf",
     "sore",
     "ss",

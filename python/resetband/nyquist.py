@@ -210,9 +210,14 @@ def nyquist_verdict(
     if z == 0:
         text = f"{what}: stable by the Nyquist criterion (no net encirclement of -1)"
         return Verdict(True, text, "nyquist", unstable_poles=0)
-    # where L crosses the negative real axis left of -1 clockwise (theta decreasing through an odd multiple of pi)
+    # where L crosses the negative real axis left of -1 clockwise (theta decreasing through an odd multiple of pi);
+    # those below the first gain crossover belong to the low-frequency phase of the integrators, balanced by the
+    # indentation at s = 0: the ones above it are named first
     m = np.floor((theta - np.pi) / (2 * np.pi))
     cross = np.flatnonzero(m[1:] < m[:-1])
+    below = np.flatnonzero(np.abs(loop) < 1.0)
+    if below.size and np.any(cross + 1 > below[0]):
+        cross = cross[cross + 1 > below[0]]
     w = float(omega[cross[0] + 1]) if cross.size else None
     at = ", ".join(format_frequency(float(omega[i + 1])) for i in cross[:3]) if cross.size else "no finite frequency"
     return Verdict(
