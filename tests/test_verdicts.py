@@ -140,3 +140,12 @@ def test_noisy_phase_crossover_cluster_is_merged_with_a_note() -> None:
     assert m.phase_crossovers[1] == pytest.approx(wp, rel=0.02)
     assert any("merged into one" in n for n in m.notes)
     assert "merged into one" in str(m)
+
+
+def test_delta_lemma2_on_frd_data_refuses_an_unstable_loop_by_the_nyquist_count() -> None:
+    plant, controller = CASES["resonant x30"]
+    with pytest.raises(rb.UnstableLoopError, match=r"Nyquist.*delta_lemma2"):
+        rb.delta_lemma2(_frd(plant), controller, 1e-3, 10.0, 1e-6)
+    stable = rb.delta_lemma2(_frd(plant), CASES["resonant x1"][1], 1e-3, 10.0, 1e-6)
+    model = rb.delta_lemma2(plant, CASES["resonant x1"][1], 1e-3, 10.0, 1e-6)
+    assert stable.delta == pytest.approx(model.delta, rel=1e-6)

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, finite_array, invalid, positive
 from .describing import process_sensitivity_bls, sensitivity_bls
+from .errors import UnstableLoopError
 from .frd import measured_range
 from .margins import margins
 from .sampled import require_stable_bls
@@ -65,11 +66,16 @@ class NoResetWarning(UserWarning):
 
 
 def check_loop(plant: Any, controller: Any, fs: float | None, delay: int, caller: str) -> None:
-    """What every band rule and search checks first: the base linear loop is stable (sampled at ``fs`` with
-    ``delay``, or continuous without ``fs``; else :class:`~resetband.errors.UnstableLoopError`), and the controller
-    has something to reset (else :class:`NoResetWarning`)."""
-    if measured_range(plant) is None:  # measured data has no poles to check: see margins() on the data instead
+    """What every band rule and search checks first: the base linear loop is stable (a model's sampled at ``fs``
+    with ``delay``, or continuous without ``fs``; measured data's by the Nyquist count of
+    :func:`~resetband.margins.margins`; else :class:`~resetband.errors.UnstableLoopError`), and the controller has
+    something to reset (else :class:`NoResetWarning`)."""
+    if measured_range(plant) is None:
         require_stable_bls(plant, controller, fs, delay, caller)
+    else:  # measured data has no poles: the Nyquist count of the measured loop (resetband.nyquist)
+        verdict = margins(plant, controller, "bls").stability
+        if verdict is not None and verdict.stable is False:
+            raise UnstableLoopError(f"{verdict.text}; {caller} needs a stable base linear loop")
     if not np.any(as_reset_system(controller).resetting):
         warnings.warn(
             f"{caller}: the controller has nothing to reset (every A_rho entry is 1, e.g. gamma = 1): no reset law "
@@ -411,7 +417,9 @@ def delta_lemma2(
         LIMIT_CYCLE_RATIO`` (1.25) at ``omega_s >= omega_c / 3``, where ``E = |S_BLS(j omega_s)| |r|`` is the
         error amplitude at ``omega_s`` and ``omega_c`` the crossover of ``L_BLS``, and :class:`NoResetWarning`
         when the controller has no resetting state. Raises :class:`~resetband.errors.UnstableLoopError` when the
-        base linear loop is unstable (``S_BLS`` then describes no steady state).
+        base linear loop is unstable (``S_BLS`` then describes no steady state): a model's by its poles, measured
+        data's by the Nyquist count on the measured loop (:func:`resetband.margins`; no error where the data
+        allows no verdict, ``|L| >= 1`` at its top).
     """
     amp = positive("amplitude", amplitude)
     w = positive("omega_s", omega_s)
