@@ -11,6 +11,7 @@ from ._core import __version__
 from .bands import DeltaRule, LimitCycleWarning, NoResetWarning, delta_lemma2, delta_multisine, fourier_components
 from .compare import LawComparison, compare_laws
 from .controller import Controller
+from .delay import DelayEstimate, estimate_delay
 from .describing import (
     calibrate_gain,
     complementary_sensitivity_bls,
@@ -29,9 +30,11 @@ from .describing import (
 from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
 from .errors import (
+    DelayWarning,
     DesignError,
     DivergenceError,
     DivergenceWarning,
+    FitWarning,
     InvalidParameterError,
     ResetbandError,
     UnstableDesignWarning,
@@ -72,6 +75,8 @@ __all__ = [
     "CgLpDesign",
     "CgLpPIDDesign",
     "Controller",
+    "DelayEstimate",
+    "DelayWarning",
     "DeltaRule",
     "DesignError",
     "DiscreteStateSpace",
@@ -79,6 +84,7 @@ __all__ = [
     "DivergenceWarning",
     "Filter",
     "FitResult",
+    "FitWarning",
     "FrequencyResponse",
     "HBetaResult",
     "HysteresisBand",
@@ -133,6 +139,7 @@ __all__ = [
     "delta_sensitivity",
     "design_cglp",
     "design_cglp_pid",
+    "estimate_delay",
     "examples",
     "export_c",
     "families",

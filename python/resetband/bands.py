@@ -25,8 +25,8 @@ from numpy.typing import ArrayLike, NDArray
 from ._validate import finite, finite_array, invalid, positive
 from .describing import process_sensitivity_bls, sensitivity_bls
 from .errors import UnstableLoopError
-from .frd import measured_range
 from .margins import margins
+from .plant import as_plant
 from .sampled import require_stable_bls
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal
 from .systems import as_reset_system
@@ -70,7 +70,8 @@ def check_loop(plant: Any, controller: Any, fs: float | None, delay: int, caller
     with ``delay``, or continuous without ``fs``; measured data's by the Nyquist count of
     :func:`~resetband.margins.margins`; else :class:`~resetband.errors.UnstableLoopError`), and the controller has
     something to reset (else :class:`NoResetWarning`)."""
-    if measured_range(plant) is None:
+    plant = as_plant(plant)
+    if not plant.is_data:
         require_stable_bls(plant, controller, fs, delay, caller)
     else:  # measured data has no poles: the Nyquist count of the measured loop (resetband.nyquist)
         verdict = margins(plant, controller, "bls").stability
@@ -195,7 +196,7 @@ def _magnitude(fn: Any, plant: Any, controller: Any, omegas: NDArray[np.float64]
     if not omegas.size:
         return np.zeros(0)
     dc = omegas == _DC_OMEGA
-    if measured_range(plant) is None or not np.any(dc):
+    if not as_plant(plant).is_data or not np.any(dc):
         return np.abs(fn(plant, controller, omegas))
     if not np.any(np.abs(as_reset_system(controller).base.poles()) < 1e-12):
         raise invalid(
@@ -423,6 +424,7 @@ def delta_lemma2(
     """
     amp = positive("amplitude", amplitude)
     w = positive("omega_s", omega_s)
+    plant = as_plant(plant)
     check_loop(plant, controller, fs, 0, "delta_lemma2")
     return _rule(
         plant,
@@ -484,6 +486,7 @@ def delta_multisine(
     sig = as_signal(reference, "reference")
     if sig is None:
         raise invalid("reference", reference, "must be a Sine, a MultiSine or an array of samples")
+    plant = as_plant(plant)
     check_loop(plant, controller, fs, 0, "delta_multisine")
     mean = 0.0
     if isinstance(sig, Sampled):

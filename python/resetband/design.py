@@ -41,8 +41,8 @@ from .elements import cglp as cglp_element
 from .elements import cglp_pid, fore
 from .errors import InvalidParameterError, UnstableDesignWarning
 from .filters import Filter, as_filters, check_nyquist
-from .frd import measured_range, plant_response
 from .margins import Margins, margins
+from .plant import as_plant
 from .resonances import find_resonances
 from .sampled import SampledStability, sampled_stability
 from .systems import ResetSystem, series
@@ -414,7 +414,7 @@ def _check_given(name: str, value: float, default: float, actual: float) -> None
 def _omega_range(plant: Any, omega_c: float) -> tuple[float, float]:
     """Where crossovers are searched: ``omega_c`` / 1000 ... x 1000, within the data of a measured plant."""
     lo, hi = omega_c / 1e3, omega_c * 1e3
-    measured = measured_range(plant)
+    measured = as_plant(plant).omega_range
     if measured is None:
         return lo, hi
     if not measured[0] <= omega_c <= measured[1]:
@@ -506,12 +506,13 @@ def design_cglp_pid(
     g = in_range("gamma", gamma, -1.0, 1.0)
     wi = positive("wi_ratio", wi_ratio) * wc
     fr = positive("wf_ratio", wf_ratio)
+    plant = as_plant(plant)
     rng = _omega_range(plant, wc)
     shaping = tuple(as_filters(filters))
     if fs is not None:
         check_nyquist(shaping, positive("fs", fs))
     pi_phase = -math.degrees(math.atan(wi / wc))
-    p_phase = math.degrees(float(np.angle(plant_response(plant, [wc])[0])))
+    p_phase = math.degrees(float(np.angle(plant.response([wc])[0])))
     f_phase = sum(math.degrees(float(np.angle(f.frequency_response([wc])[0]))) for f in shaping)
     needed = _wrap180(-180.0 + margin - p_phase - pi_phase - f_phase)
     if cglp is None:
@@ -567,10 +568,10 @@ def design_cglp_pid(
     df = margins(plant, controller, "df", omega_range=rng, open_loop_unstable=open_loop_unstable)
     bls = margins(plant, controller, "bls", omega_range=rng, open_loop_unstable=open_loop_unstable)
     sampled = None
-    if fs is not None and measured_range(plant) is None:
+    if fs is not None and not plant.is_data:
         sampled = sampled_stability(plant, controller, fs, delay)
     design = CgLpPIDDesign(
-        controller, params, plant, wc, margin, element, budget, df.crossovers, df.phase_margins, rng,
+        controller, params, plant.source, wc, margin, element, budget, df.crossovers, df.phase_margins, rng,
         filters=shaping, bls_margins=bls, df_margins=df, sampled=sampled,
     )  # fmt: skip
     warn_unstable(design, stacklevel=2)

@@ -33,7 +33,7 @@ from .describing import loop_bls
 from .design import CgLpPIDDesign, design_cglp_pid
 from .errors import DesignError, InvalidParameterError, UnstableDesignWarning
 from .filters import Filter, lowpass2, notch
-from .frd import measured_range
+from .plant import as_plant
 from .resonances import Resonance, find_resonances
 from .units import format_frequency
 
@@ -201,6 +201,7 @@ def shape_loop(
         when it fails at the crossover itself (raise ``pm`` or lower ``omega_c``).
     """
     wc = positive("omega_c", omega_c)
+    plant = as_plant(plant)
     mm = positive("modulus_margin", modulus_margin)
     if mm >= 1:
         raise invalid("modulus_margin", modulus_margin, "must be in (0, 1): |S| >= 1 somewhere in any loop")
@@ -211,7 +212,7 @@ def shape_loop(
     kwargs = dict(design, omega_c=wc, pm=pm, gamma=gamma, fs=fs, delay=delay, open_loop_unstable=open_loop_unstable)
     filters: list[Filter] = []
     d = unshaped = _design(plant, filters, **kwargs)
-    measured = measured_range(plant)
+    measured = plant.omega_range
     top = measured[1] if measured is not None else wc * 1e3
     if fs is not None:
         top = min(top, 0.9 * math.pi * fs)

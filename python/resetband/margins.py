@@ -29,9 +29,9 @@ from numpy.typing import NDArray
 
 from ._validate import finite, invalid, positive
 from .describing import Method, loop_bls, loop_df
-from .frd import measured_range
 from .nyquist import Verdict, count_open_loop, nyquist_verdict, pole_verdict
-from .systems import as_reset_system, as_statespace
+from .plant import Plant, as_plant
+from .systems import as_reset_system
 
 if TYPE_CHECKING:
     from .plotting import ControlPlot
@@ -88,12 +88,13 @@ def _roots(plant: Any, controller: Any) -> NDArray[np.complex128]:
     from .stability import _closed_loop
 
     c = as_reset_system(controller).base
-    if measured_range(plant) is not None:  # measured data: only the controller's roots are known
+    plant = as_plant(plant)
+    if plant.is_data:  # measured data: only the controller's roots are known
         return np.concatenate([c.poles(), c.zeros()])
-    p = as_statespace(plant, "plant")
+    p = plant.rational()
     roots = [p.poles(), p.zeros(), c.poles(), c.zeros()]
     if p.D == 0:
-        roots.append(np.linalg.eigvals(_closed_loop(p, c)[3]))
+        roots.append(np.linalg.eigvals(_closed_loop(plant, c)[3]))
     return np.concatenate(roots)
 
 
@@ -105,7 +106,8 @@ def default_omega_range(plant: Any, controller: Any, method: Method = "bls") -> 
     that span ``L ~ g omega^-n`` has a constant phase and a monotonic magnitude, so at most one gain crossover
     lies beyond each end, at ``omega_end |L(j omega_end)|^(1/n)``; the range then reaches a decade past it.
     """
-    measured = measured_range(plant)
+    plant = as_plant(plant)
+    measured = plant.omega_range
     if measured is not None:  # no extrapolation beyond the data
         return measured
     fn = _loop(plant, controller, method, None, None)
@@ -337,7 +339,8 @@ def margins(
         ``crossovers``, ``phase_margins``, ``phase_crossovers``, ``gain_margins``, ``phase_margin``,
         ``gain_margin``, ``peak_sensitivity``, ``modulus_margin``, ``stable``, ``verdict``, ``.plot()``.
     """
-    measured = measured_range(plant)
+    p = as_plant(plant)
+    measured = p.omega_range
     if isinstance(open_loop_unstable, bool) or not isinstance(open_loop_unstable, int | np.integer) or (
         open_loop_unstable < 0
     ):
@@ -356,9 +359,9 @@ def margins(
         positive("amplitude", amplitude)
         if delta is None:
             raise invalid("delta", delta, "give the reset band delta with the error amplitude (or neither)")
-    fn = _loop(plant, controller, method, delta, amplitude)
+    fn = _loop(p, controller, method, delta, amplitude)
     if omega_range is None:
-        lo, hi = default_omega_range(plant, controller)
+        lo, hi = default_omega_range(p, controller)
     else:
         try:
             lo, hi = (positive("omega_range", v) for v in omega_range)
@@ -374,8 +377,7 @@ def margins(
             lo, hi = max(lo, measured[0]), min(hi, measured[1])
             if not lo < hi:
                 raise invalid("omega_range", omega_range, f"does not overlap the measured plant data {measured} rad/s")
-    roots = _roots(plant, controller)
-    w = frequency_grid(lo, hi, roots)
+    w = frequency_grid(lo, hi, _roots(p, controller))
     x = np.log(w)
     loop = fn(w)
 
@@ -427,9 +429,9 @@ def margins(
         omega_range=(lo, hi),
         delta=None if delta is None else float(delta),
         amplitude=None if amplitude is None else float(amplitude),
-        plant=plant,
+        plant=p.source,
         controller=controller,
-        stability=_verdict(plant, controller, method, delta, amplitude, open_loop_unstable, (w, loop), (lo, hi)),
+        stability=_verdict(p, controller, method, delta, amplitude, open_loop_unstable, (w, loop), (lo, hi)),
         notes=tuple(notes),
     )
 
@@ -461,7 +463,7 @@ def _merge_clusters(
 
 
 def _verdict(
-    plant: Any,
+    plant: Plant,
     controller: Any,
     method: Method,
     delta: float | None,
@@ -470,10 +472,11 @@ def _verdict(
     evaluated: tuple[NDArray[np.float64], NDArray[np.complex128]],
     searched: tuple[float, float],
 ) -> Verdict:
-    """The loop's verdict: a model's BLS from its closed-loop poles, otherwise the Nyquist count over
+    """The loop's verdict: a delay-free model's BLS from its closed-loop poles, otherwise (measured data, a fit
+    with a delay, the DF loop) the Nyquist count over
     :func:`default_omega_range` (reusing the values ``evaluated`` when the range ``searched`` is that one)."""
     what = _label(method, delta, amplitude)
-    if method == "bls" and measured_range(plant) is None:
+    if method == "bls" and not plant.is_data and not plant.delay:
         return pole_verdict(plant, controller, what)
     full = default_omega_range(plant, controller, method)
     w, loop = evaluated
