@@ -24,6 +24,7 @@ nav:
       - Your own stage from a transfer function: tutorials/own-stage-tf.md
       - Your own stage from a measured FRF: tutorials/own-stage-frf.md
       - Design a CgLp-PID: tutorials/design-cglp-pid.md
+      - A stage with resonances: tutorials/stage-resonances.md
       - Tune the band and verify it: tutorials/tune-band.md
       - Monte Carlo over noise seeds and bands: tutorials/monte-carlo.md
       - Mitigations beyond the band: tutorials/mitigations.md

@@ -23,7 +23,12 @@ Schema (SI units; frequencies in rad/s unless the key ends in ``_hz``; [plant], 
     wi = 94.0                        # or wi_hz = 14.96 (every w* parameter has a *_hz variant, Hz)
     # ... or a chain in signal order: type = "chain", blocks = [{type = "fore", wr = 160.0, gamma = 0.5}, ...]
     # ... or a CgLp-PID designed for the plant (resetband.design_cglp_pid): design = {omega_c_hz = 150, pm = 40,
-    #     gamma = 0} (omega_c in rad/s or omega_c_hz; optional cglp_phase (deg), wi_ratio = 0.1, wf_ratio = 10)
+    #     gamma = 0} (omega_c in rad/s or omega_c_hz; optional cglp_phase (deg), wi_ratio = 0.1, wf_ratio = 10,
+    #     filters = [...] counted by the design, or shape = true: the notches resetband.shape_loop chooses, with
+    #     modulus_margin = 0.5, max_notches = 4)
+    # filters = [{notch = {omega_c_hz = 420, zeta_zero = 0.02, zeta_pole = 0.3}}, {lowpass2 = {omega_hz = 2000,
+    #     zeta = 0.7}}]: loop-shaping filters after a given controller (notch: omega, zeta_zero, zeta_pole,
+    #     omega_pole; lowpass: omega; lowpass2: omega, zeta; frequencies in rad/s or as <name>_hz)
     # tf blocks: num, den; ss blocks: A, B, C, D (default 0), A_rho (default: no state resets)
 
     [sampling]
@@ -93,6 +98,7 @@ import numpy as np
 
 from . import bands, search
 from ._files import CONFIG_MAX_BYTES, RefusedFileError, read_regular
+from .config_filters import filters_of
 from .config_reader import ConfigError, _constructor_message, _key, _quoted, _Reader, _Table
 from .config_sections import (
     BLOCK_TYPES,
@@ -116,7 +122,7 @@ from .reset import (
     ZeroCrossing,
 )
 from .signals import MultiSine, Sampled, Signal, Sine, peak
-from .systems import StateSpace
+from .systems import StateSpace, series
 from .units import markdown_text
 
 __all__ = [
@@ -333,7 +339,9 @@ class TuneConfig:
 
 def _design_line(d: CgLpPIDDesign) -> str:
     """The designed CgLp-PID's targets and parameters on one line."""
-    params = ", ".join(f"{k} = {v:.6g}" for k, v in d.params.items())
+    params = ", ".join(f"{k} = {v:.6g}" for k, v in d.params.items() if k != "filters")
+    if d.filters:
+        params += "; filters " + ", ".join(repr(f) for f in d.filters)
     return f"CgLp-PID for {d.omega_c / (2 * math.pi):.5g} Hz, {d.pm:g} deg phase margin (DF loop): {params}"
 
 
@@ -415,9 +423,14 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
     design = None
     if controller_table.has("design"):  # designed on the measured data if given, else on the model
         designed_on = plant.frd if plant.frd is not None else plant.model
-        controller, spec["controller"], design = _designed(controller_table, designed_on)
-    else:
-        controller, spec["controller"] = _controller(controller_table)
+        controller, spec["controller"], design = _designed(controller_table, designed_on, fs, delay)
+    else:  # a given controller, with the filters after it
+        filters, filter_spec = filters_of(controller_table)
+        rest = {k: v for k, v in controller_table.data.items() if k != "filters"}
+        controller, spec["controller"] = _controller(_Table(reader, "controller", rest))
+        if filters:
+            controller = series(controller, *filters)
+            spec["controller"]["filters"] = filter_spec
     spec["sampling"] = {"fs": fs} | ({"delay": delay} if delay else {})
     if u_limit is not None:
         spec["actuator"] = {"u_limit": list(u_limit)}

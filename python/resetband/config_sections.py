@@ -14,11 +14,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import elements
+from .config_filters import filters_of
 from .config_reader import _MISSING, _is_finite, _is_number, _Table
 from .design import CgLpPIDDesign, design_cglp_pid
 from .fit import FitResult, fit
 from .frd import FrequencyResponse
 from .loop import MAX_CONTROLLER_ORDER, MAX_PLANT_ORDER
+from .loopshape import shape_loop
 from .observer import kalman_observer
 from .quantizer import Quantizer
 from .reset import (
@@ -57,7 +59,7 @@ def _degree(coefficients: NDArray[np.float64]) -> int:
     return np.trim_zeros(coefficients.reshape(-1), "f").size - 1
 
 
-_FRD_KEYS = ("frd", "fit_order", "fit_range_hz", "fit_integrators", "fit_relative_degree")
+_FRD_KEYS = ("frd", "fit_order", "fit_range_hz", "fit_integrators", "fit_relative_degree", "fit_delay")
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,6 +117,9 @@ def _measured_plant(t: _Table) -> _Plant:
     for key, arg in (("fit_integrators", "integrators"), ("fit_relative_degree", "relative_degree")):
         if t.has(key):
             options[arg] = spec[key] = t.integer(key, lo=0 if arg == "integrators" else 1, hi=order)
+    if t.has("fit_delay"):  # the data's pure delay (s), or "estimate"
+        value = t.data["fit_delay"]
+        options["delay"] = spec["fit_delay"] = value if value == "estimate" else t.number("fit_delay", lo=0.0)
     with t.constructing("fit: "):
         result = fit(fitted, order, **options)
     return _Plant(result.system, spec, data, result)
@@ -246,12 +251,17 @@ def _block(t: _Table, types: tuple[str, ...], what: str) -> tuple[ResetSystem, d
     return _linear_block(t, kind)
 
 
-_DESIGN_KEYS = ("omega_c", "omega_c_hz", "pm", "gamma", "cglp_phase", "wi_ratio", "wf_ratio")
+_DESIGN_KEYS = ("omega_c", "omega_c_hz", "pm", "gamma", "cglp_phase", "wi_ratio", "wf_ratio", "filters", "shape",
+                "modulus_margin", "max_notches")  # fmt: skip
 
 
-def _designed(t: _Table, plant: StateSpace | FrequencyResponse) -> tuple[ResetSystem, dict[str, Any], CgLpPIDDesign]:
+def _designed(
+    t: _Table, plant: StateSpace | FrequencyResponse, fs: float | None = None, delay: int = 0
+) -> tuple[ResetSystem, dict[str, Any], CgLpPIDDesign]:
     """``design = {omega_c_hz = ..., pm = ..., gamma = ...}``: the CgLp-PID of :func:`design_cglp_pid` for the
-    plant, instead of its parameters."""
+    plant, instead of its parameters; with ``filters = [...]`` in series and counted by the design; with
+    ``shape = true`` the filters :func:`~resetband.loopshape.shape_loop` chooses (``modulus_margin``,
+    ``max_notches``) for the loop sampled at ``fs`` with ``delay``."""
     for key in t.data:
         if key not in ("type", "design"):
             raise t.error(f"{key}: give the controller's parameters or design = {{...}}, not both", key)
@@ -273,9 +283,22 @@ def _designed(t: _Table, plant: StateSpace | FrequencyResponse) -> tuple[ResetSy
         "wi_ratio": d.positive("wi_ratio", 0.1),
         "wf_ratio": d.positive("wf_ratio", 10.0),
     }
+    filters, filter_spec = filters_of(d)
+    shape = d.boolean("shape", False)
+    extra = {"modulus_margin": d.positive("modulus_margin", 0.5), "max_notches": d.integer("max_notches", 4, lo=0,
+             hi=6)} if shape else {}  # fmt: skip
+    if not shape and (d.has("modulus_margin") or d.has("max_notches")):
+        raise d.error("modulus_margin and max_notches are requirements of shape = true")
+    if shape and filters:
+        raise d.error("give filters = [...] or shape = true (which chooses the filters), not both", "filters")
     with d.constructing():
-        design = design_cglp_pid(plant, float(omega_c), float(pm), **kwargs)
+        if shape:
+            design = shape_loop(plant, float(omega_c), float(pm), fs=fs, delay=delay, **kwargs, **extra)
+        else:
+            design = design_cglp_pid(plant, float(omega_c), float(pm), filters=filters, fs=fs, delay=delay, **kwargs)
     spec = {"omega_c": float(omega_c), "pm": float(pm), **{k: v for k, v in kwargs.items() if v is not None}}
+    spec |= {"filters": filter_spec} if filters else {}
+    spec |= {"shape": True, **extra} if shape else {}
     return design.controller, {"type": "cglp_pid", "design": spec}, design
 
 

@@ -2,7 +2,9 @@
 own loop.
 
 Reads the loop from a TOML file (:mod:`resetband.config`), checks that its sampled base linear loop is stable
-(else one line naming the unstable pole, exit status 2), prints every crossover of the BLS and describing-function
+(else it prints the designed controller, if the file designs one, and one line naming the unstable pole with the
+advice for its cause: a notch or ``shape = true`` at a plant resonance above the crossover, phase lead at the
+crossover otherwise; exit status 2), prints every crossover of the BLS and describing-function
 loops with its margins (:func:`resetband.margins.margins`), the closed-form band of Lemma 2 with its terms, the
 simulation-verified band per start condition and the margin between them, and writes the study's
 figures for that loop (open loop, S_sigma against frequency, S_sigma against delta, the steady state with the
@@ -31,12 +33,14 @@ import numpy as np
 from . import bands, describing, plotting, search
 from ._files import prepare_out
 from .config import TuneConfig, load_config
+from .design import advice
+from .errors import UnstableLoopError
 from .examples import Example
 from .export import export_c, prepare_export_folder
 from .loop import SSigmaResult, steady_state_window
-from .margins import Margins, margins
+from .margins import Margins, default_omega_range, margins
 from .reset import NoReset, ResetBand, ZeroCrossing
-from .sampled import require_stable_bls
+from .sampled import require_stable_bls, sampled_stability
 from .study import Study
 from .units import format_frequency, format_length, markdown_text
 
@@ -80,7 +84,12 @@ def tune_config(
     folder = prepare_out(out, force)
     c_folder = None if export_dir is None else prepare_export_folder(export_dir, force=force)
     plant, ctrl = cfg.plant, lp.controller
-    require_stable_bls(lp.plant, ctrl, lp.fs, lp.delay, "resetband tune")
+    try:
+        require_stable_bls(lp.plant, ctrl, lp.fs, lp.delay, "resetband tune")
+    except UnstableLoopError as exc:
+        if cfg.design is not None:  # the design is what the user asked for: show it before the error
+            print(str(cfg.design))
+        raise UnstableLoopError(_unstable_advice(str(exc), cfg, lp)) from exc
     loops = {"bls": margins(plant, ctrl, "bls"), "df": margins(plant, ctrl, "df")}
     omega_c = loops["df"].crossover
     amp = cfg.amplitude
@@ -254,6 +263,27 @@ def _measured(st: Study, cfg: TuneConfig, rule: bands.DeltaRule) -> None:
     st.figure("fit", fit.plot(), "Measured frequency response and the fitted model, with the fit error.")
     st.table("fit", {"omega_rad_s": fit.omega, "data_db": fit.data.magnitude_db, "data_deg": fit.data.phase_deg,
                      "error_db": fit.error_db, "error_deg": fit.error_deg})  # fmt: skip
+
+
+def _unstable_advice(message: str, cfg: TuneConfig, lp: Any) -> str:
+    """``message`` of an unstable loop with the advice that fits its cause: a notch (or ``shape = true``) when the
+    unstable frequency is a plant resonance above the crossover, lead at the crossover otherwise."""
+    st = sampled_stability(lp.plant, lp.controller, lp.fs, lp.delay)
+    omega_c = margins(cfg.plant, lp.controller, "df").crossover
+    if not math.isfinite(omega_c):
+        return message
+    lo, hi = default_omega_range(cfg.plant, lp.controller)
+    text = advice(cfg.plant, omega_c, [st.natural_frequency], (lo, hi))
+    if "notch" not in text:
+        return message
+    for generic in (  # require_stable_bls's advice, which assumes the crossover is the cause
+        "lower the controller gain (calibrate_gain) or add phase lead at the crossover (see resetband.margins)",
+        "the continuous-time loop is stable, so the sampling and the delay cost the phase: reduce the delay, "
+        "raise fs, or lower the crossover",
+    ):
+        if generic in message:
+            return message.replace(generic, text)
+    return f"{message}; {text}"
 
 
 def margins_dict(m: Margins) -> dict[str, Any]:
