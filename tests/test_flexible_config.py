@@ -30,7 +30,7 @@ amplitude = 30e-6
 frequency_hz = 5.0
 """
 MASS = 'num = [1.0]\nden = [1.0, 0.0, 0.0]'
-FLEX_DATA = 'frd = "flexible_frf.csv"\nfit_order = 6\nfit_integrators = 2\nfit_delay = "estimate"'
+FLEX_DATA = 'frd = "flexible_frf.csv"\nfit_order = 6\nfit_integrators = 2\nfrd_delay = "estimate"'
 
 
 def _write(tmp_path: Path, plant: str, controller: str) -> Path:
