@@ -31,18 +31,22 @@ from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, desi
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
 from .errors import (
     DelayWarning,
+    DesignError,
     DivergenceError,
     DivergenceWarning,
     FitWarning,
     InvalidParameterError,
     ResetbandError,
     ResetbandWarning,
+    UnstableDesignWarning,
     UnstableLoopError,
 )
 from .export import CExport, export_c
+from .filters import Filter, lowpass, lowpass2, lti_filter, notch
 from .fit import FitResult, fit
 from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult, TustinWarpingWarning
+from .loopshape import ShapedDesign, ShapingStep, shape_loop
 from .margins import Margins, MultipleCrossoverWarning, margins
 from .observer import Observer, kalman_observer, observer
 from .pseudo import PseudoSensitivity, pseudo_sensitivity
@@ -75,9 +79,11 @@ __all__ = [
     "DelayEstimate",
     "DelayWarning",
     "DeltaRule",
+    "DesignError",
     "DiscreteStateSpace",
     "DivergenceError",
     "DivergenceWarning",
+    "Filter",
     "FitResult",
     "FitWarning",
     "FrequencyResponse",
@@ -105,6 +111,8 @@ __all__ = [
     "SampledStability",
     "Schedule",
     "Shaped",
+    "ShapedDesign",
+    "ShapingStep",
     "SimulationResult",
     "Sine",
     "StateSpace",
@@ -115,6 +123,7 @@ __all__ = [
     "TuningWarning",
     "TustinWarpingWarning",
     "UnitsWarning",
+    "UnstableDesignWarning",
     "UnstableLoopError",
     "ZeroCrossing",
     "__version__",
@@ -150,7 +159,11 @@ __all__ = [
     "linear_range",
     "loop_bls",
     "loop_df",
+    "lowpass",
+    "lowpass2",
+    "lti_filter",
     "margins",
+    "notch",
     "numeric_hosidf",
     "observer",
     "phase_margin",
@@ -163,6 +176,7 @@ __all__ = [
     "sensitivity_bls",
     "sensitivity_df",
     "series",
+    "shape_loop",
     "sidf",
     "sore",
     "ss",

@@ -7,12 +7,14 @@ from __future__ import annotations
 
 __all__ = [
     "DelayWarning",
+    "DesignError",
     "DivergenceError",
     "DivergenceWarning",
     "FitWarning",
     "InvalidParameterError",
     "ResetbandError",
     "ResetbandWarning",
+    "UnstableDesignWarning",
     "UnstableLoopError",
 ]
 
@@ -41,6 +43,16 @@ class ResetbandWarning(UserWarning):
 
 class DivergenceWarning(ResetbandWarning):
     """Some scenarios of a batch (S_sigma, a sweep) diverged; their rows are NaN."""
+
+
+class DesignError(ResetbandError):
+    """A design cannot meet what was asked (e.g. :func:`resetband.shape_loop` with ``max_notches`` too few): the
+    message names the requirement that fails and by how much."""
+
+
+class UnstableDesignWarning(ResetbandWarning):
+    """A designed loop is unstable (its base linear loop, its describing-function prediction or its sampled loop):
+    the message names the closed-loop pole or Nyquist encirclement and its frequency, and what to change."""
 
 
 class FitWarning(ResetbandWarning):

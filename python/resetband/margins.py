@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -30,13 +30,16 @@ from ._lazy import scipy
 from ._validate import finite, invalid, positive
 from .describing import Method, loop_bls, loop_df
 from .errors import ResetbandWarning
-from .plant import as_plant
+from .nyquist import Verdict, count_open_loop, nyquist_verdict, pole_verdict
+from .plant import Plant, as_plant
 from .systems import as_reset_system
 
 if TYPE_CHECKING:
     from .plotting import ControlPlot
 
 __all__ = [
+    "CLUSTER_RTOL",
+    "OMEGA_LIMITS",
     "POINTS_PER_DECADE",
     "Margins",
     "MultipleCrossoverWarning",
@@ -47,6 +50,12 @@ __all__ = [
 
 #: Density of the bracketing grid.
 POINTS_PER_DECADE = 500
+#: Density of the grid of a Nyquist count on a range of its own (the count needs a continuous phase only).
+VERDICT_POINTS_PER_DECADE = 100
+#: Phase crossovers of measured data closer than this (relative) to their neighbour are one crossing.
+CLUSTER_RTOL = 0.03
+#: A given ``omega_range`` lies within these bounds (rad/s).
+OMEGA_LIMITS = (1e-15, 1e15)
 #: Poles and zeros with a damping ratio below this get a fine mesh across their resonance.
 _LIGHT_DAMPING = 0.05
 #: Decades the default range extends below the slowest and above the fastest non-zero pole or zero.
@@ -65,6 +74,14 @@ def _loop(plant: Any, controller: Any, method: Method, delta: float | None, ampl
             raise invalid("delta", delta, "a reset band applies to the describing-function loop (method='df')")
         return lambda w: loop_bls(plant, controller, w)
     raise invalid("method", method, "must be 'df' (describing-function loop) or 'bls' (base linear loop)")
+
+
+def _label(method: str, delta: float | None, amplitude: float | None) -> str:
+    if method == "bls":
+        return "BLS loop"
+    if delta is None:
+        return "DF loop (SIDF)"
+    return f"DF loop (reset-band SIDF, delta/E = {delta / amplitude:.3g})"  # type: ignore[operator]
 
 
 def _roots(plant: Any, controller: Any) -> NDArray[np.complex128]:
@@ -109,11 +126,13 @@ def default_omega_range(plant: Any, controller: Any, method: Method = "bls") -> 
     return lo, hi
 
 
-def frequency_grid(lo: float, hi: float, roots: NDArray[np.complex128]) -> NDArray[np.float64]:
-    """A log grid of :data:`POINTS_PER_DECADE` on [lo, hi] plus, across every lightly damped root (damping
-    ``zeta < 0.05``) of natural frequency ``omega_n``, 161 points spaced ``zeta omega_n / 16`` over
-    ``omega_n +- 5 zeta omega_n`` (the resonance is about ``2 zeta omega_n`` wide)."""
-    parts = [np.geomspace(lo, hi, max(int(POINTS_PER_DECADE * math.log10(hi / lo)), 2) + 1)]
+def frequency_grid(
+    lo: float, hi: float, roots: NDArray[np.complex128], per_decade: int = POINTS_PER_DECADE
+) -> NDArray[np.float64]:
+    """A log grid of ``per_decade`` (:data:`POINTS_PER_DECADE`) points a decade on [lo, hi] plus, across every
+    lightly damped root (damping ``zeta < 0.05``) of natural frequency ``omega_n``, 161 points spaced
+    ``zeta omega_n / 16`` over ``omega_n +- 5 zeta omega_n`` (the resonance is about ``2 zeta omega_n`` wide)."""
+    parts = [np.geomspace(lo, hi, max(int(per_decade * math.log10(hi / lo)), 2) + 1)]
     wn = np.abs(roots)
     keep = (wn > lo) & (wn < hi)
     zeta = np.abs(roots.real[keep]) / wn[keep]
@@ -132,7 +151,11 @@ def _crossings(f: Callable[[float], float], x: NDArray[np.float64], v: NDArray[n
     s = np.sign(v)
     out = [math.exp(x[i]) for i in np.flatnonzero(s[1:-1] == 0) + 1 if s[i - 1] * s[i + 1] < 0]
     for i in np.flatnonzero(s[:-1] * s[1:] < 0):
-        out.append(math.exp(scipy.optimize.brentq(f, x[i], x[i + 1], xtol=1e-14, rtol=4 * np.finfo(float).eps)))
+        fa, fb = f(x[i]), f(x[i + 1])
+        if fa * fb < 0:
+            out.append(math.exp(scipy.optimize.brentq(f, x[i], x[i + 1], xtol=1e-14, rtol=4 * np.finfo(float).eps)))
+        else:  # the root is a grid point: the scalar and the vectorized evaluation differ in the last bits
+            out.append(math.exp(x[i] if abs(fa) <= abs(fb) else x[i + 1]))
     return np.sort(np.array(out, dtype=np.float64))
 
 
@@ -159,6 +182,20 @@ class Margins:
     amplitude: float | None = None
     plant: Any = field(default=None, repr=False)
     controller: Any = field(default=None, repr=False)
+    stability: Verdict | None = field(default=None, repr=False)
+    notes: tuple[str, ...] = ()
+
+    @property
+    def stable(self) -> bool | None:
+        """The loop's stability verdict (see :func:`margins`): True, False, or None where none can be given
+        (measured data with ``|L| >= 1`` at the top of the range)."""
+        return None if self.stability is None else self.stability.stable
+
+    @property
+    def verdict(self) -> str:
+        """One line: stable, or which closed-loop pole / which encirclement of -1 makes the loop unstable, and at
+        what frequency."""
+        return "no verdict" if self.stability is None else self.stability.text
 
     @property
     def crossover(self) -> float:
@@ -195,11 +232,7 @@ class Margins:
     @property
     def label(self) -> str:
         """``"BLS loop"``, ``"DF loop (SIDF)"`` or ``"DF loop (reset-band SIDF, delta/E = ...)"``."""
-        if self.method == "bls":
-            return "BLS loop"
-        if self.delta is None:
-            return "DF loop (SIDF)"
-        return f"DF loop (reset-band SIDF, delta/E = {self.delta / self.amplitude:.3g})"  # type: ignore[operator]
+        return _label(self.method, self.delta, self.amplitude)
 
     def loop(self, omega: Any) -> NDArray[np.complex128]:
         """``L(j omega)`` of this loop (the BLS, SIDF or reset-band SIDF open loop) at ``omega`` (rad/s).
@@ -244,6 +277,8 @@ class Margins:
         )
         if self.crossovers.size > 1:
             lines.append(f"  {self.crossovers.size} gain crossovers: the bandwidth is the lowest")
+        lines += [f"  note: {n}" for n in self.notes]
+        lines.append(f"  verdict: {self.verdict}")
         return "\n".join(lines)
 
     def plot(self, omega: Any = None, ax: Any = None, hz: bool = False) -> ControlPlot:
@@ -271,9 +306,18 @@ def margins(
     omega_range: tuple[float, float] | None = None,
     delta: float | None = None,
     amplitude: float | None = None,
+    open_loop_unstable: int = 0,
 ) -> Margins:
-    """Every gain and phase crossover of the open loop with its margin, the peak sensitivity and the modulus
-    margin (module docstring for the definitions).
+    """Every gain and phase crossover of the open loop with its margin, the peak sensitivity, the modulus
+    margin (module docstring for the definitions) and the loop's stability verdict.
+
+    The verdict (``.stable``, ``.verdict``): for a model's base linear loop, its closed-loop poles; for measured
+    data, and for the describing-function loop, the Nyquist count of :mod:`resetband.nyquist` over
+    :func:`default_omega_range` (poles at s = 0 of measured data from its low-frequency slope, ``open_loop_unstable``
+    its unstable poles; no verdict when ``|L| >= 1`` at the top of the measured range). The DF loop's count is the
+    describing-function prediction (harmonic balance), not a proof: :func:`resetband.hbeta` is the proof.
+    On measured data, an odd cluster of gain or phase crossovers within :data:`CLUSTER_RTOL` of each other (noise
+    on the data) is merged into the one of smallest ``|PM|`` or ``|GM|``, with a note (``.notes``).
 
     Parameters
     ----------
@@ -287,13 +331,25 @@ def margins(
     delta, amplitude
         A reset band (same unit as the error) and the error amplitude ``E`` at the controller's input: the loop
         then uses the reset-band SIDF (``method="df"`` only; ``delta >= E`` gives the BLS).
+    open_loop_unstable
+        Unstable poles of measured plant data (``P_ol`` of the Nyquist count; a model's are counted from it).
 
     Returns
     -------
     Margins
         ``crossovers``, ``phase_margins``, ``phase_crossovers``, ``gain_margins``, ``phase_margin``,
-        ``gain_margin``, ``peak_sensitivity``, ``modulus_margin``, ``.plot()``.
+        ``gain_margin``, ``peak_sensitivity``, ``modulus_margin``, ``stable``, ``verdict``, ``.plot()``.
     """
+    p = as_plant(plant)
+    measured = p.omega_range
+    if isinstance(open_loop_unstable, bool) or not isinstance(open_loop_unstable, int | np.integer) or (
+        open_loop_unstable < 0
+    ):
+        raise invalid("open_loop_unstable", open_loop_unstable, "must be a whole number of poles >= 0")
+    if open_loop_unstable and measured is None:
+        raise invalid(
+            "open_loop_unstable", open_loop_unstable, "applies to measured data: a model's unstable poles are counted"
+        )
     if delta is not None:
         d = finite("delta", delta)
         if d < 0:
@@ -304,7 +360,6 @@ def margins(
         positive("amplitude", amplitude)
         if delta is None:
             raise invalid("delta", delta, "give the reset band delta with the error amplitude (or neither)")
-    p = as_plant(plant)
     fn = _loop(p, controller, method, delta, amplitude)
     if omega_range is None:
         lo, hi = default_omega_range(p, controller)
@@ -315,7 +370,10 @@ def margins(
             raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high") from exc
         if not lo < hi:
             raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high")
-        measured = p.omega_range
+        if lo < OMEGA_LIMITS[0] or hi > OMEGA_LIMITS[1]:
+            raise invalid(
+                "omega_range", omega_range, f"must lie within [{OMEGA_LIMITS[0]:g}, {OMEGA_LIMITS[1]:g}] rad/s"
+            )
         if measured is not None:  # the search stays within the measured data
             lo, hi = max(lo, measured[0]), min(hi, measured[1])
             if not lo < hi:
@@ -347,6 +405,10 @@ def margins(
     wp, l_wp = wp[l_wp.real < 0], l_wp[l_wp.real < 0]
     with np.errstate(divide="ignore"):
         gm = -20 * np.log10(np.abs(l_wp))
+    notes: list[str] = []
+    if measured is not None:
+        wc, pm = _merge_clusters(wc, pm, "gain crossovers", notes)
+        wp, gm = _merge_clusters(wp, gm, "phase crossovers", notes)
 
     dist = np.abs(1 + loop)
     k = int(np.nanargmin(dist))
@@ -370,7 +432,64 @@ def margins(
         amplitude=None if amplitude is None else float(amplitude),
         plant=p.source,
         controller=controller,
+        stability=_verdict(p, controller, method, delta, amplitude, open_loop_unstable, (w, loop), (lo, hi)),
+        notes=tuple(notes),
     )
+
+
+def _merge_clusters(
+    w: NDArray[np.float64], margin: NDArray[np.float64], what: str, notes: list[str]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """An odd number (3, 5, ...) of crossings each closer than :data:`CLUSTER_RTOL` to the next merged into the
+    one of smallest ``|margin|``: noise on measured data makes ``Im L``, or ``|L| - 1``, change sign several times
+    where the curve crosses once. An even cluster (a narrow peak crossing up and down) is kept."""
+    if w.size < 2:
+        return w, margin
+    from .units import format_frequency as f
+
+    groups = np.split(np.arange(w.size), np.flatnonzero(w[1:] / w[:-1] > 1 + CLUSTER_RTOL) + 1)
+    keep = []
+    for g in groups:
+        if g.size % 2 == 0:
+            keep.extend(g.tolist())
+            continue
+        k = int(g[np.argmin(np.abs(margin[g]))])
+        keep.append(k)
+        if g.size > 1:
+            notes.append(
+                f"{g.size} {what} within {f(w[g[0]])} .. {f(w[g[-1]])} (noise on the measured data) merged into "
+                f"one at {f(w[k])}"
+            )
+    return w[keep], margin[keep]
+
+
+def _verdict(
+    plant: Plant,
+    controller: Any,
+    method: Method,
+    delta: float | None,
+    amplitude: float | None,
+    open_loop_unstable: int,
+    evaluated: tuple[NDArray[np.float64], NDArray[np.complex128]],
+    searched: tuple[float, float],
+) -> Verdict:
+    """The loop's verdict: a delay-free model's BLS from its closed-loop poles, otherwise (measured data, a fit
+    with a delay, the DF loop) the Nyquist count over
+    :func:`default_omega_range` (reusing the values ``evaluated`` when the range ``searched`` is that one)."""
+    what = _label(method, delta, amplitude)
+    if method == "bls" and not plant.is_data and not plant.delay:
+        return pole_verdict(plant, controller, what)
+    full = default_omega_range(plant, controller, method)
+    w, loop = evaluated
+    if full != searched:
+        w = frequency_grid(*full, _roots(plant, controller), VERDICT_POINTS_PER_DECADE)
+        loop = _loop(plant, controller, method, delta, amplitude)(w)
+    k, p_ol = count_open_loop(plant, controller, open_loop_unstable)
+    v = nyquist_verdict(w, loop, k, p_ol, what)
+    if method == "df":
+        note = "; a describing-function prediction, not a proof (resetband.hbeta is the proof)"
+        v = replace(v, text=v.text + note)
+    return v
 
 
 def warn_multiple(m: Margins, stacklevel: int = 3) -> None:
