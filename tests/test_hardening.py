@@ -18,7 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import resetband as rb
-from resetband import _core, search
+from resetband import _core, search, search_setup
 from resetband.loop import TustinWarpingWarning
 from resetband.units import UnitsWarning
 
@@ -534,7 +534,7 @@ def test_fuzz_tune_delta_caps_its_mesh_before_simulating(guard, rtol, n_grid, pe
         raise Reached
 
     kwargs = {"guard": guard, "rtol": rtol, "n_grid": n_grid, "periods": periods, "bounds": bounds}
-    with mock.patch.object(search, "run_scenarios", first_simulation):
+    with mock.patch.object(search_setup, "run_scenarios", first_simulation):
         try:
             result_or_named_error(lambda: rb.tune_delta(MASS.loop(), rb.Sine(5e-3, 50.0), **kwargs))  # type: ignore[arg-type]
             return

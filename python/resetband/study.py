@@ -32,7 +32,8 @@ from .loop import Loop, SimulationResult, SSigmaResult, steady_state_window
 from .margins import margins
 from .observer import kalman_observer
 from .reset import NoReset, ObserverTrigger, ResetBand, Schedule, ZeroCrossing
-from .search import TuneLawResult, _switched
+from .search import TuneLawResult
+from .search_setup import _switched
 from .signals import MultiSine, Sine
 from .sweep import sweep_scenarios
 from .units import db as _db
