@@ -48,6 +48,8 @@ def main(argv: list[str] | None = None) -> int:
             result = study.run_study(args.example, args.out, quick=args.quick, force=args.force)
             print(f"resetband study ({args.example}): wrote {len(result.files) + 2} files to {result.out}/ "
                   f"in {result.results['wall_time_s']:.1f} s; see {result.out / 'report.md'}")  # fmt: skip
+            if args.timings:
+                print(result.timings_text())
             return 0
         return tune.run(args)
     except (ResetbandError, OSError, RecursionError, OverflowError, MemoryError) as exc:

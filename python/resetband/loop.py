@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._memo import Memo, value_key
 from ._validate import finite, finite_array, invalid, positive
 from .quantizer import Quantizer
 from .reset import Law, Schedule, ZeroCrossing, as_schedule
@@ -43,15 +44,25 @@ class TustinWarpingWarning(UserWarning):
     """A controller pole or zero lies above the Nyquist frequency: the trapezoidal rule warps it."""
 
 
+#: The fastest pole or zero of each distinct controller (``Loop.with_`` builds many loops on one controller).
+_FASTEST = Memo()
+
+
+def _fastest(controller: ResetSystem) -> float:
+    """The largest ``|s|`` among the poles and zeros of the controller's BLS (rad/s)."""
+    return float(np.max(np.abs(np.concatenate([controller.zeros(), controller.poles()]))))
+
+
 def _warn_above_nyquist(controller: ResetSystem, fs: float) -> None:
     """Warns when a pole or zero of the controller's BLS is faster than the Nyquist frequency ``pi fs``."""
     if controller.order == 0:
         return
     nyquist = math.pi * fs
-    fast = [abs(x) for x in np.concatenate([controller.zeros(), controller.poles()]) if abs(x) > nyquist]
-    if fast:
+    c = controller
+    fastest = _FASTEST.get(value_key(c.A, c.B, c.C, c.D), lambda: _fastest(controller))
+    if fastest > nyquist:
         warnings.warn(
-            f"the controller has a pole or zero at {max(fast):.4g} rad/s, above the Nyquist frequency "
+            f"the controller has a pole or zero at {fastest:.4g} rad/s, above the Nyquist frequency "
             f"pi fs = {nyquist:.4g} rad/s: the Tustin (trapezoidal) discretization warps it",
             TustinWarpingWarning,
             stacklevel=3,

@@ -15,6 +15,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from ._memo import Memo, value_key
 from ._validate import finite_array, invalid, positive
 from .systems import StateSpace, as_statespace
 
@@ -22,6 +23,19 @@ if TYPE_CHECKING:
     from .loop import Loop
 
 __all__ = ["Observer", "kalman_observer", "observer"]
+
+#: The ZOH discretization and the Kalman gain of each distinct model, rate and noise levels: every wire of an
+#: :class:`~resetband.ObserverTrigger` (one per simulated loop) resolves its observer again.
+_DISCRETE = Memo()
+_GAINS = Memo()
+
+
+def _zoh(model: StateSpace, fs: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    d = model.zoh(1.0 / fs)
+    for x in (d.A, d.B, d.C):
+        x.flags.writeable = False  # shared by every caller of Observer.discrete
+    return d.A, d.B, d.C
+
 
 #: Largest order of an observer's model (the core's limit).
 MAX_OBSERVER_ORDER = 8
@@ -88,8 +102,8 @@ class Observer:
 
     def discrete(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """``(A_d, B_d, C)`` of the model at fs (the core's exact ZOH)."""
-        d = self.model.zoh(1.0 / self.fs)
-        return d.A, d.B, d.C
+        m = self.model
+        return _DISCRETE.get(value_key(m.A, m.B, m.C, m.D, self.fs), lambda: _zoh(m, self.fs))
 
     def kalman_gain(self, measurement_variance: float) -> NDArray[np.float64]:
         """The predictor-form steady-state Kalman gain ``L = A_d P C^T / (C P C^T + R)``, ``P`` from the discrete
@@ -106,17 +120,22 @@ class Observer:
         numpy.ndarray
             ``L``, one entry per state of the model.
         """
-        a, b, c = self.discrete()
         if self.process_std is None:
             raise invalid("process_std", None, "a Kalman observer needs the process noise level")
+        m, std = self.model, self.process_std
+        key = value_key(m.A, m.B, m.C, m.D, self.fs, std, measurement_variance)
+        return _GAINS.get(key, lambda: self._solve_kalman_gain(std, measurement_variance)).copy()
+
+    def _solve_kalman_gain(self, process_std: float, measurement_variance: float) -> NDArray[np.float64]:
+        a, b, c = self.discrete()
         # Solved for P / R with Q / R and unit R (the same P, scaled): encoder-sized R (1e-18 m^2) next to a small
         # force noise would otherwise leave the solver's matrix pencil ill-conditioned.
-        q = (self.process_std**2 / measurement_variance) * np.outer(b, b)
+        q = (process_std**2 / measurement_variance) * np.outer(b, b)
         try:
             p = measurement_variance * scipy.linalg.solve_discrete_are(a.T, c[:, None], q, np.ones((1, 1)))
         except (ValueError, np.linalg.LinAlgError) as exc:
             raise invalid(
-                "process_std", self.process_std, f"the Riccati equation has no stabilizing solution ({exc})"
+                "process_std", process_std, f"the Riccati equation has no stabilizing solution ({exc})"
             ) from exc
         return (a @ p @ c) / (c @ p @ c + measurement_variance)
 

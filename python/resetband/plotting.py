@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._drawing import envelope
 from ._validate import finite_array, invalid
 from .describing import hosidf, loop_bls, loop_df, sidf
 from .frd import is_frd, plant_response
@@ -343,7 +344,8 @@ def time_response_plot(
     window: bool = False,
     label: str = "",
 ) -> ControlPlot:
-    """Tracking error against time for a :class:`~resetband.loop.SimulationResult`, reset instants marked.
+    """Tracking error against time for a :class:`~resetband.loop.SimulationResult`, reset instants marked; a trace
+    longer than :data:`resetband._drawing.MAX_DRAWN` samples is drawn as its min-max envelope (every peak kept).
 
     Parameters
     ----------
@@ -374,9 +376,10 @@ def time_response_plot(
     prefix = f"{label} " if label else ""
     lines: dict[str, list[Any]] = {}
     if measured:
-        (lq,) = a.plot(t, result.e_q[sel] * k, color="0.6", linewidth=0.8, label=f"{prefix}measured error r − y_q")
+        (lq,) = a.plot(*envelope(t, result.e_q[sel] * k), color="0.6", linewidth=0.8,
+                       label=f"{prefix}measured error r − y_q")  # fmt: skip
         lines[f"{prefix}measured error"] = [lq]
-    (le,) = a.plot(t, result.e[sel] * k, linewidth=1.2, label=f"{prefix}error r − y")
+    (le,) = a.plot(*envelope(t, result.e[sel] * k), linewidth=1.2, label=f"{prefix}error r − y")
     lines[f"{prefix}error"] = [le]
     if resets:
         hit = result.reset[sel]

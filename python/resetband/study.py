@@ -83,6 +83,20 @@ class Study:
     report: list[str] = field(default_factory=list)
     files: list[str] = field(default_factory=list)
     sections: int = 0
+    #: Wall time (s) of each part of the run, in the order run (``--timings``), measured by :meth:`lap`.
+    timings: dict[str, float] = field(default_factory=dict)
+    started: float = field(default_factory=time.perf_counter)
+
+    def lap(self, name: str) -> None:
+        """Adds the wall time since the previous lap (or since the study was created) to ``timings[name]``."""
+        now = time.perf_counter()
+        self.timings[name] = self.timings.get(name, 0.0) + now - self.started
+        self.started = now
+
+    def timings_text(self) -> str:
+        """One line per timed part: its wall time and share of the total."""
+        total = sum(self.timings.values()) or 1.0
+        return "\n".join(f"  {k:<28} {v:7.2f} s {100 * v / total:5.1f} %" for k, v in self.timings.items())
 
     def heading(self, title: str, *lines: str) -> None:
         """Adds the next numbered section heading ``## N. title`` (sections are numbered as they are read)."""
@@ -92,7 +106,7 @@ class Study:
     def figure(self, name: str, plot: plotting.ControlPlot, caption: str) -> None:
         """Saves ``plot`` as ``name.png`` and adds it to the report with ``caption``."""
         fig = plot.figure
-        write_atomic(self.out, f"{name}.png", lambda f: fig.savefig(f, format="png", dpi=120, bbox_inches="tight"))
+        write_atomic(self.out, f"{name}.png", lambda f: fig.savefig(f, format="png", dpi=100, bbox_inches="tight"))
         import matplotlib.pyplot as plt
 
         plt.close(plot.figure)
@@ -1057,23 +1071,31 @@ def run_study(
     steps = ["loop", "tuning", "S_sigma", "time responses", "mitigations"]
     steps += ["stage experiment", "experiment explained"] if example == "stage" else []
     bar = tqdm(steps, desc="resetband study", disable=None if progress is None else not progress, leave=False)
+    st.lap("setup")
     loop_section(st)
+    st.lap("loop")
     bar.update()
     tuned = tuning_section(st)
+    st.lap("tuning")
     bar.update()
     case = "50 rad/s" if ex.name == "mass" else "7.9 Hz"
     good = tuned[case]["verified_delta_m"]
     s_sigma_section(st, good)
+    st.lap("S_sigma")
     bar.update()
     bad = good / 2 if ex.name == "mass" else 60e-9
     time_section(st, good, bad, tuned[case]["omega_rad_s"])
+    st.lap("time responses")
     bar.update()
     mitigations_section(st)
+    st.lap("mitigations")
     bar.update()
     if example == "stage":
         stage_section(st)
+        st.lap("stage")
         bar.update()
         experiment_section(st)
+        st.lap("stage experiment")
         bar.update()
     bar.close()
     key_numbers(st)
@@ -1083,6 +1105,7 @@ def run_study(
     st.text("## Where the simulation disagrees with the paper, and why", "", *[f"- {d}" for d in notes])
     elapsed = time.perf_counter() - t0
     st.results["wall_time_s"] = elapsed
+    st.results["timings_s"] = dict(st.timings)
     st.text(f"The study took {elapsed:.1f} s{' (reduced grid)' if quick else ''}.")
     st.finish()
     return st
@@ -1103,6 +1126,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="resetband-study", help="output folder (default: ./resetband-study)")
     parser.add_argument("--quick", action="store_true", help="reduced grids (a smoke run in a few seconds)")
     parser.add_argument("--force", action="store_true", help="write into a non-empty folder not written by resetband")
+    parser.add_argument("--timings", action="store_true", help="print how long each section took")
 
 
 def main(argv: list[str] | None = None) -> int:

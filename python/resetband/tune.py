@@ -53,6 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--export-c", metavar="DIR", help="also write the tuned controller as C code (rb_controller.h, .c, harness)"
     )
     parser.add_argument("--force", action="store_true", help="write into a non-empty folder not written by resetband")
+    parser.add_argument("--timings", action="store_true", help="print how long each part of the tuning took")
 
 
 def _omega_grid(omega_ref: float, omega_c: float, fs: float, n: int) -> np.ndarray:
@@ -85,9 +86,11 @@ def tune_config(
     omega_c = loops["df"].crossover
     amp = cfg.amplitude
     ex = Example(cfg.name or Path(path).stem, lp.plant, ctrl, lp.fs, lp.quantizer, amp, omega_c, cfg.description)
-    st = Study(ex, folder, quick)
+    st = Study(ex, folder, quick, started=t0)
+    st.lap("config, margins")
     rule = cfg.lemma2()
     tuned = cfg.tune(**({"periods": 20} if quick else {}))
+    st.lap("Lemma 2, tune_delta")
     robust = tuned.delta * cfg.safety_factor
     st.results["config"] = cfg.to_dict()
     st.results["margins"] = {k: margins_dict(m) for k, m in loops.items()}
@@ -131,6 +134,7 @@ def tune_config(
 
     if cfg.fit is not None:
         _measured(st, cfg, rule)
+        st.lap("measured plant")
     top = max((float(m.crossovers.max()) for m in loops.values() if m.crossovers.size), default=1e3)
     w = np.geomspace(min(1.0, omega_c / 1e3), max(1e5, 100 * top), 300) if cfg.frd is None else cfg.frd.omega
     st.figure("open_loop", plotting.open_loop_plot(plant, ctrl, w),
@@ -141,6 +145,7 @@ def tune_config(
                            "L_bls_deg": plotting.loop_phase(plant, ctrl, w, l_bls),
                            "L_df_db": 20 * np.log10(np.abs(l_df)),
                            "L_df_deg": plotting.loop_phase(plant, ctrl, w, l_df)})  # fmt: skip
+    st.lap("open loop")
 
     omega_ref = 2 * math.pi / cfg.period
     grid = _omega_grid(omega_ref, omega_c, lp.fs, 8 if quick else 30)
@@ -166,12 +171,14 @@ def tune_config(
         )
     st.figure("s_sigma", plotting.s_sigma_plot(curves, resets=True), "S_sigma and resets per period.")
     st.table("s_sigma", {"omega_rad_s": grid, **{c.label: c.s_db for c in curves}})
+    st.lap("S_sigma")
 
     deltas = np.linspace(0.0, 2.5 * tuned.delta, 11 if quick else 31)
     sens = search.delta_sensitivity(lp, cfg.simulation_reference(cfg.tune_duration()), deltas, period=cfg.period)
     st.figure("s_sigma_vs_delta", plotting.delta_sensitivity_plot(sens, {"Lemma 2": rule.delta, "recommended": robust}),
               "S_sigma against the band at the configured reference.")  # fmt: skip
     st.table("s_sigma_vs_delta", {"delta_m": deltas, "s_db": sens.s_db, "resets_per_period": sens.resets_per_period})
+    st.lap("S_sigma vs delta")
 
     start, duration = steady_state_window(omega_ref, periods=2)
     ref = cfg.simulation_reference(duration)
@@ -184,6 +191,7 @@ def tune_config(
     st.figure("band_time_response", plotting.time_responses_plot(runs, unit="um" if amp > 1e-6 else "nm"),
               "Steady state with zero-crossing resets and with the recommended band.")  # fmt: skip
     st.results["time_responses"] = {k: r.metrics for k, r in runs.items()}
+    st.lap("time responses")
     if c_folder is not None:
         exp = export_c(lp.with_(reset=ResetBand(robust)), c_folder, reference=ref, duration=duration, force=force)
         st.results["export_c"] = {
@@ -201,7 +209,10 @@ def tune_config(
             f"vectors. Check the port: `cc -std=c99 -O2 -ffp-contract=off rb_controller.c rb_controller_test.c -o "
             f"rb_controller_test && ./rb_controller_test rb_controller_vectors.csv`.",
         )
+    if c_folder is not None:
+        st.lap("export C")
     st.results["wall_time_s"] = time.perf_counter() - t0
+    st.results["timings_s"] = dict(st.timings)
     st.text(f"The tuning took {st.results['wall_time_s']:.1f} s.")
     st.finish()
     return st
@@ -315,4 +326,6 @@ def run(args: argparse.Namespace) -> int:
         e = r["export_c"]
         print(f"wrote the controller as C code ({e['code_bytes']} bytes) to {e['folder']}/: {', '.join(e['files'])}")
     print(f"wrote {len(st.files) + 2} files to {st.out}/ in {r['wall_time_s']:.1f} s; see {st.out / 'report.md'}")
+    if getattr(args, "timings", False):
+        print(st.timings_text())
     return 0
