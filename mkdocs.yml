@@ -50,6 +50,7 @@ nav:
       - Examples and plotting: api/examples-plotting.md
       - Errors and warnings: api/errors.md
   - Performance: performance.md
+  - On a cluster: cluster.md
   - Where the paper and resetband differ: differences.md
   - Changelog: changelog.md
 

@@ -10,10 +10,13 @@ depends on its own parameters and seed only, never on the chunking, the executor
 
 from __future__ import annotations
 
+import functools
+import gc
+import itertools
 import math
 import time
-from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, ParamSpec, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -57,6 +60,8 @@ AXES = (
 #: Keys a scenario of :func:`sweep_scenarios` may set (besides the axes).
 SCENARIO_KEYS = (*AXES, "loop", "reference", "duration", "periods", "settle")
 _OBJECT_AXES = ("reset", "u_limit", "plant", "controller")
+P = ParamSpec("P")
+R = TypeVar("R")
 
 
 # --- axes and scenarios: parsing into the core's wire format ---------------------------------------------------
@@ -87,6 +92,9 @@ def _axis(name: str, value: Any) -> tuple[bool, list[Any], NDArray[Any]]:
         return False, [value], _object_array([value]).reshape(())
     if isinstance(value, Mapping | str) or np.ndim(value) > 1:
         raise invalid(name, value, "must be a scalar or a 1-D sequence of values")
+    fast = _numeric_axis(name, value)
+    if fast is not None:
+        return True, fast.tolist(), fast
     if np.ndim(value) == 0:
         values, is_dim = [value.item() if isinstance(value, np.ndarray | np.generic) else value], False
     else:
@@ -105,19 +113,57 @@ def _axis(name: str, value: Any) -> tuple[bool, list[Any], NDArray[Any]]:
     return is_dim, values, coord if is_dim else coord.reshape(())
 
 
-def _unique(name: str, values: list[Any]) -> tuple[list[Any], NDArray[np.intp]]:
-    """``(distinct values, index of each value among them)`` of an axis: numbers are the same when equal, objects
-    (laws, systems) when identical; a repeated value is simulated once and its results copied."""
+def _numeric_axis(name: str, value: Any) -> NDArray[Any] | None:
+    """The coordinate of a 1-D numeric axis checked as a whole (finite; seeds integers in [0, 2**64)), or None
+    where the value-by-value path must decide (and name the bad value)."""
+    if name not in ("omega", "amplitude", "delta", "noise_std", "seed") or np.ndim(value) != 1:
+        return None
+    arr = np.asarray(value)
+    if name == "seed":
+        if arr.dtype.kind == "u" or (arr.dtype.kind == "i" and (arr.size == 0 or arr.min() >= 0)):
+            return arr.astype(np.uint64)
+        return None
+    if arr.dtype.kind not in "fiu":
+        return None
+    coord = arr.astype(np.float64)
+    return coord if np.all(np.isfinite(coord)) else None
+
+
+def _unique(name: str, values: list[Any], coord: NDArray[Any]) -> tuple[list[Any], NDArray[np.intp]]:
+    """``(distinct values, index of each value among them)`` of an axis, in order of first appearance: numbers
+    are the same when equal, objects (laws, systems) when identical; a repeated value is simulated once and its
+    results copied."""
+    if coord.dtype != object:
+        _, first, inverse = np.unique(coord, return_index=True, return_inverse=True)
+        order = np.argsort(first)
+        rank = np.empty(order.size, dtype=np.intp)
+        rank[order] = np.arange(order.size)
+        return [values[i] for i in first[order].tolist()], rank[inverse.reshape(-1)]
     keys = [id(v) if name in _OBJECT_AXES else v for v in values]
     first: dict[Any, int] = {}
-    for k in keys:
-        first.setdefault(k, len(first))
-    distinct = [values[keys.index(k)] for k in first]
+    distinct: list[Any] = []
+    for k, v in zip(keys, values, strict=True):
+        if k not in first:
+            first[k] = len(distinct)
+            distinct.append(v)
     return distinct, np.array([first[k] for k in keys], dtype=np.intp)
 
 
 def _law_of(name: str, value: Any) -> Schedule:
     return as_schedule(ResetBand(value) if name == "delta" else value)
+
+
+def _band_wires(lp: Loop, deltas: list[Any]) -> list[Any]:
+    """The core's schedules of ``ResetBand(d)`` for each band ``d`` (m) of a ``delta`` axis: checked at once and
+    wired from one template (a band law's wire differs only in its half-width), not one law object each."""
+    d = np.asarray(deltas, dtype=np.float64)
+    bad = np.flatnonzero(~(d >= 0))
+    if bad.size:
+        ResetBand(deltas[int(bad[0])])  # raises the law's own message
+    template = _law_of("delta", float(d[0])).wire(lp)
+    (seg,) = template
+    head, tail = seg[:2], seg[3:]
+    return [[(*head, [x], *tail)] for x in d.tolist()]
 
 
 class _Plan:
@@ -244,12 +290,30 @@ def _check_grid_units(windows: list[Any], quants: list[Any], noises: list[float]
         check_units(min(amps), max(steps, default=None), max(noises), max(bands, default=None), stacklevel=4)
 
 
+def _without_gc(build: Callable[P, R]) -> Callable[P, R]:
+    """Runs ``build`` with the cyclic garbage collector paused: a sweep allocates a few small containers per
+    scenario and none of them cycles, yet each collection would walk all of them (quadratic in the count)."""
+
+    @functools.wraps(build)
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
+        was = gc.isenabled()
+        gc.disable()
+        try:
+            return build(*args, **kwargs)
+        finally:
+            if was:
+                gc.enable()
+
+    return wrapper
+
+
 def _check_loop(loop: Any) -> Loop:
     if not isinstance(loop, Loop):
         raise invalid("loop", loop, "must be a resetband.Loop")
     return loop
 
 
+@_without_gc
 def sweep(
     loop: Loop,
     *,
@@ -392,7 +456,7 @@ def sweep(
         if is_dim and not values:
             raise invalid(name, values, "an axis needs at least one value")
 
-    repeats = {name: _unique(name, v) for name, (is_dim, v, _) in axes.items() if is_dim}
+    repeats = {name: _unique(name, v, c) for name, (is_dim, v, c) in axes.items() if is_dim}
     axes = {name: (d, repeats[name][0] if name in repeats else v, c) for name, (d, v, c) in axes.items()}
 
     def values(name: str, default: Any) -> list[Any]:
@@ -410,7 +474,9 @@ def sweep(
         windows = [plan.window(lp, ref, duration, periods, settle)]
     # Laws, sensors and noise.
     law_name = "delta" if "delta" in axes else "reset"
-    if law_name in axes:
+    if law_name == "delta":
+        schedules = _band_wires(lp, axes["delta"][1])
+    elif law_name in axes:
         schedules = [_law_of(law_name, v).wire(lp) for v in axes[law_name][1]]
     else:
         schedules = [lp.reset.wire(lp)]
@@ -418,29 +484,27 @@ def sweep(
     noises = [float(v) for v in values("noise_std", lp.noise_std)]
     seeds = [int(v) for v in values("seed", lp.seed)]
     sides = [(_delay(dl), _u_limit(ul)) for dl in values("delay", lp.delay) for ul in values("u_limit", lp.u_limit)]
-    _check_grid_units(windows, quants, noises, axes[law_name][1] if law_name in axes else [lp.reset])
+    laws = [max(axes["delta"][1])] if law_name == "delta" else axes[law_name][1] if law_name in axes else [lp.reset]
+    _check_grid_units(windows, quants, noises, laws)
     middle = [
-        (qw, nz, sd, sc, _structure(qw, nz), side)
-        for sc in schedules
-        for qw in quants
-        for nz in noises
-        for sd in seeds
-        for side in sides
+        (qw, nz, sd, sc, side) for sc in schedules for qw in quants for nz in noises for sd in seeds for side in sides
     ]
+    codes = np.array([[_structure(qw, nz) for nz in noises] for qw in quants])  # the kernel variant of each middle
+    codes = np.broadcast_to(codes[None, :, :, None, None], (len(schedules), *codes.shape, len(seeds), len(sides)))
     # Plants and controllers.
     inner = [plan.loop(lp, p, c)[0] for p in values("plant", None) for c in values("controller", None)]
     dist = plan.disturbance(lp)
     plan.scenarios = [
         (li, qw, nz, sd, sc, ri, dist, n, k0, bd, side)
         for (ri, n, k0, bd, _, _) in windows
-        for (qw, nz, sd, sc, _, side) in middle
+        for (qw, nz, sd, sc, side) in middle
         for li in inner
     ]
     reps = len(middle) * len(inner)
     amp = np.repeat(np.array([w[4] for w in windows]), reps)
     window_periods = np.repeat(np.array([w[5] for w in windows]), reps)
     n_steps = np.repeat(np.array([w[1] for w in windows], dtype=np.int64), reps)
-    structure = np.tile(np.repeat(np.array([m[4] for m in middle]), len(inner)), len(windows))
+    structure = np.tile(np.repeat(codes.reshape(-1), len(inner)), len(windows))
     structure = structure * (len(plan.loops) + 1) + np.tile(np.array(inner), len(windows) * len(middle))
 
     dims: list[str] = []
@@ -467,6 +531,7 @@ def sweep(
     return res
 
 
+@_without_gc
 def sweep_scenarios(
     loop: Loop,
     scenarios: Sequence[Mapping[str, Any]],
@@ -512,6 +577,41 @@ def sweep_scenarios(
         raise invalid("scenarios", scenarios, "must be a sequence of mappings (one per scenario)")
     if not scenarios:
         raise invalid("scenarios", scenarios, "needs at least one scenario")
+    columns = None
+    if ref0 is None and all(type(sc) is dict for sc in scenarios):
+        from .sweep_list import columnar_plan
+
+        keys = dict.fromkeys(itertools.chain.from_iterable(scenarios))
+        columns = columnar_plan(base, scenarios, keys, (periods0, settle0, duration0))
+    if columns is None:
+        plan, arrays, keys = _scenario_plan(base, scenarios, ref0, periods0, settle0, duration0)
+    else:
+        plan, arrays = columns
+    amp, window_periods, effective = arrays["amp"], arrays["window_periods"], arrays["effective"]
+    check_units(amp, effective["q"], effective["noise_std"], arrays["bands"], stacklevel=3)
+    coords: dict[str, NDArray[Any]] = {"scenario": np.arange(len(scenarios))}
+    for k in keys:
+        coords[k] = effective[k] if k in effective else _column(k, [sc.get(k) for sc in scenarios])
+    build_time = time.perf_counter() - t_start
+    metrics, info = _execute(plan, arrays["n_steps"], arrays["structure"], arrays["group"], executor, chunk_size,
+                             progress)  # fmt: skip
+    data = _fields(metrics, amp, window_periods, (len(scenarios),))
+    info.update(fs=base.fs, periods=periods0, build_time=build_time, elapsed=time.perf_counter() - t_start)
+    res = SweepResult(("scenario",), coords, data, info)
+    warn_diverged(res.data["diverged"], res.scenario_label)
+    return res
+
+
+def _scenario_plan(
+    base: Loop,
+    scenarios: Sequence[Mapping[str, Any]],
+    ref0: Signal | None,
+    periods0: float,
+    settle0: float | None,
+    duration0: float | None,
+) -> tuple[_Plan, dict[str, Any], dict[str, None]]:
+    """The plan of a list of scenarios built scenario by scenario (any keys; errors name the scenario), the arrays
+    :func:`sweep_scenarios` needs and the keys set, in order of first appearance."""
     plan = _Plan()
     keys: dict[str, None] = {}
     loops: dict[tuple[int, int, int], tuple[int, Loop, int, Any, int]] = {}
@@ -612,26 +712,20 @@ def sweep_scenarios(
         plan.scenarios.append((li, qw, nz, sd, sched, win[0], dist, win[1], win[2], win[3], side))
         used.append((win, qw, nz, sd, li, fs_group))
     wins = np.array([u[0][1:] for u in used])
-    n_steps = wins[:, 0].astype(np.int64)
-    amp, window_periods = wins[:, 3], wins[:, 4]
-    group = np.array([u[5] for u in used], dtype=np.int64)
-    structure = np.array([_structure(u[1], u[2]) * 4096 + u[4] for u in used], dtype=np.int64)
-    effective = {
-        "q": np.array([math.nan if u[1] is None else u[1][0] for u in used]),
-        "noise_std": np.array([u[2] for u in used]),
-        "seed": np.array([u[3] for u in used], dtype=np.uint64),
+    arrays = {
+        "n_steps": wins[:, 0].astype(np.int64),
+        "amp": wins[:, 3],
+        "window_periods": wins[:, 4],
+        "group": np.array([u[5] for u in used], dtype=np.int64),
+        "structure": np.array([_structure(u[1], u[2]) * 4096 + u[4] for u in used], dtype=np.int64),
+        "effective": {
+            "q": np.array([math.nan if u[1] is None else u[1][0] for u in used]),
+            "noise_std": np.array([u[2] for u in used]),
+            "seed": np.array([u[3] for u in used], dtype=np.uint64),
+        },
+        "bands": np.array(bands),
     }
-    check_units(amp, effective["q"], effective["noise_std"], np.array(bands), stacklevel=3)
-    coords: dict[str, NDArray[Any]] = {"scenario": np.arange(len(scenarios))}
-    for k in keys:
-        coords[k] = effective[k] if k in effective else _column(k, [sc.get(k) for sc in scenarios])
-    build_time = time.perf_counter() - t_start
-    metrics, info = _execute(plan, n_steps, structure, group, executor, chunk_size, progress)
-    data = _fields(metrics, amp, window_periods, (len(scenarios),))
-    info.update(fs=base.fs, periods=periods0, build_time=build_time, elapsed=time.perf_counter() - t_start)
-    res = SweepResult(("scenario",), coords, data, info)
-    warn_diverged(res.data["diverged"], res.scenario_label)
-    return res
+    return plan, arrays, keys
 
 
 def _column(key: str, values: list[Any]) -> NDArray[Any]:

@@ -62,10 +62,13 @@ class SweepResult(SSigmaDecibels):
         - ``max_abs_e``, ``max_abs_e_q``: ``max |e|`` itself (m); ``rms``, ``rms_q``: RMS of ``e`` over the window;
         - ``resets_per_period``, ``resets_window`` (in the window), ``resets_total`` (the whole run);
         - ``diverged`` (bool) and ``diverged_at`` (time in s, NaN where the run stayed bounded). Error metrics
-          are NaN where the run diverged; reset counts then stop at the divergence.
+          are NaN where the run diverged; reset counts then stop at the divergence;
+        - ``missing`` (bool): the scenario's chunk failed on the executor (after Dask's retries), its metrics are
+          NaN and its counts -1 (an :class:`~resetband.sweep_run.IncompleteSweepWarning` said so).
     attrs
-        Run information: ``fs``, ``periods``, ``n_chunks``, ``n_scenarios``, ``run_steps`` and the timings
-        ``build_time``, ``core_time`` (local runs) and ``elapsed`` in seconds.
+        Run information: ``fs``, ``periods``, ``n_chunks``, ``n_scenarios``, ``run_steps``, the timings
+        ``build_time``, ``core_time`` (local runs) and ``elapsed`` in seconds and, on a Dask cluster,
+        ``workers`` (scenarios run by each worker address).
     """
 
     def __init__(
@@ -239,7 +242,7 @@ class SweepResult(SSigmaDecibels):
         axis = self.dims.index(dim)
         data: dict[str, NDArray[Any]] = {}
         for k, v in self.data.items():
-            if k == "diverged":
+            if k in ("diverged", "missing"):
                 data[k] = np.any(v, axis=axis)
             elif k == "diverged_at":
                 data[k] = np.fmin.reduce(v, axis=axis)

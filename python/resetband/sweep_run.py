@@ -25,12 +25,31 @@ if TYPE_CHECKING:
     from .signals import Signal
     from .sweep import _Plan
 
-__all__ = ["CHUNK_MULTIPLE", "CHUNK_RUN_STEPS", "run_scenarios", "warn_diverged"]
+__all__ = [
+    "CHUNKS_PER_THREAD",
+    "CHUNK_MULTIPLE",
+    "CHUNK_RUN_STEPS",
+    "MIN_CHUNK_RUN_STEPS",
+    "RETRIES",
+    "IncompleteSweepWarning",
+    "cluster_chunk_size",
+    "run_scenarios",
+    "warn_diverged",
+]
 
 #: Target work of one chunk in run-steps (about a second on two cores) when chunks are chosen automatically.
 CHUNK_RUN_STEPS = 3e8
 #: Automatic chunks are multiples of this many scenarios (SIMD lanes times a few threads).
 CHUNK_MULTIPLE = 16
+#: On a Dask cluster: chunks per worker thread, the least run-steps of a chunk, and how often a chunk lost with
+#: its worker is run again.
+CHUNKS_PER_THREAD = 4
+MIN_CHUNK_RUN_STEPS = 2e7
+RETRIES = 2
+
+
+class IncompleteSweepWarning(UserWarning):
+    """Some chunks of a sweep failed on the executor: their scenarios are marked ``missing`` (metrics NaN)."""
 
 
 def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[str, NDArray[np.float64]]:
@@ -88,6 +107,49 @@ def _as_executor(executor: Any) -> concurrent.futures.Executor | None:
     raise invalid("executor", executor, "must be a concurrent.futures.Executor, a Dask distributed.Client or None")
 
 
+def _is_dask_client(executor: Any) -> bool:
+    return all(callable(getattr(executor, k, None)) for k in ("scatter", "submit", "nthreads", "who_has"))
+
+
+class _Shared:
+    """The loops and signals of a sweep as one object, scattered once to a cluster's workers."""
+
+    def __init__(self, loops: list[Any], signals: list[Any]) -> None:
+        self.loops, self.signals = loops, signals
+
+
+def _run_shared(shared: _Shared, scenarios: list[Any]) -> dict[str, NDArray[np.float64]]:
+    """One core call on the scattered loops and signals (module level: workers import it by name)."""
+    return _core.sweep(shared.loops, shared.signals, scenarios)
+
+
+def cluster_chunk_size(n: int, total_steps: int, threads: int) -> int:
+    """Scenarios per chunk on a cluster of ``threads`` worker threads: about :data:`CHUNKS_PER_THREAD` chunks per
+    thread (so that a slow or lost worker delays little), but each at least :data:`MIN_CHUNK_RUN_STEPS`
+    run-steps (the ~1 ms task overhead stays negligible) and at most :data:`CHUNK_RUN_STEPS`; a multiple of
+    :data:`CHUNK_MULTIPLE`.
+
+    Parameters
+    ----------
+    n
+        Scenarios in the sweep.
+    total_steps
+        Their run-steps (samples summed over the scenarios).
+    threads
+        Worker threads of the cluster (>= 1).
+
+    Returns
+    -------
+    int
+        The chunk size (>= 1).
+    """
+    per = max(total_steps, 1) / max(n, 1)  # run-steps per scenario
+    size = math.ceil(n / (CHUNKS_PER_THREAD * max(threads, 1)))
+    size = max(size, math.ceil(MIN_CHUNK_RUN_STEPS / per))
+    size = min(size, max(1, math.floor(CHUNK_RUN_STEPS / per)))
+    return max(1, min(n, CHUNK_MULTIPLE * math.ceil(size / CHUNK_MULTIPLE)))
+
+
 def _progress_bar(progress: bool | None, total: int) -> Any:
     if progress is False:
         return None
@@ -118,17 +180,20 @@ def _execute(
 ) -> tuple[dict[str, NDArray[np.float64]], dict[str, Any]]:
     """Runs the plan's scenarios in chunks (locally or on ``executor``) and returns the core's metrics in plan
     order with run information."""
-    ex = _as_executor(executor)
+    client = executor if _is_dask_client(executor) else None
+    ex = None if client is not None else _as_executor(executor)
     n = len(plan.scenarios)
     total_steps = int(n_steps.sum())
     if chunk_size is not None:
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, int | np.integer) or chunk_size < 1:
             raise invalid("chunk_size", chunk_size, "must be a positive integer or None")
         size = int(chunk_size)
+    elif client is not None:
+        size = cluster_chunk_size(n, total_steps, sum(client.nthreads().values()))
     else:
         size = CHUNK_MULTIPLE * math.ceil(n * CHUNK_RUN_STEPS / max(total_steps, 1) / CHUNK_MULTIPLE)
     bar = _progress_bar(progress, n)
-    if chunk_size is None and ex is None and bar is None:
+    if chunk_size is None and ex is None and client is None and bar is None:
         size = n
     size = min(size, n)
     # Chunks of similar runs keep the SIMD batches full (results do not depend on the order). Scenarios of
@@ -139,10 +204,11 @@ def _execute(
         chunks = [order[i : min(i + size, b)] for a, b in itertools.pairwise(cuts) for i in range(a, b, size)]
     else:
         chunks = [np.arange(n)]
-    out = {k: np.empty(n) for k in ("max_abs_e", "rms_e", "max_abs_e_q", "rms_e_q", "resets_window", "resets_total")}
-    out["diverged_at"] = np.empty(n)
+    out = {k: np.full(n, np.nan) for k in (*_METRICS, "diverged_at")}
+    missing = np.zeros(n, dtype=bool)
     core_time = 0.0
     scen = plan.scenarios
+    info: dict[str, Any] = {}
 
     def store(ix: NDArray[np.intp], res: Mapping[str, NDArray[np.float64]]) -> None:
         for k, v in out.items():
@@ -151,7 +217,10 @@ def _execute(
             bar.update(len(ix))
 
     try:
-        if ex is None:
+        if client is not None:
+            failures = _on_cluster(client, plan, chunks, store, info)
+        elif ex is None:
+            failures = []
             for ix in chunks:
                 part = scen if len(chunks) == 1 else [scen[i] for i in ix]
                 t0 = time.perf_counter()
@@ -160,23 +229,98 @@ def _execute(
                 store(ix, res)
         else:
             futures = {ex.submit(_run_chunk, plan.loops, plan.signals, [scen[i] for i in ix]): ix for ix in chunks}
-            try:
-                for fut in concurrent.futures.as_completed(futures):
-                    store(futures[fut], fut.result())
-            except BaseException:
-                for fut in futures:
-                    fut.cancel()
-                raise
+            failures = _gather(futures, store)
     finally:
         if bar is not None:
             bar.close()
-    info = {
-        "n_scenarios": n,
-        "n_chunks": len(chunks),
-        "run_steps": total_steps,
-        "core_time": core_time if ex is None else math.nan,
-    }
+    for ix, _ in failures:
+        missing[ix] = True
+    if failures:
+        warnings.warn(
+            f"{len(failures)} of {len(chunks)} chunks failed ({int(missing.sum())} of {n} scenarios, marked "
+            f"missing, their metrics NaN); the first: {type(failures[0][1]).__name__}: {failures[0][1]}",
+            IncompleteSweepWarning,
+            stacklevel=4,
+        )
+    info.update(
+        n_scenarios=n,
+        n_chunks=len(chunks),
+        run_steps=total_steps,
+        core_time=core_time if ex is None and client is None else math.nan,
+    )
     return out, info
+
+
+_METRICS = ("max_abs_e", "rms_e", "max_abs_e_q", "rms_e_q", "resets_window", "resets_total")
+#: What a chunk that fails on an executor may raise and still leave the other chunks' results (a Ctrl-C, a
+#: resetband error in the inputs or a bug in the caller's code propagate).
+_CHUNK_FAILURES = (OSError, RuntimeError, MemoryError, EOFError, concurrent.futures.CancelledError)
+
+
+def _gather(
+    futures: Mapping[Any, NDArray[np.intp]], store: Callable[[NDArray[np.intp], Any], None]
+) -> list[tuple[NDArray[np.intp], BaseException]]:
+    """Stores each chunk's result as it finishes; returns the chunks that failed with their exception."""
+    failures = []
+    try:
+        for fut in concurrent.futures.as_completed(futures):
+            try:
+                res = fut.result()
+            except _CHUNK_FAILURES as exc:
+                failures.append((futures[fut], exc))
+                continue
+            store(futures[fut], res)
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
+        raise
+    return failures
+
+
+def _on_cluster(
+    client: Any,
+    plan: _Plan,
+    chunks: list[NDArray[np.intp]],
+    store: Callable[[NDArray[np.intp], Any], None],
+    info: dict[str, Any],
+) -> list[tuple[NDArray[np.intp], BaseException]]:
+    """Runs the chunks on a Dask cluster: the loops and signals scattered once (each chunk ships only its
+    scenarios), a lost worker's chunks retried :data:`RETRIES` times, results stored as chunks finish. Sets
+    ``info["workers"]``: scenarios per worker address."""
+    from distributed import as_completed
+
+    shared = client.scatter(_Shared(plan.loops, plan.signals), broadcast=True, hash=False)
+    scen = plan.scenarios
+    futures = {
+        client.submit(_run_shared, shared, [scen[i] for i in ix], pure=False, retries=RETRIES): ix for ix in chunks
+    }
+    failures = []
+    workers: dict[str, int] = {}
+    try:
+        for fut in as_completed(futures):
+            ix = futures[fut]
+            try:
+                res = fut.result()
+            except (*_CHUNK_FAILURES, _killed_worker()) as exc:
+                failures.append((ix, exc))
+                continue
+            for address in client.who_has(fut).get(fut.key, ()):
+                workers[address] = workers.get(address, 0) + len(ix)
+            store(ix, res)
+            fut.release()
+    except BaseException:
+        client.cancel(list(futures))
+        raise
+    finally:
+        client.cancel([shared])
+    info["workers"] = workers
+    return failures
+
+
+def _killed_worker() -> type[BaseException]:
+    from distributed.scheduler import KilledWorker
+
+    return KilledWorker
 
 
 def _fields(
@@ -185,8 +329,13 @@ def _fields(
     window_periods: NDArray[np.float64],
     shape: tuple[int, ...],
 ) -> dict[str, NDArray[Any]]:
-    """The result fields from the core's metrics (flat, in scenario order), reshaped to ``shape``."""
+    """The result fields from the core's metrics (flat, in scenario order; NaN for a scenario whose chunk failed:
+    ``missing``, its counts -1), reshaped to ``shape``."""
     diverged = ~np.isnan(m["diverged_at"])
+    missing = np.isnan(m["resets_total"])
+
+    def count(x: NDArray[np.float64]) -> NDArray[np.int64]:
+        return np.where(missing, -1, np.nan_to_num(x)).astype(np.int64)
 
     def error(x: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.where(diverged, np.nan, x)
@@ -204,9 +353,10 @@ def _fields(
         "rms": error(m["rms_e"]),
         "rms_q": error(m["rms_e_q"]),
         "resets_per_period": m["resets_window"] / window_periods,
-        "resets_window": m["resets_window"].astype(np.int64),
-        "resets_total": m["resets_total"].astype(np.int64),
+        "resets_window": count(m["resets_window"]),
+        "resets_total": count(m["resets_total"]),
         "diverged": diverged,
         "diverged_at": m["diverged_at"].copy(),
+        "missing": missing,
     }
     return {k: v.reshape(shape) for k, v in fields.items()}

@@ -1,0 +1,116 @@
+"""Sweeps at scale build the same scenarios as before, only faster: the column-by-column list path against the
+scenario-by-scenario one, the vectorised grid axes against one law object per value (never timed here; see
+benches/bench_sweep_overhead.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import resetband as rb
+from resetband.sweep import _band_wires, _unique, sweep, sweep_scenarios
+from resetband.sweep_list import columnar_plan
+
+MASS = rb.examples.mass()
+LOOP = MASS.loop()
+
+
+def _slow(scenarios: list[dict], **kwargs) -> rb.SweepResult:  # type: ignore[no-untyped-def, type-arg]
+    """The same sweep forced through the scenario-by-scenario path (mappings that are not plain dicts)."""
+
+    class Scenario(dict):  # type: ignore[type-arg]
+        pass
+
+    return sweep_scenarios(LOOP, [Scenario(sc) for sc in scenarios], progress=False, **kwargs)
+
+
+def _same(a: rb.SweepResult, b: rb.SweepResult) -> None:
+    assert a.dims == b.dims
+    for k in a.data:
+        np.testing.assert_array_equal(a.data[k], b.data[k], err_msg=k)
+    assert sorted(a.coords) == sorted(b.coords)
+    for k in a.coords:
+        if a.coords[k].dtype == object:
+            assert list(a.coords[k]) == list(b.coords[k])
+        else:
+            np.testing.assert_array_equal(a.coords[k], b.coords[k], err_msg=k)
+
+
+def test_columns_and_scenario_by_scenario_give_bit_identical_results(rng: np.random.Generator) -> None:
+    band = rb.ResetBand(3e-6)
+    scenarios = []
+    for i in range(60):
+        sc: dict[str, object] = {"omega": float(rng.choice([30.0, 50.0, 80])), "amplitude": 5e-3}
+        if i % 3:
+            sc["delta"] = float(rng.choice([0.0, 1e-6, 2e-5]))
+        if i % 4 == 1:
+            sc["q"] = None if i % 8 == 1 else 5e-3 / 2**10
+        if i % 5 == 2:
+            sc["noise_std"] = 1e-7
+            sc["seed"] = int(i)
+        if i % 7 == 3:
+            sc["duration"], sc["periods"] = 0.3, 3
+        if i % 11 == 4:
+            sc["settle"] = 0.1
+        scenarios.append(sc)
+    fast = sweep_scenarios(LOOP, scenarios, progress=False, duration=0.25)
+    assert columnar_plan(LOOP, scenarios, dict.fromkeys(k for sc in scenarios for k in sc), (2, None, 0.25))
+    _same(fast, _slow(scenarios, duration=0.25))
+    laws = [{"omega": 50.0, "amplitude": 5e-3, "reset": law} for law in (band, rb.ZeroCrossing(), band, None)]
+    _same(sweep_scenarios(LOOP, laws, progress=False, duration=0.2), _slow(laws, duration=0.2))
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"omega": True, "amplitude": 5e-3},
+        {"omega": "50", "amplitude": 5e-3},
+        {"omega": 50.0, "amplitude": -1.0},
+        {"omega": 50.0, "amplitude": 5e-3, "delta": -1e-6},
+        {"omega": 50.0, "amplitude": 5e-3, "seed": -1},
+        {"omega": 50.0, "amplitude": 5e-3, "seed": 2**64},
+        {"omega": 50.0, "amplitude": 5e-3, "q": 0.0},
+        {"omega": 50.0, "amplitude": 5e-3, "noise_std": float("nan")},
+        {"omega": 50.0, "amplitude": 5e-3, "settle": -0.5},
+        {"omega": 50.0, "amplitude": 5e-3, "periods": 0},
+        {"omega": 50.0},
+    ],
+)
+def test_a_bad_value_is_named_as_scenario_by_scenario(bad: dict[str, object]) -> None:
+    scenarios = [{"omega": 50.0, "amplitude": 5e-3}] * 3 + [bad]
+    with pytest.raises(rb.InvalidParameterError) as fast:
+        sweep_scenarios(LOOP, scenarios, progress=False)
+    with pytest.raises(rb.InvalidParameterError) as slow:
+        _slow(scenarios)
+    assert str(fast.value) == str(slow.value)
+
+
+def test_band_wires_equal_one_reset_band_each() -> None:
+    deltas = [0.0, 1e-6, 2, 3.5e-5]
+    assert _band_wires(LOOP, deltas) == [rb.Schedule([(0.0, rb.ResetBand(d))]).wire(LOOP) for d in deltas]
+    with pytest.raises(rb.InvalidParameterError, match="delta"):
+        _band_wires(LOOP, [1e-6, -1e-6])
+
+
+def test_unique_keeps_first_appearance_order_and_maps_every_value() -> None:
+    values = [3.0, 1.0, 3.0, 2.0, 1.0, 0.0, -0.0]
+    distinct, index = _unique("delta", values, np.array(values))
+    assert distinct == [3.0, 1.0, 2.0, 0.0]
+    assert index.tolist() == [0, 1, 0, 2, 1, 3, 3]
+    a, b = rb.ZeroCrossing(), rb.ZeroCrossing()
+    distinct, index = _unique("reset", [a, b, a], np.array([a, b, a], dtype=object))
+    assert distinct[0] is a
+    assert distinct[1] is b
+    assert index.tolist() == [0, 1, 0]
+
+
+def test_a_grid_with_repeated_and_vectorised_axes_equals_its_scenario_list() -> None:
+    deltas = np.array([2e-5, 0.0, 2e-5, 1e-6])
+    seeds = np.arange(3)
+    grid = sweep(LOOP.with_(noise_std=1e-7), omega=[50.0, 80.0], amplitude=5e-3, delta=deltas, seed=seeds,
+                 duration=0.2, progress=False)  # fmt: skip
+    listed = sweep_scenarios(LOOP.with_(noise_std=1e-7), [{"omega": w, "amplitude": 5e-3, "delta": float(d),
+                             "seed": int(s)} for w in (50.0, 80.0) for d in deltas for s in seeds],
+                             duration=0.2, progress=False)  # fmt: skip
+    for k in ("s", "resets_window", "diverged_at"):
+        np.testing.assert_array_equal(grid.data[k].reshape(-1), listed.data[k])
