@@ -10,7 +10,10 @@ numpy from the continuous matrices and passed to the numba kernels.
 Implementations timed:
 
 1. numba ``@njit`` single-trajectory loop (straightforward: explicit loops over the small matrices, fastmath off),
-   with the reference as a precomputed array (its generation is not timed) and with ``math.sin`` per step;
+   with the reference as a precomputed array (its generation is not timed) and with ``math.sin`` per step; and a
+   "tight" kernel (every state a scalar local) that generates the sine as the core does, a phasor rotated each
+   sample and re-anchored every 256 samples, so that both sides do the same work per step (``math.sin`` alone
+   makes a numba step ~2.7x slower);
 2. numba ``@njit(parallel=True)`` ``prange`` over scenarios (the same kernel per scenario);
 3. a pure-numpy per-step Python loop (a short run);
 4. resetband: ``Loop.simulate(record=False)`` for one trajectory, ``sweep`` / ``run_scenarios`` for 64 scenarios.
@@ -45,6 +48,8 @@ AMP = EX.amplitude
 Q = EX.quantizer.q
 DELTA = 20e-6
 BOUND = max(1e6 * AMP, 1.0)
+#: Samples between exact re-anchorings of the sine phasor (``RESYNC`` of ``rb-core/src/signal.rs``).
+RESYNC = 256
 #: (name, law code, delta, quantization step or 0): law 1 = zero crossing, 2 = reset band.
 CASES = [
     ("zc", 1, 0.0, 0.0),
@@ -161,8 +166,10 @@ def _run_many(ad, bd, cp, phi, gam, phij, gamj, cc, dc, r2d, amp, omega, n, q, l
 @njit
 def _run_tight(ad, bd, cp, phi, gam, phij, gamj, cc, dc, amp, omega, n, q, law, delta, k0, bound):
     """``_run`` written tighter for the mass loop's sizes (plant 2, controller 4): every state a scalar local, the
-    products unrolled, the sine as a phasor-free ``math.sin``, no arrays touched per step. Same arithmetic, in the
-    same order, as ``_run`` (same reset instants)."""
+    products unrolled, no arrays touched per step, and the sine generated as the core generates it: a phasor
+    ``(sin, cos)`` rotated by ``omega ts`` each sample and re-anchored exactly (``math.sin``/``math.cos``) every
+    ``RESYNC`` = 256 samples (``rb-core/src/signal.rs``), not a ``math.sin`` call per sample. The controller and
+    plant arithmetic is ``_run``'s, in the same order; the reference is the core's to the last bit."""
     a00, a01, a10, a11 = ad[0, 0], ad[0, 1], ad[1, 0], ad[1, 1]
     b0, b1, c0, c1 = bd[0], bd[1], cp[0], cp[1]
     f = phi.copy()
@@ -175,8 +182,14 @@ def _run_tight(ad, bd, cp, phi, gam, phij, gamj, cc, dc, amp, omega, n, q, law, 
     e_prev = 0.0
     max_e, max_eq, s2, sq2 = 0.0, 0.0, 0.0, 0.0
     resets, resets_win = 0, 0
+    cos_step, sin_step = math.cos(omega * TS), math.sin(omega * TS)
+    ph_sin, ph_cos = 0.0, 1.0
     for k in range(n):
-        rk = amp * math.sin(omega * (k * TS))
+        if k % RESYNC == 0:
+            theta = omega * (k * TS)
+            ph_sin, ph_cos = math.sin(theta), math.cos(theta)
+        rk = 0.0 + amp * ph_sin
+        ph_sin, ph_cos = ph_sin * cos_step + ph_cos * sin_step, ph_cos * cos_step - ph_sin * sin_step
         y = c0 * p0 + c1 * p1
         y_q = q * np.rint(y / q) if q > 0.0 else y
         e = rk - y
@@ -329,15 +342,17 @@ def issue19(quick: bool, repeats: int) -> list[tuple[str, bool, str]]:
     omegas, k0 = np.full(640, 50.0), np.full(640, n_640 // 2, dtype=np.int64)
     dur = n_640 / FS
     r_one = AMP * np.sin(50.0 * np.arange(n_one) * TS)
-    # The tight kernels do what the straightforward ones do, in the same order: the same numbers.
-    straight, tight = (
-        numba_many(case, omegas, n_640, k0, deltas=deltas),
-        numba_many(case, omegas, n_640, k0, deltas=deltas, tight=True),
-    )
-    assert np.array_equal(straight, tight), "the tight numba kernel differs from the straightforward one"
+    # The tight kernel generates the reference as the core does (phasor, re-anchored every RESYNC samples): it gives
+    # the straightforward kernel's numbers on the core's own reference samples, bit for bit.
+    tight = numba_many(case, omegas, n_640, k0, deltas=deltas, tight=True)
+    r_core = loop.simulate(rb.Sine(AMP, 50.0), dur, window_start=dur / 2).r
+    few = 16
+    straight = numba_many(case, omegas[:few], n_640, k0[:few], r2d=np.tile(r_core, (few, 1)), deltas=deltas[:few])
+    assert np.array_equal(straight, tight[:few]), "the tight numba kernel differs from the straightforward one"
     got = sweep(loop, delta=deltas, omega=50.0, amplitude=AMP, duration=dur, settle=dur / 2, progress=False)
     print(f"\nissue 19: band_quantized, sweep of 640 band values x {n_640} steps; one trajectory {n_one} steps")
-    print(f"  640 sweep agreement: {differ(got['max_abs_e'], straight[:, 0], got['resets_total'], straight[:, 5])}")
+    agreement = differ(got["max_abs_e"], tight[:, 0], got["resets_total"], tight[:, 5])
+    print(f"  640 sweep agreement (tight kernel): {agreement}")
 
     t_rb = best_time(lambda: loop.simulate(rb.Sine(AMP, 50.0), n_one / FS, record=False), repeats)
     t_nb = min(
