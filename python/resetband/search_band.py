@@ -16,7 +16,16 @@ from ._validate import invalid
 from .bands import DeltaRule, check_loop
 from .loop import Loop
 from .reset import ResetBand
-from .search_setup import MAX_BOUNDS_FACTOR, STARTS, TuningWarning, _bounds, _prepare, _reference
+from .search_setup import (
+    MAX_BOUNDS_FACTOR,
+    STARTS,
+    TuningWarning,
+    _bounds,
+    _prepare,
+    _reference,
+    diverged_values,
+    warn_diverged_values,
+)
 from .signals import Signal
 from .units import db as _db
 from .units import format_length as _length
@@ -80,6 +89,12 @@ class TuneResult:
         more than one steady state."""
         v = np.array(list(self.delta_by_start.values()))
         return bool(np.all(np.isfinite(v)) and v.max() - v.min() > 2 * self.rtol * v.max())
+
+    @property
+    def diverged(self) -> dict[str, NDArray[np.float64]]:
+        """Per start, the simulated bands some of whose runs diverged (never recommended; a
+        :class:`~resetband.errors.DivergenceWarning` named them)."""
+        return diverged_values(self.trials)
 
     def __float__(self) -> float:
         return self.delta
@@ -246,6 +261,7 @@ def tune_delta(
         )
     search, verified, escalated = setup.threshold_search(ResetBand, lo, hi)
     st, budget, trials, verify_log = setup.starts, setup.budget, search.trials, search.verify_log
+    warn_diverged_values(diverged_values({s: trials.arrays(s) for s in st}), "tune_delta")
     thr = {s: trials.threshold(s, budget) for s in st}
     by_start = {s: t for s, (t, _) in thr.items()}
     rec = max(by_start.values())

@@ -30,6 +30,8 @@ from .search_setup import (
     _reference,
     _Setup,
     _Trials,
+    diverged_values,
+    warn_diverged_values,
 )
 from .signals import MultiSine, Sampled, Signal, Sine
 
@@ -95,6 +97,12 @@ class TuneLawResult:
     def at_bound(self) -> bool:
         """The tuned value is an end of ``bounds``: the optimum may lie outside them."""
         return self.value in self.bounds
+
+    @property
+    def diverged(self) -> dict[str, NDArray[np.float64]]:
+        """Per start, the parameter values some of whose runs diverged on the search window (never chosen; a
+        :class:`~resetband.errors.DivergenceWarning` named them)."""
+        return diverged_values(self.trials)
 
     def __float__(self) -> float:
         return self.value
@@ -362,10 +370,20 @@ def tune_law(
         runs = setup.simulate([(s, c) for c in cands for s in st], setup.vperiods, fam)
         checked = [max(float(np.max(r["s"])) for r in runs[k * len(st) : (k + 1) * len(st)]) for k in range(len(cands))]
         best = int(np.argmin(checked))
-        value = cands[best]
-        at = dict(zip(st, runs[best * len(st) : (best + 1) * len(st)], strict=True))
-        verified = all(np.all(np.isfinite(r["s"])) for r in at.values())
         trials = {s: (tr.arrays(s)[0], _db_array(tr.arrays(s)[1])) for s in st}
+        if math.isfinite(checked[best]):
+            value = cands[best]
+            at = dict(zip(st, runs[best * len(st) : (best + 1) * len(st)], strict=True))
+        else:  # every candidate diverged on the verification window: none is chosen
+            value, at = math.nan, {}
+            warnings.warn(
+                f"tune_law: every {fam.name} candidate diverged on the verification window "
+                f"({', '.join(f'{c:.4g}' for c in cands)}): no value is chosen",
+                TuningWarning,
+                stacklevel=2,
+            )
+        verified = bool(at) and all(np.all(np.isfinite(r["s"])) for r in at.values())
+    warn_diverged_values(diverged_values(trials), "tune_law")
     n_ref = len(refs)
     empty = np.full((len(st), n_ref), np.nan)
 

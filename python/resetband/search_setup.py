@@ -5,8 +5,9 @@ start x seed x reference variant) and the threshold search with its refinement, 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -14,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite, in_range, invalid, positive
 from .bands import DeltaRule, _loop_rule
+from .errors import DivergenceWarning
 from .loop import MAX_STEPS, Loop
 from .reset import Law, NoReset, ResetBand, Schedule, ZeroCrossing
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal, peak
@@ -360,12 +362,24 @@ class _Setup:
     guard: float
     periods: float
     vperiods: float
+    #: Every simulated (family id, window, start, value) of this setup and its figures.
+    done: dict[tuple[int, float, str, float], dict[str, Any]] = field(default_factory=dict)
+    families: dict[int, Callable[[float], Law]] = field(default_factory=dict)
 
     def simulate(
         self, points: Sequence[tuple[str, float]], periods: float, family: Callable[[float], Law]
     ) -> list[dict[str, Any]]:
-        """:func:`_simulate` of the points on this setup."""
-        return _simulate(self.loop, self.variants, points, self.seeds, periods, family, self.amplitudes)
+        """:func:`_simulate` of the points on this setup; a (start, value) already simulated over the same window
+        with the same family (the escalated search repeats the first one's windows, its verification repeats its
+        own tests) is taken from the setup's record, not run again: the same numbers, fewer runs."""
+        done = self.done
+        keys = [(id(family), periods, s, p) for s, p in points]
+        new = list(dict.fromkeys(pt for pt, k in zip(points, keys, strict=True) if k not in done))
+        runs = _simulate(self.loop, self.variants, new, self.seeds, periods, family, self.amplitudes)
+        for (s, p), r in zip(new, runs, strict=True):
+            done[(id(family), periods, s, p)] = r
+        self.families[id(family)] = family  # keeps the families whose ids key the record alive
+        return [done[k] for k in keys]
 
     def lemma2(self, noise_sigmas: float) -> list[DeltaRule]:
         """The closed-form Lemma 2 band of each reference for this loop."""
@@ -500,3 +514,26 @@ def _db_array(s: NDArray[np.float64]) -> NDArray[np.float64]:
     """``20 log10`` elementwise (inf stays inf, NaN stays NaN)."""
     with np.errstate(divide="ignore"):
         return 20 * np.log10(np.asarray(s, dtype=float))
+
+
+Trials = dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]
+
+
+def diverged_values(trials: Trials) -> dict[str, NDArray[np.float64]]:
+    """Per start, the tested values some of whose runs (a seed, phase or reference) diverged: the trials' figure
+    is inf there. A search never chooses them."""
+    return {s: v[np.isposinf(f)] for s, (v, f) in trials.items()}
+
+
+def warn_diverged_values(diverged: dict[str, NDArray[np.float64]], what: str) -> None:
+    """One :class:`~resetband.errors.DivergenceWarning` naming the values whose runs diverged; nothing if none."""
+    bad = {s: v for s, v in diverged.items() if v.size}
+    if bad:
+        listed = "; ".join(f"{s}: {', '.join(f'{x:.4g}' for x in v[:5])}{' ...' if v.size > 5 else ''}"
+                           for s, v in bad.items())  # fmt: skip
+        warnings.warn(
+            f"{what}: the runs of {len(np.unique(np.concatenate(list(bad.values()))))} tested value(s) diverged "
+            f"(never chosen; .diverged lists them): {listed}",
+            DivergenceWarning,
+            stacklevel=3,
+        )
