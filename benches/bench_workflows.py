@@ -9,9 +9,10 @@ from ``cli.main`` being called to its return, without the interpreter's start an
 - ``resetband tune examples/stage_frd.toml --quick``
 
 The core's share is the time spent inside ``resetband._core.simulate`` and ``resetband._core.sweep`` (timers
-wrapped around them in the child process) over the wall time; ``savefig`` is timed the same way. The machine's
-load average (``os.getloadavg``) is printed beside each number: on a shared machine a number means little without
-it.
+wrapped around them in the child process) over the wall time; ``savefig`` is timed the same way. The process's
+CPU time (user + system, all threads; the core runs on every core) is printed too: on a loaded machine the wall
+time mostly measures the wait for a CPU, the CPU time much less so. The machine's load average
+(``os.getloadavg``) is printed beside each number: on a shared machine a number means little without it.
 
 Run: ``python benches/bench_workflows.py [--only NAME ...] [--repeat N] [--json FILE]``.
 """
@@ -58,11 +59,17 @@ core.simulate = timed("core", core.simulate)
 core.sweep = timed("core", core.sweep)
 matplotlib.figure.Figure.savefig = timed("savefig", matplotlib.figure.Figure.savefig)
 argv = json.loads(sys.argv[1])
+import resource
+_ru = resource.getrusage(resource.RUSAGE_SELF)
+cpu0 = _ru.ru_utime + _ru.ru_stime
 t0 = time.perf_counter()
 with contextlib.redirect_stdout(io.StringIO()):
     status = cli.main(argv)
 wall = time.perf_counter() - t0
-print(json.dumps({"status": status, "wall_s": wall, **{k + "_s": v for k, v in spent.items()}}))
+import resource
+ru = resource.getrusage(resource.RUSAGE_SELF)
+print(json.dumps({"status": status, "wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime - cpu0,
+                  **{k + "_s": v for k, v in spent.items()}}))
 """
 
 
@@ -93,14 +100,16 @@ def main() -> None:
     parser.add_argument("--json", help="also write the rows to this file")
     args = parser.parse_args()
     names = args.only or list(WORKFLOWS)
-    print(f"{'workflow':16s} {'wall s':>8s} {'core s':>8s} {'core %':>7s} {'savefig s':>9s} {'load 1m':>8s}")
+    print(f"{'workflow':16s} {'wall s':>8s} {'cpu s':>8s} {'core s':>8s} {'core %':>7s} {'savefig s':>9s} "
+          f"{'load 1m':>8s}")  # fmt: skip
     rows = {}
     for name in names:
         runs = [run_one(WORKFLOWS[name]) for _ in range(args.repeat)]
         best = min(runs, key=lambda r: r["wall_s"])
         rows[name] = best
         share = 100 * best["core_s"] / best["wall_s"]
-        print(f"{name:16s} {best['wall_s']:8.2f} {best['core_s']:8.2f} {share:7.1f} {best['savefig_s']:9.2f} "
+        print(f"{name:16s} {best['wall_s']:8.2f} {best['cpu_s']:8.2f} {best['core_s']:8.2f} {share:7.1f} "
+              f"{best['savefig_s']:9.2f} "
               f"{best['load_1min']:8.2f}", flush=True)  # fmt: skip
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))

@@ -138,7 +138,7 @@ def test_a_chunk_that_keeps_failing_leaves_a_partial_result_marked_missing() -> 
 @pytest.mark.parametrize(
     ("n", "steps", "threads", "expected"),
     [
-        (10_000, 10_000 * 3_000, 4, 6672),  # 4 per thread would be 625 runs; 2e7 run-steps need 6 667 -> 6 672
+        (10_000, 10_000 * 3_000, 4, 1680),  # 4 per thread would be 625 runs; 5e6 run-steps need 1 667 -> 1 680
         (100_000, 100_000 * 30_000, 4, 6256),  # 4 chunks per thread: 6 250, rounded up to 16 lanes
         (64, 64 * 10**8, 2, 16),  # long runs: at most 3e8 run-steps per chunk -> 3 runs, rounded up to 16
         (5, 5 * 100, 8, 5),  # a tiny sweep is one chunk

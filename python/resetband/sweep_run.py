@@ -44,7 +44,7 @@ CHUNK_MULTIPLE = 16
 #: On a Dask cluster: chunks per worker thread, the least run-steps of a chunk, and how often a chunk lost with
 #: its worker is run again.
 CHUNKS_PER_THREAD = 4
-MIN_CHUNK_RUN_STEPS = 2e7
+MIN_CHUNK_RUN_STEPS = 5e6
 RETRIES = 2
 
 
@@ -285,34 +285,49 @@ def _on_cluster(
     info: dict[str, Any],
 ) -> list[tuple[NDArray[np.intp], BaseException]]:
     """Runs the chunks on a Dask cluster: the loops and signals scattered once (each chunk ships only its
-    scenarios), a lost worker's chunks retried :data:`RETRIES` times, results stored as chunks finish. Sets
-    ``info["workers"]``: scenarios per worker address."""
+    scenarios), a lost worker's chunks retried :data:`RETRIES` times by Dask, results stored as chunks finish. A
+    chunk that fails even so (its task or the scattered data lost with a worker) is submitted once more, with the
+    loops scattered again; after that it counts as failed. Sets ``info["workers"]``: scenarios per worker
+    address."""
     from distributed import as_completed
 
-    shared = client.scatter(_Shared(plan.loops, plan.signals), broadcast=True, hash=False)
+    def scatter() -> Any:
+        return client.scatter(_Shared(plan.loops, plan.signals), broadcast=True, hash=False)
+
+    shared = [scatter()]
     scen = plan.scenarios
-    futures = {
-        client.submit(_run_shared, shared, [scen[i] for i in ix], pure=False, retries=RETRIES): ix for ix in chunks
-    }
+
+    def submit(ix: NDArray[np.intp]) -> Any:
+        return client.submit(_run_shared, shared[-1], [scen[i] for i in ix], pure=False, retries=RETRIES)
+
+    futures = {submit(ix): ix for ix in chunks}
+    second: set[int] = set()  # chunks (by their first scenario) already submitted twice
     failures = []
     workers: dict[str, int] = {}
+    pending = as_completed(list(futures))
     try:
-        for fut in as_completed(futures):
+        for fut in pending:
             ix = futures[fut]
             try:
                 res = fut.result()
             except (*_CHUNK_FAILURES, _killed_worker()) as exc:
-                failures.append((ix, exc))
+                if int(ix[0]) in second:
+                    failures.append((ix, exc))
+                else:
+                    second.add(int(ix[0]))
+                    shared.append(scatter())
+                    again = submit(ix)
+                    futures[again] = ix
+                    pending.add(again)
                 continue
             for address in client.who_has(fut).get(fut.key, ()):
                 workers[address] = workers.get(address, 0) + len(ix)
             store(ix, res)
-            fut.release()
     except BaseException:
         client.cancel(list(futures))
         raise
     finally:
-        client.cancel([shared])
+        client.cancel(shared)
     info["workers"] = workers
     return failures
 
