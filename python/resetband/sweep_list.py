@@ -38,7 +38,10 @@ def _reals(column: list[Any], allow_none: bool) -> NDArray[np.float64] | None:
     types = set(map(type, column))
     if not all((t is not bool and issubclass(t, _REAL)) or (allow_none and t is type(None)) for t in types):
         return None
-    out = np.array(column, dtype=np.float64)
+    try:
+        out = np.array(column, dtype=np.float64)
+    except OverflowError:  # an integer beyond float range: the scenario-by-scenario path names it
+        return None
     return out if np.count_nonzero(np.isnan(out)) == column.count(None) else None
 
 
@@ -114,6 +117,8 @@ def columnar_plan(
     if noise is None or not np.all(np.isnan(noise) | ((noise >= 0) & np.isfinite(noise))):
         return None
     q_raw = column("q", _ABSENT)
+    if not all(t in (type(None), object) or (t is not bool and issubclass(t, _REAL)) for t in set(map(type, q_raw))):
+        return None  # (object: the absent marker)
     q_keys, q_index = _factorize(q_raw)
     if not all(k is _ABSENT or k is None or (type(k) is not bool and isinstance(k, _REAL) and 0 < k < math.inf)
                for k in q_keys):  # fmt: skip
@@ -131,7 +136,7 @@ def columnar_plan(
     try:
         return _wire(base, keys, defaults, n, law_name, law_raw, law_keys, law_index, q_keys, q_index, seeds_raw, noise,
                      list(zip(omega, amplitude, duration, periods, settle, strict=True)))  # fmt: skip
-    except InvalidParameterError:
+    except (InvalidParameterError, OverflowError):  # the scenario-by-scenario path names the value
         return None
 
 
