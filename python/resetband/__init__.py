@@ -67,6 +67,7 @@ from .search import TuneLawResult, TuneResult, TuningWarning, delta_sensitivity,
 from .signals import MultiSine, Sampled, Sine
 from .stability import HBetaResult, hbeta
 from .sweep import SweepResult, sweep, sweep_scenarios
+from .sweep_run import IncompleteSweepWarning
 from .systems import DiscreteStateSpace, ResetSystem, StateSpace, as_statespace, series, ss, tf
 from .units import UnitsWarning
 
@@ -89,6 +90,7 @@ __all__ = [
     "FrequencyResponse",
     "HBetaResult",
     "HysteresisBand",
+    "IncompleteSweepWarning",
     "InvalidParameterError",
     "LawComparison",
     "LimitCycleWarning",
