@@ -51,6 +51,25 @@ CGLP_CAP = 0.8
 TAMED_LEAD_LIMIT = 90.0
 
 
+def _cglp_gamma(gamma: Any) -> float:
+    """The CgLp's reset ratio, in (-1, 1]: at ``gamma = -1`` the lead's limit of :func:`cglp_max_phase` does not
+    hold (``1 + gamma = 0``; the reachable lead is about a third of it)."""
+    g = in_range("gamma", gamma, -1.0, 1.0)
+    if g == -1.0:
+        raise invalid(
+            "gamma",
+            gamma,
+            "must be in (-1, 1] for a CgLp design: at gamma = -1 the lead's limit "
+            "atan((4/pi)(1 - gamma)/(1 + gamma)) does not hold",
+        )
+    return g
+
+
+def _plant_lag(deg: float) -> float:
+    """A plant's phase ``deg`` as a lag in (-360, 0] (the budget's convention: an integrator is -90, a mass -180)."""
+    return deg - 360.0 * math.ceil(deg / 360.0)
+
+
 def _wrap180(deg: float) -> float:
     """``deg`` wrapped into (-180, 180]."""
     return 180.0 - (180.0 - deg) % 360.0
@@ -140,11 +159,11 @@ def cglp_max_phase(gamma: float = 0.0, wf_ratio: float = 10.0) -> float:
     Parameters
     ----------
     gamma
-        Reset ratio of the GFORE, in [-1, 1].
+        Reset ratio of the GFORE, in (-1, 1].
     wf_ratio
         ``wf / omega_c`` (> 0).
     """
-    g = in_range("gamma", gamma, -1.0, 1.0)
+    g = _cglp_gamma(gamma)
     return _max_phase(g, 1.0 / positive("wf_ratio", wf_ratio))[0]
 
 
@@ -165,7 +184,7 @@ def design_cglp(omega_c: float, phase: float, gamma: float = 0.0, wf: float | No
     phase
         Phase lead of ``H_1(j omega_c)`` (deg), in (0, :func:`cglp_max_phase`).
     gamma
-        Reset ratio, in [-1, 1].
+        Reset ratio, in (-1, 1].
     wf
         The lead's pole (rad/s); default ``10 omega_c``.
 
@@ -182,7 +201,7 @@ def design_cglp(omega_c: float, phase: float, gamma: float = 0.0, wf: float | No
     """
     wc = positive("omega_c", omega_c)
     target = finite("phase", phase)
-    g = in_range("gamma", gamma, -1.0, 1.0)
+    g = _cglp_gamma(gamma)
     f = 10.0 * wc if wf is None else positive("wf", wf)
     a = wc / f
     best, x, ph = _max_phase(g, a)
@@ -437,7 +456,7 @@ def design_cglp_pid(
     pm
         Target phase margin (deg), in (0, 180).
     gamma
-        Reset ratio of the designed CgLp, in [-1, 1]. With ``cglp`` given, leave it at 0 or give the cglp's.
+        Reset ratio of the designed CgLp, in (-1, 1]. With ``cglp`` given, leave it at 0 or give the cglp's.
     cglp_phase
         Lead of the designed CgLp at ``omega_c`` (deg); default: the split above. Not with ``cglp``.
     cglp
@@ -463,13 +482,13 @@ def design_cglp_pid(
     margin = finite("pm", pm)
     if not 0.0 < margin < 180.0:
         raise invalid("pm", pm, "the phase margin must be in (0, 180) deg")
-    g = in_range("gamma", gamma, -1.0, 1.0)
+    g = _cglp_gamma(gamma)
     wi = positive("wi_ratio", wi_ratio) * wc
     fr = positive("wf_ratio", wf_ratio)
     rng = _omega_range(plant, wc)
     pi_phase = -math.degrees(math.atan(wi / wc))
-    p_phase = math.degrees(float(np.angle(plant_response(plant, [wc])[0])))
-    needed = _wrap180(-180.0 + margin - p_phase - pi_phase)
+    p_phase = _plant_lag(math.degrees(float(np.angle(plant_response(plant, [wc])[0]))))
+    needed = -180.0 + margin - p_phase - pi_phase  # not wrapped: a mass at pm = 179 deg needs +184.7 deg
     if cglp is None:
         if cglp_phase is None:
             if needed <= 0:
@@ -494,7 +513,7 @@ def design_cglp_pid(
         element = _given_cglp(cglp, wc)
         _check_given("gamma", g, 0.0, element.gamma)
         _check_given("wf_ratio", fr, 10.0, element.wf / wc)
-    phi = _wrap180(needed - element.phase)
+    phi = needed - element.phase
     if not 0.0 <= phi < TAMED_LEAD_LIMIT:
         what = (
             "a negative lead: the CgLp already gives more than the loop needs (lower cglp_phase or raise pm)"
@@ -513,7 +532,7 @@ def design_cglp_pid(
     k = calibrate_gain(plant, cglp_pid(K=1.0, **shape), wc, "df")
     params = {"K": k, **shape}
     controller = cglp_pid(**params)
-    budget = {"plant": p_phase - 360.0 * math.ceil(p_phase / 360.0), "PI": pi_phase, "CgLp": element.phase,
+    budget = {"plant": p_phase, "PI": pi_phase, "CgLp": element.phase,
               "tamed lead": phi}  # fmt: skip
     budget["total"] = sum(budget.values())
     w, margins = _crossovers(lambda om: loop_df(plant, controller, om), *rng)

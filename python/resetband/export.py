@@ -147,6 +147,55 @@ def _laws(loop: Loop) -> tuple[list[_Law], list[tuple[int, int]]]:
     return laws, switches
 
 
+#: Longest :class:`~resetband.AdaptiveBand` window exported, in samples: the state struct holds a sample index and
+#: a value per sample of window (16 bytes in double, 12 in float: about 1 MiB at the bound); ``hist_k + window``
+#: in the generated C stays far from wrapping its uint64_t (k would need 2^64 - 2^16 samples).
+MAX_EXPORT_WINDOW = 2**16
+
+
+def _check_window(laws: list[_Law], fs: float, precision: str) -> None:
+    """Refuses an adaptive window above :data:`MAX_EXPORT_WINDOW` samples, naming the bound and the state size."""
+    per_sample = 8 + (8 if precision == "double" else 4)
+    for law in laws:
+        if law.kind == "adaptive" and law.params[1] > MAX_EXPORT_WINDOW:
+            w = int(law.params[1])
+            raise invalid(
+                "window",
+                f"{w / fs:g} s ({w} samples)",
+                f"an exported AdaptiveBand window must be at most {MAX_EXPORT_WINDOW} samples "
+                f"({MAX_EXPORT_WINDOW / fs:g} s at fs = {fs:g} Hz): the state struct holds {per_sample} bytes per "
+                f"sample of window ({(w + 1) * per_sample / 2**20:.4g} MiB for this one, "
+                f"{(MAX_EXPORT_WINDOW + 1) * per_sample / 2**20:.4g} MiB at the bound)",
+            )
+
+
+def _check_single(matrices: dict[str, Any], laws: list[_Law], u_limit: tuple[float, float] | None) -> None:
+    """Refuses a finite coefficient that single precision cannot hold (above FLT_MAX: it would be written ``inff``),
+    naming it."""
+    top = float(np.finfo(np.float32).max)
+
+    def walk(label: str, value: Any) -> None:
+        if isinstance(value, dict):
+            for key, v in value.items():
+                walk(f"{label}.{key}" if label else str(key), v)
+        elif isinstance(value, list | tuple):
+            for i, v in enumerate(value):
+                walk(f"{label}[{i}]", v)
+        elif value is not None and math.isfinite(float(value)) and abs(float(np.float32(value))) > top:
+            raise invalid(
+                "precision",
+                "float",
+                f"the coefficient {label} = {float(value):.9g} exceeds FLT_MAX = {top:.9g}: export in double "
+                "precision, or rescale the controller's units",
+            )
+
+    with np.errstate(over="ignore"):
+        walk("", matrices)
+        walk("u_limit", list(u_limit) if u_limit is not None else None)
+        for i, law in enumerate(laws):
+            walk(f"law {i} ({law.kind}) parameters", list(law.params))
+
+
 class _Numbers:
     """Literals and arrays of the chosen precision."""
 
@@ -160,7 +209,10 @@ class _Numbers:
         if self.t == "double":
             s = f"{x:.17g}"
         else:
-            s = f"{float(np.float32(x)):.9g}"
+            with np.errstate(over="ignore"):
+                s = f"{float(np.float32(x)):.9g}"
+            if s in ("inf", "-inf"):  # _check_single names the coefficient before this
+                raise invalid("precision", "float", f"a coefficient {x!r} exceeds FLT_MAX")
         if not any(c in s for c in ".en"):
             s += ".0"
         return s if self.t == "double" else s + "f"
@@ -181,6 +233,12 @@ def _check_name(name: Any) -> str:
     if name in _C_WORDS or name.startswith("__"):
         raise invalid("name", name, "must not be a C keyword or reserved identifier")
     return name
+
+
+def _guard(name: str) -> str:
+    """The header's include guard, with a prefix and suffix of resetband's own: ``_math`` gives
+    ``RESETBAND_EXPORT__MATH_H_`` where ``_MATH_H`` is the C library's guard of <math.h>."""
+    return f"RESETBAND_EXPORT_{name.upper()}_H_"
 
 
 def _comment_matrix(label: str, m: Any) -> list[str]:
@@ -259,8 +317,8 @@ def _header(
         f" *   cc -std=c99 -O2 -ffp-contract=off {name}.c {name}_test.c -o {name}_test",
         f" *   ./{name}_test {name}_vectors.csv",
         " */",
-        f"#ifndef {up}_H",
-        f"#define {up}_H",
+        f"#ifndef {_guard(name)}",
+        f"#define {_guard(name)}",
         "",
         "#include <stdint.h>",
         "",
@@ -281,7 +339,7 @@ def _header(
         "/* Resets carried out since _init. */",
         f"unsigned long {name}_resets(const {name}_state *s);",
         "",
-        f"#endif /* {up}_H */",
+        f"#endif /* {_guard(name)} */",
         "",
     ]
     return "\n".join(text)
@@ -669,7 +727,7 @@ static const struct {{
  * fired is not NULL); returns the reset count. */
 static unsigned long run(const double *r, const double *y, double *u, unsigned char *fired, unsigned long n)
 {{
-    {name}_state s;
+    static {name}_state s; /* off the stack: an adaptive band's history can be large */
     unsigned long i, before;
     int next = 0;
     {name}_init(&s);
@@ -899,6 +957,9 @@ def export_c(
     if precision not in ("double", "float"):
         raise invalid("precision", precision, "must be 'double' or 'float'")
     laws, switches = _laws(loop)
+    _check_window(laws, loop.fs, precision)
+    if precision == "float":
+        _check_single(Controller(loop).matrices(), laws, loop.u_limit)
     run = loop.simulate(Sine(5e-3, 50.0) if reference is None else reference, 2.0 if duration is None else duration)
     header, source = _generate(loop, name, _Numbers(precision), laws, switches)
     rows = "\n".join(f"{a!r},{b!r},{c!r},{int(d)}" for a, b, c, d in zip(

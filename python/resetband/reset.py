@@ -175,6 +175,11 @@ class HysteresisBand:
         return _wire("hysteresis", [self.delta_on, self.delta_off])
 
 
+#: Longest :class:`AdaptiveBand` window in samples: the core receives it as a float64, exact up to 2**53 (any window
+#: longer than the run is the same law, so nothing longer is needed).
+MAX_WINDOW_SAMPLES = 2**53
+
+
 @dataclass(frozen=True)
 class AdaptiveBand:
     """A band adapted in real time: ``delta[k] = max(delta_min, kappa max_j h[j])`` over the samples
@@ -194,7 +199,7 @@ class AdaptiveBand:
         object.__setattr__(self, "delta_min", d)
 
     def samples(self, fs: float) -> int:
-        """``W = round(window fs)``, which must be >= 1.
+        """``W = round(window fs)``, which must be in [1, :data:`MAX_WINDOW_SAMPLES`].
 
         Parameters
         ----------
@@ -209,6 +214,13 @@ class AdaptiveBand:
         w = round(self.window * fs)
         if w < 1:
             raise invalid("window", self.window, f"must cover at least one sample (1/fs = {1 / fs:g} s)")
+        if w > MAX_WINDOW_SAMPLES:
+            raise invalid(
+                "window",
+                self.window,
+                f"must be at most 2**53 samples ({MAX_WINDOW_SAMPLES / fs:.6g} s at fs = {fs:g} Hz); any window "
+                "longer than the run is the same law",
+            )
         return w
 
     def wire(self, loop: Loop) -> Wire:

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from ._validate import invalid, positive
 from .errors import UnstableLoopError
+from .loop import _delay
 from .systems import as_reset_system, as_statespace
 from .units import format_frequency
 
@@ -59,12 +60,6 @@ class SampledStability:
             f"{self.max_abs_pole:.6g}; slowest pole z = {self.slowest_pole:.6g} (s = {self.slowest_pole_s:.5g} rad/s, "
             f"{format_frequency(self.natural_frequency)}, damping {self.damping:.4g})"
         )
-
-
-def _delay(delay: Any) -> int:
-    if isinstance(delay, bool) or not isinstance(delay, int | np.integer) or delay < 0:
-        raise invalid("delay", delay, "must be a whole number of samples >= 0")
-    return int(delay)
 
 
 def closed_loop_matrix(plant: Any, controller: Any, fs: float, delay: int = 0) -> NDArray[np.float64]:
@@ -115,7 +110,8 @@ def sampled_stability(plant: Any, controller: Any, fs: float, delay: int = 0) ->
     fs
         Sampling rate (Hz).
     delay
-        Computation delay in whole samples (>= 0): the plant receives ``u[k - delay]``.
+        Computation delay in whole samples (0 to :data:`resetband.loop.MAX_DELAY`, the bound of ``Loop(delay=)``):
+        the plant receives ``u[k - delay]``.
 
     Returns
     -------

@@ -385,7 +385,9 @@ impl<const L: usize, F: Lanes<L>> TriggerLanes<L, F> {
             let mut peak = [0.0; L];
             for l in 0..L {
                 let h = &mut history[l];
-                while h.front().is_some_and(|&(j, _)| j + self.window[l] < k) {
+                // `j <= k` (pushed at an earlier sample), so `k - j` cannot wrap; `j + window` could (a window of
+                // usize::MAX from a window of 1e30 s expired the history at once).
+                while h.front().is_some_and(|&(j, _)| k - j > self.window[l]) {
                     h.pop_front();
                 }
                 peak[l] = h.front().map_or(0.0, |&(_, v)| v);
