@@ -76,33 +76,33 @@ def _written_by_resetband(folder: Path) -> bool:
     return isinstance(data, dict) and "wall_time_s" in data
 
 
-def prepare_out(out: str | os.PathLike[str], force: bool = False) -> Path:
+def prepare_out(out: str | os.PathLike[str], force: bool = False, name: str = "out") -> Path:
     """The output folder ``out`` as an absolute real path, created if missing and checked writable.
 
-    Refused with an :class:`~resetband.InvalidParameterError` naming ``out``: a file, a folder that cannot be
-    created or written (read-only, under ``/proc``), and a non-empty folder not written by resetband before
-    (unless ``force``). ``""`` is the current folder.
+    Refused with an :class:`~resetband.InvalidParameterError` naming ``name`` (the option or parameter): a file,
+    a folder that cannot be created or written (read-only, under ``/proc``), and a non-empty folder not written by
+    resetband before (unless ``force``). ``""`` is the current folder.
     """
     raw = os.fspath(out)
     if "\0" in raw:
-        raise invalid("out", raw, "the path must not contain a NUL byte")
+        raise invalid(name, raw, "the path must not contain a NUL byte")
     folder = Path(os.path.realpath(raw or "."))
     if folder.exists() and not folder.is_dir():
-        raise invalid("out", raw, f"{folder} is a file, not a folder: give a folder for the output")
+        raise invalid(name, raw, f"{folder} is a file, not a folder: give a folder for the output")
     if not folder.exists():
         try:
             folder.mkdir(parents=True)
         except OSError as exc:
-            raise invalid("out", raw, f"cannot create the folder {folder}: {exc.strerror or exc}") from None
+            raise invalid(name, raw, f"cannot create the folder {folder}: {exc.strerror or exc}") from None
     else:
         try:
             with os.scandir(folder) as entries:
                 empty = next(entries, None) is None
         except OSError as exc:
-            raise invalid("out", raw, f"cannot list the folder {folder}: {exc.strerror or exc}") from None
+            raise invalid(name, raw, f"cannot list the folder {folder}: {exc.strerror or exc}") from None
         if not (empty or force or _written_by_resetband(folder)):
             raise invalid(
-                "out",
+                name,
                 raw,
                 f"the folder {folder} is not empty and holds no results.json of resetband: choose a new or empty "
                 "folder, or pass --force (force=True) to write into it",
@@ -112,7 +112,7 @@ def prepare_out(out: str | os.PathLike[str], force: bool = False) -> Path:
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        raise invalid("out", raw, f"cannot write into the folder {folder}: {exc.strerror or exc}") from None
+        raise invalid(name, raw, f"cannot write into the folder {folder}: {exc.strerror or exc}") from None
     return folder
 
 

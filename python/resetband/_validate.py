@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import InvalidParameterError
 
-__all__ = ["finite", "finite_array", "in_range", "invalid", "positive", "positive_in"]
+__all__ = ["finite", "finite_array", "in_range", "invalid", "omega_range", "positive", "positive_in"]
 
 
 def _show(value: Any) -> str:
@@ -69,18 +69,40 @@ def positive_in(name: str, value: Any, lo: float, hi: float, unit: str = "") -> 
     return v
 
 
+#: The frequencies a frequency range may span (rad/s): beyond them ``hi / lo`` or a plant's response overflows.
+OMEGA_LIMITS = (1e-9, 1e12)
+
+
+def omega_range(name: str, value: Any) -> tuple[float, float]:
+    """``value`` as ``(low, high)`` rad/s with ``OMEGA_LIMITS[0] <= low < high <= OMEGA_LIMITS[1]``."""
+    lo_limit, hi_limit = OMEGA_LIMITS
+    allowed = f"must be (low, high) in rad/s with {lo_limit:g} <= low < high <= {hi_limit:g}"
+    try:
+        lo, hi = (finite(name, v) for v in value)
+    except (TypeError, ValueError):
+        raise invalid(name, value, allowed) from None
+    if not lo_limit <= lo < hi <= hi_limit:
+        raise invalid(name, value, allowed)
+    return lo, hi
+
+
 def finite_array(
     name: str, value: ArrayLike, ndim: int | None = None, *, allow_empty: bool = False
 ) -> NDArray[np.float64]:
     """``value`` as a C-contiguous float64 array of ``ndim`` dimensions with finite entries."""
-    if np.iscomplexobj(value):
-        raise invalid(name, value, "must be an array of real numbers (got complex values)")
     try:
-        arr = np.array(value, dtype=np.float64, copy=True)
+        raw = np.asarray(value)
+        if np.iscomplexobj(raw):
+            raise invalid(name, value, "must be an array of real numbers (got complex values)")
+        if raw.dtype == np.bool_:  # the rule of the scalars (finite): a boolean is not a number
+            raise invalid(name, value, "must be an array of real numbers (got booleans)")
+        arr = np.array(raw, dtype=np.float64, copy=True)
     except OverflowError:  # an integer beyond the float range
         raise invalid(name, value, "all entries must be finite (no NaN or inf)") from None
-    except (TypeError, ValueError) as exc:
-        raise invalid(name, value, "must be an array of real numbers") from exc
+    except (TypeError, ValueError) as exc:  # ragged nesting, strings, objects
+        if isinstance(exc, InvalidParameterError):
+            raise
+        raise invalid(name, value, "must be an array of real numbers (equal-length rows)") from None
     if ndim is not None:
         if ndim == 2 and arr.ndim == 0:
             arr = arr.reshape(1, 1)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
+from typing import Any
 
 from . import __version__
 from .errors import ResetbandError
@@ -22,6 +24,22 @@ def _failure(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}"
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a usage error on one line (the usage block is ``--help``'s)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _one_line_warning(command: str) -> object:
+    """``warnings.showwarning`` without ``--debug``: a warning on one line, without resetband's file and line."""
+
+    def show(message: Warning | str, category: type[Warning], *_: object, **__: object) -> None:
+        print(f"resetband {command}: warning: {category.__name__}: {' '.join(str(message).split())}", file=sys.stderr)
+
+    return show
+
+
 def _debug_option(parser: argparse.ArgumentParser, default: object) -> None:
     parser.add_argument("--debug", action="store_true", default=default, help="show the traceback of an error")
 
@@ -30,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``resetband``; returns the exit status."""
     from . import study, tune
 
-    parser = argparse.ArgumentParser(prog="resetband", description=__doc__)
+    parser = _Parser(prog="resetband", description=__doc__)
     parser.add_argument("--version", action="version", version=f"resetband {__version__}")
     _debug_option(parser, False)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -43,6 +61,14 @@ def main(argv: list[str] | None = None) -> int:
         _debug_option(p, argparse.SUPPRESS)  # --debug before or after the command
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     command = args.command
+    with warnings.catch_warnings():
+        if not args.debug:
+            warnings.showwarning = _one_line_warning(command)  # type: ignore[assignment]
+        return _run(args, command, study, tune)
+
+
+def _run(args: argparse.Namespace, command: str, study: Any, tune: Any) -> int:
+    """The command, its errors on one line of stderr (tracebacks with ``--debug``)."""
     try:
         if command == "study":
             result = study.run_study(args.example, args.out, quick=args.quick, force=args.force)

@@ -102,6 +102,8 @@ def _measured_plant(t: _Table) -> _Plant:
         value = t.data["fit_range_hz"]
         if not (isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value)):
             raise t.bad("fit_range_hz", "must be [lo, hi], two numbers (Hz)")
+        if not all(_is_finite(v) for v in value):
+            raise t.bad("fit_range_hz", "must be [lo, hi] with 0 < lo < hi (Hz), finite numbers")
         lo, hi = (float(v) for v in value)
         if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
             raise t.bad("fit_range_hz", "must be [lo, hi] with 0 < lo < hi (Hz)")

@@ -15,6 +15,9 @@ the observer only. Feeding the ``y_q`` of a :meth:`Loop.simulate` run reproduces
 
 from __future__ import annotations
 
+import contextlib
+import warnings
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -22,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._validate import finite, finite_array, invalid
+from .errors import DivergenceWarning
 from .loop import Loop
 from .reset import Law, Schedule, as_schedule
 
@@ -53,7 +57,35 @@ class Controller:
             raise invalid("loop", loop, "must be a resetband.Loop")
         self._loop = loop
         self._law: Law | None = None
+        self._warned = False
         self._core = self._new_core()
+
+    @contextlib.contextmanager
+    def _own(self) -> Iterator[Any]:
+        """The core, or a clear error while another thread's :meth:`steps` holds it (pyo3's "Already borrowed")."""
+        try:
+            yield self._core
+        except RuntimeError as exc:
+            if "borrowed" not in str(exc):
+                raise
+            raise RuntimeError(
+                "this Controller is being stepped by another thread: wait for its steps() to return, or give each "
+                "thread its own Controller"
+            ) from None
+
+    def _checked(self, u: Any, first: int) -> Any:
+        """``u``, warning once (:class:`~resetband.DivergenceWarning`) where it stops being finite: the state has
+        diverged and every later output is NaN or inf."""
+        bad = np.flatnonzero(~np.isfinite(u))
+        if bad.size and not self._warned:
+            self._warned = True
+            warnings.warn(
+                f"the controller's output is not finite from sample {first + int(bad[0])} on: its state has "
+                "diverged (every later u is NaN or inf); reset_state() starts again",
+                DivergenceWarning,
+                stacklevel=3,
+            )
+        return u
 
     def _new_core(self) -> Any:
         lp = self._loop
@@ -76,12 +108,14 @@ class Controller:
     @property
     def k(self) -> int:
         """Samples stepped since the start (the index of the next sample)."""
-        return int(self._core.k)
+        with self._own() as core:
+            return int(core.k)
 
     @property
     def n_resets(self) -> int:
         """Resets carried out since the start."""
-        return int(self._core.n_resets)
+        with self._own() as core:
+            return int(core.n_resets)
 
     def step(self, r: float, y_meas: float) -> float:
         """One sample: ``u[k]`` from the reference and the measurement.
@@ -98,7 +132,12 @@ class Controller:
         float
             The controller's output ``u[k]``, to be held over ``[t_k, t_k+1)``.
         """
-        return float(self._core.step(finite("r", r), finite("y_meas", y_meas)))
+        rr, yy = finite("r", r), finite("y_meas", y_meas)
+        if not np.isfinite(rr - yy):
+            raise invalid("y_meas", y_meas, f"r - y_meas must be finite (r = {rr:g}: the error overflows)")
+        with self._own() as core:
+            k = int(core.k)
+            return float(self._checked(np.array([core.step(rr, yy)]), k)[0])
 
     def steps(self, r: ArrayLike, y_meas: ArrayLike) -> NDArray[np.float64]:
         """Samples ``k .. k + n - 1`` in one call (the GIL released): ``u[i]`` from ``r[i]`` and ``y_meas[i]``.
@@ -119,11 +158,25 @@ class Controller:
         yy = finite_array("y_meas", y_meas, 1, allow_empty=True)
         if rr.shape != yy.shape:
             raise invalid("y_meas", f"{yy.size} samples", f"needs one per reference sample ({rr.size})")
-        return self._core.steps(rr, yy)  # type: ignore[no-any-return]
+        with np.errstate(over="ignore"):
+            overflow = np.flatnonzero(~np.isfinite(rr - yy))
+        if overflow.size:
+            i = int(overflow[0])
+            raise invalid("y_meas", f"y_meas[{i}] = {yy[i]:g}", f"r - y_meas must be finite (r[{i}] = {rr[i]:g})")
+        with self._own() as core:
+            k, saved = int(core.k), core.state()
+            try:
+                u = core.steps(rr, yy)
+            except KeyboardInterrupt:  # nothing returned: nothing stepped
+                core.set_state(saved)
+                raise
+            return self._checked(u, k)
 
     def reset_state(self) -> None:
         """Back to rest at sample 0, as :meth:`Loop.simulate` starts (a law set by :meth:`set_law` stays)."""
-        self._core.reset_state()
+        with self._own() as core:
+            core.reset_state()
+        self._warned = False
 
     def set_law(self, law: Law) -> None:
         """From the next sample on, ``law`` decides instead of the loop's schedule (its state carried over, as
@@ -139,7 +192,8 @@ class Controller:
         if isinstance(law, Schedule):
             raise invalid("law", law, "must be one reset law (a schedule belongs to the loop: loop.with_(reset=...))")
         segment = as_schedule(law).wire(self._loop)[0]
-        self._core.set_law(segment)
+        with self._own() as core:
+            core.set_law(segment)
         self._law = law
 
     def matrices(self) -> dict[str, Any]:
@@ -157,12 +211,34 @@ class Controller:
         return self._core.matrices()  # type: ignore[no-any-return]
 
     def __getstate__(self) -> dict[str, Any]:
-        return {"loop": self._loop, "law": self._law, "state": self._core.state()}
+        with self._own() as core:
+            return {"loop": self._loop, "law": self._law, "state": core.state()}
 
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self._loop = state["loop"]
-        self._law = None
+    def __setstate__(self, state: Any) -> None:
+        if not (isinstance(state, dict) and set(state) == {"loop", "law", "state"}):
+            raise invalid("state", state, "must be a Controller's pickled state: {'loop', 'law', 'state'}")
+        loop, law, words = state["loop"], state["law"], state["state"]
+        if not isinstance(loop, Loop):
+            raise invalid("state['loop']", loop, "must be a resetband.Loop")
+        if not isinstance(words, bytes):
+            raise invalid("state['state']", words, "must be the bytes of Controller state()")
+        _check_finite_state(words)
+        self._loop, self._law, self._warned = loop, None, False
         self._core = self._new_core()
-        if state["law"] is not None:
-            self.set_law(state["law"])
-        self._core.set_state(state["state"])
+        if law is not None:
+            self.set_law(law)
+        self._core.set_state(words)
+
+
+def _check_finite_state(words: bytes) -> None:
+    """Refuses a state whose controller states or previous errors are NaN or inf (they would poison every later
+    output). The core's layout: tag, k, resets, the order n, then n controller states and the previous error,
+    shaped error, observer error and observer output, as float64 words."""
+    w = np.frombuffer(words[: len(words) - len(words) % 8], dtype="<u8")
+    if w.size < 4 or w[3] > w.size:
+        return  # the core refuses a malformed state, naming it
+    floats = w[4 : 4 + int(w[3]) + 4].view("<f8")
+    if not np.all(np.isfinite(floats)):
+        raise invalid("state", f"{np.count_nonzero(~np.isfinite(floats))} NaN or inf", "a Controller's state must "
+                      "be finite: this one would make every output NaN")  # fmt: skip
+

@@ -150,6 +150,15 @@ def complementary_sensitivity_bls(plant: Any, controller: Any, omega: ArrayLike)
 _SIDF_AMPLITUDE = "a reset band SIDF depends on the input amplitude E: give amplitude > 0"
 
 
+def band_pair(delta: Any, amplitude: Any) -> None:
+    """The rule of every reset-band prediction: an ``amplitude`` (> 0) goes with a band ``delta``; given alone it
+    would be ignored, so it is refused."""
+    if amplitude is not None:
+        positive("amplitude", amplitude)
+        if delta is None:
+            raise invalid("delta", delta, "give the reset band delta with the error amplitude (or neither)")
+
+
 def _band_inputs(delta: Any, amplitude: Any, needs: str) -> tuple[float, float]:
     """``delta`` (finite, >= 0) and ``amplitude`` (> 0), validated; ``needs`` says why the amplitude is required."""
     d = finite("delta", delta)

@@ -901,7 +901,7 @@ def prepare_export_folder(directory: str | os.PathLike[str], name: str = "rb_con
             f"the folder {folder} is not empty and holds no {name}.h of resetband: choose a new or empty folder, "
             "or pass --force to write into it",
         )
-    return prepare_out(folder, force=True)
+    return prepare_out(folder, force=True, name="--export-c")
 
 
 def export_c(
@@ -974,11 +974,16 @@ def export_c(
         f"{name}_test.c": _harness(name, precision, switches),
         f"{name}_vectors.csv": vectors,
     }
+    if not isinstance(directory, str | os.PathLike) or "\0" in os.fspath(directory):
+        raise invalid("directory", directory, "must be a path (str or os.PathLike) without a NUL byte")
     folder = Path(directory)
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise invalid("directory", os.fspath(directory), f"cannot create the folder: {exc.strerror or exc}") from None
+    for file in texts:
+        if (folder / file).is_dir() and not (folder / file).is_symlink():
+            raise invalid("directory", os.fspath(directory), f"{folder / file} is a folder: no file can replace it")
     if not force:
         for file in texts:
             path = folder / file

@@ -40,6 +40,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from ._interrupt import interruptible
 from ._validate import finite_array, invalid
 from .frd import FrequencyResponse, as_frd
 from .systems import StateSpace, series, tf
@@ -372,7 +373,7 @@ def fit(
     basis = _Basis(_starting_poles(n_g, *data.omega_range))
     converged, done = n_g == 0, 0
     while not converged and done < iters:
-        new = _relocate(basis, s, g, w, direct=rel_g == 0)
+        new = interruptible(_relocate, basis, s, g, w, direct=rel_g == 0)  # Ctrl-C inside one long solve
         if stable:
             new = np.where(new.real > 0, -new.real + 1j * new.imag, new)
         nb = _Basis(new)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -76,9 +77,12 @@ class FrequencyResponse:
                 f"must be strictly ascending (omega[{k}] = {w[k]:g} >= omega[{k + 1}] = {w[k + 1]:g})",
             )
         try:
-            g = np.array(response, dtype=np.complex128, copy=True).reshape(-1)
+            g = np.array(response, dtype=np.complex128, copy=True)
         except (TypeError, ValueError) as exc:
             raise invalid("response", response, "must be an array of complex numbers") from exc
+        if g.ndim > 1 and max(g.shape) != g.size:  # (20, 1) and (1, 20) hold one value per frequency, (2, 10) not
+            raise invalid("response", f"an array of shape {g.shape}", f"must be 1-D, a value per frequency ({w.size})")
+        g = g.reshape(-1)
         if g.size != w.size:
             raise invalid("response", f"{g.size} values", f"must have one value per frequency ({w.size})")
         if not np.all(np.isfinite(g)):
@@ -136,6 +140,8 @@ class FrequencyResponse:
         -------
         FrequencyResponse
         """
+        if not isinstance(path, str | os.PathLike) or "\0" in os.fspath(path):
+            raise invalid("path", path, "must be a path (str or os.PathLike) without a NUL byte")
         p = Path(path)
         label = str(path)
         try:

@@ -331,6 +331,10 @@ class Loop:
         self.delay = _delay(delay)
         self.u_limit = _u_limit(u_limit)
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Unpickling: a Loop pickled before ``delay`` and ``u_limit`` existed loads with their defaults."""
+        self.__dict__.update({"delay": 0, "u_limit": None} | state)
+
     def __repr__(self) -> str:
         return (
             f"Loop(plant={self.plant!r}, controller={self.controller!r}, fs={self.fs:g}, "

@@ -27,8 +27,9 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import NDArray
 
-from ._validate import finite, invalid, positive
-from .describing import Method, loop_bls, loop_df
+from ._validate import finite, invalid
+from ._validate import omega_range as checked_omega_range
+from .describing import Method, band_pair, loop_bls, loop_df
 from .frd import measured_range
 from .systems import as_reset_system, as_statespace
 
@@ -297,20 +298,14 @@ def margins(
             raise invalid("delta", delta, "the reset band half-width must be >= 0")
         if amplitude is None:
             raise invalid("amplitude", amplitude, "a reset-band SIDF needs the error amplitude E > 0")
-    if amplitude is not None:
-        positive("amplitude", amplitude)
-        if delta is None:
-            raise invalid("delta", delta, "give the reset band delta with the error amplitude (or neither)")
+    band_pair(delta, amplitude)
+    if omega_range is not None:
+        omega_range = checked_omega_range("omega_range", omega_range)
     fn = _loop(plant, controller, method, delta, amplitude)
     if omega_range is None:
         lo, hi = default_omega_range(plant, controller)
     else:
-        try:
-            lo, hi = (positive("omega_range", v) for v in omega_range)
-        except (TypeError, ValueError) as exc:
-            raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high") from exc
-        if not lo < hi:
-            raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high")
+        lo, hi = omega_range
         measured = measured_range(plant)
         if measured is not None:  # the search stays within the measured data
             lo, hi = max(lo, measured[0]), min(hi, measured[1])

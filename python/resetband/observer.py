@@ -8,6 +8,7 @@ approximate, model of an encoder) plus the loop's Gaussian noise.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -79,7 +80,7 @@ class Observer:
             The measurement noise variance (m^2).
         """
         if self.measurement_std is not None:
-            return self.measurement_std**2
+            return self.measurement_std * self.measurement_std
         q = 0.0 if loop.quantizer is None else loop.quantizer.q
         var = q**2 / 12 + loop.noise_std**2
         if var == 0:
@@ -111,7 +112,21 @@ class Observer:
             raise invalid("process_std", None, "a Kalman observer needs the process noise level")
         # Solved for P / R with Q / R and unit R (the same P, scaled): encoder-sized R (1e-18 m^2) next to a small
         # force noise would otherwise leave the solver's matrix pencil ill-conditioned.
-        q = (self.process_std**2 / measurement_variance) * np.outer(b, b)
+        if not (math.isfinite(measurement_variance) and measurement_variance > 0):
+            raise invalid(
+                "measurement_std",
+                math.sqrt(measurement_variance) if measurement_variance >= 0 else measurement_variance,
+                "its square (the noise variance) must be a finite number > 0: give a std in [1e-150, 1e150] m",
+            )
+        ratio = self.process_std / math.sqrt(measurement_variance)
+        if not 1e-150 <= ratio <= 1e150:
+            raise invalid(
+                "process_std",
+                self.process_std,
+                f"process_std / measurement_std = {ratio:g} must lie in [1e-150, 1e150] (its square scales the "
+                "Riccati equation)",
+            )
+        q = (ratio * ratio) * np.outer(b, b)
         try:
             p = measurement_variance * scipy.linalg.solve_discrete_are(a.T, c[:, None], q, np.ones((1, 1)))
         except (ValueError, np.linalg.LinAlgError) as exc:
@@ -201,7 +216,7 @@ def kalman_observer(plant: Any, fs: float, process_std: float, measurement_std: 
     std = None if measurement_std is None else positive("measurement_std", measurement_std)
     obs = Observer(model, fs, process_std=positive("process_std", process_std), measurement_std=std)
     if std is not None:
-        obs.kalman_gain(std**2)  # fail now, not when the loop runs
+        obs.kalman_gain(std * std)  # fail now, not when the loop runs
     return obs
 
 

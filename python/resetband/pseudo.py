@@ -19,8 +19,9 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
+from ._interrupt import interruptible
 from ._validate import finite_array, invalid
-from .describing import _band_inputs, _describing, _omega, sensitivity_bls
+from .describing import _band_inputs, _describing, _omega, band_pair, sensitivity_bls
 from .frd import measured_range, plant_response
 from .systems import ResetSystem, as_reset_system
 
@@ -173,6 +174,7 @@ def pseudo_sensitivity(
             f"harmonic {orders[-1]} of omega = {w.max():g} rad/s lies above the measured plant data (up to "
             f"{measured[1]:.6g} rad/s); lower n_harmonics or omega",
         )
+    band_pair(delta, amplitude)
     if delta is None:
         psi, ok = np.zeros(w.size), np.ones(w.size, bool)
     else:
@@ -185,7 +187,7 @@ def pseudo_sensitivity(
         ln = plant_response(plant, n * wk) * _describing(rs, wk, int(n), lead)
         s[ok, k] = -ln * sensitivity_bls(plant, rs, n * wk) * np.abs(s1) * np.exp(1j * n * np.angle(s1))
     peak = np.full(w.size, np.nan)
-    peak[ok] = _peak(s[ok], orders, int(points))
+    peak[ok] = interruptible(_peak, s[ok], orders, int(points))  # Ctrl-C inside one long einsum
     return PseudoSensitivity(omega=w, harmonics=orders, S=s, peak=peak, psi=psi, label=label)
 
 

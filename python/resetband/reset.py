@@ -248,8 +248,8 @@ class TimeRegularized:
         if isinstance(self.law, TimeRegularized):
             raise invalid("law", self.law, "is already time-regularized: give one tau")
         t = finite("tau", self.tau)
-        if t < 0:
-            raise invalid("tau", self.tau, "the minimum dwell time must be >= 0 s")
+        if not 0 <= t <= MAX_SWITCH_TIME:
+            raise invalid("tau", self.tau, f"the minimum dwell time must be in [0, {MAX_SWITCH_TIME:g}] s")
         object.__setattr__(self, "tau", t)
 
     def wire(self, loop: Loop) -> Wire:
@@ -261,7 +261,10 @@ class TimeRegularized:
             The loop the law runs in (its ``fs`` converts seconds to samples).
         """
         kind, params, _, source, filt, obs, band = self.law.wire(loop)
-        return (kind, params, round(self.tau * loop.fs), source, filt, obs, band)
+        dwell = round(self.tau * loop.fs)
+        if dwell > MAX_WINDOW_SAMPLES:
+            raise invalid("tau", self.tau, f"must be at most 2**53 samples ({MAX_WINDOW_SAMPLES / loop.fs:.6g} s)")
+        return (kind, params, dwell, source, filt, obs, band)
 
 
 def _stable_filter(filt: Any) -> StateSpace:
@@ -370,6 +373,10 @@ class Schedule:
     segments: tuple[tuple[float, Law], ...]
 
     def __init__(self, segments: Sequence[tuple[float, Law]]) -> None:
+        if not all(isinstance(seg, tuple | list) and len(seg) == 2 for seg in segments):
+            raise invalid(
+                "reset", segments, "a schedule is a list of (start time in s, law) pairs: Schedule([(0.0, law)])"
+            )
         segs = tuple((in_range("reset switching time", t, 0.0, MAX_SWITCH_TIME), law) for t, law in segments)
         if not segs or segs[0][0] != 0.0:
             raise invalid("reset", segments, "a schedule's first law must start at t = 0")
