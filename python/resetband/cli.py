@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
+from typing import Any
 
 from . import __version__
 from .errors import ResetbandError
@@ -21,6 +23,22 @@ def _failure(exc: BaseException) -> str:
     if isinstance(exc, MemoryError):
         return f"out of memory{f': {exc}' if str(exc) else ''}"
     return f"{type(exc).__name__}: {exc}"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a usage error on one line (the usage block is ``--help``'s)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _one_line_warning(command: str) -> object:
+    """``warnings.showwarning`` without ``--debug``: a warning on one line, without resetband's file and line."""
+
+    def show(message: Warning | str, category: type[Warning], *_: object, **__: object) -> None:
+        print(f"resetband {command}: warning: {category.__name__}: {' '.join(str(message).split())}", file=sys.stderr)
+
+    return show
 
 
 def _debug_option(parser: argparse.ArgumentParser, default: object) -> None:
@@ -48,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``resetband``; returns the exit status."""
     from . import study, templates, tune
 
-    parser = argparse.ArgumentParser(prog="resetband", description=DESCRIPTION)
+    parser = _Parser(prog="resetband", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"resetband {__version__}")
     _debug_option(parser, False)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -62,6 +80,14 @@ def main(argv: list[str] | None = None) -> int:
         _debug_option(p, argparse.SUPPRESS)  # --debug before or after the command
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     command = args.command
+    with warnings.catch_warnings():
+        if not args.debug:
+            warnings.showwarning = _one_line_warning(command)  # type: ignore[assignment]
+        return _run(args, command, study, templates, tune)
+
+
+def _run(args: argparse.Namespace, command: str, study: Any, templates: Any, tune: Any) -> int:
+    """The command, its errors on one line of stderr (tracebacks with ``--debug``)."""
     try:
         if command == "study":
             result = study.run_study(args.example, args.out, quick=args.quick, force=args.force)

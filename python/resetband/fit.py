@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._interrupt import interruptible
 from ._lazy import scipy
 from ._validate import finite, finite_array, invalid
 from .errors import FitWarning
@@ -382,7 +383,7 @@ class _Core:
         basis = _Basis(_starting_poles(n_g, float(omega[0]), float(omega[-1])))
         converged, done, move = n_g == 0, 0, 0.0
         while not converged and done < iters:
-            new = _relocate(basis, s, g, w, direct=rel_g == 0)
+            new = interruptible(_relocate, basis, s, g, w, direct=rel_g == 0)  # Ctrl-C inside one long solve
             if stable:
                 new = np.where(new.real > 0, -new.real + 1j * new.imag, new)
             nb = _Basis(new)

@@ -27,8 +27,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._lazy import scipy
-from ._validate import finite, invalid, positive
-from .describing import Method, loop_bls, loop_df
+from ._validate import OMEGA_LIMITS, finite, invalid
+from ._validate import omega_range as checked_omega_range
+from .describing import Method, band_pair, loop_bls, loop_df
 from .errors import ResetbandWarning
 from .nyquist import Verdict, count_open_loop, nyquist_verdict, pole_verdict
 from .plant import Plant, as_plant
@@ -54,8 +55,6 @@ POINTS_PER_DECADE = 500
 VERDICT_POINTS_PER_DECADE = 100
 #: Phase crossovers of measured data closer than this (relative) to their neighbour are one crossing.
 CLUSTER_RTOL = 0.03
-#: A given ``omega_range`` lies within these bounds (rad/s).
-OMEGA_LIMITS = (1e-15, 1e15)
 #: Poles and zeros with a damping ratio below this get a fine mesh across their resonance.
 _LIGHT_DAMPING = 0.05
 #: Decades the default range extends below the slowest and above the fastest non-zero pole or zero.
@@ -356,24 +355,12 @@ def margins(
             raise invalid("delta", delta, "the reset band half-width must be >= 0")
         if amplitude is None:
             raise invalid("amplitude", amplitude, "a reset-band SIDF needs the error amplitude E > 0")
-    if amplitude is not None:
-        positive("amplitude", amplitude)
-        if delta is None:
-            raise invalid("delta", delta, "give the reset band delta with the error amplitude (or neither)")
+    band_pair(delta, amplitude)
     fn = _loop(p, controller, method, delta, amplitude)
     if omega_range is None:
         lo, hi = default_omega_range(p, controller)
     else:
-        try:
-            lo, hi = (positive("omega_range", v) for v in omega_range)
-        except (TypeError, ValueError) as exc:
-            raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high") from exc
-        if not lo < hi:
-            raise invalid("omega_range", omega_range, "must be (low, high) in rad/s with 0 < low < high")
-        if lo < OMEGA_LIMITS[0] or hi > OMEGA_LIMITS[1]:
-            raise invalid(
-                "omega_range", omega_range, f"must lie within [{OMEGA_LIMITS[0]:g}, {OMEGA_LIMITS[1]:g}] rad/s"
-            )
+        lo, hi = checked_omega_range("omega_range", omega_range)
         if measured is not None:  # the search stays within the measured data
             lo, hi = max(lo, measured[0]), min(hi, measured[1])
             if not lo < hi:

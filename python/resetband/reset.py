@@ -175,6 +175,11 @@ class HysteresisBand:
         return _wire("hysteresis", [self.delta_on, self.delta_off])
 
 
+#: Longest :class:`AdaptiveBand` window in samples: the core receives it as a float64, exact up to 2**53 (any window
+#: longer than the run is the same law, so nothing longer is needed).
+MAX_WINDOW_SAMPLES = 2**53
+
+
 @dataclass(frozen=True)
 class AdaptiveBand:
     """A band adapted in real time: ``delta[k] = max(delta_min, kappa max_j h[j])`` over the samples
@@ -194,7 +199,7 @@ class AdaptiveBand:
         object.__setattr__(self, "delta_min", d)
 
     def samples(self, fs: float) -> int:
-        """``W = round(window fs)``, which must be >= 1.
+        """``W = round(window fs)``, which must be in [1, :data:`MAX_WINDOW_SAMPLES`].
 
         Parameters
         ----------
@@ -209,6 +214,13 @@ class AdaptiveBand:
         w = round(self.window * fs)
         if w < 1:
             raise invalid("window", self.window, f"must cover at least one sample (1/fs = {1 / fs:g} s)")
+        if w > MAX_WINDOW_SAMPLES:
+            raise invalid(
+                "window",
+                self.window,
+                f"must be at most 2**53 samples ({MAX_WINDOW_SAMPLES / fs:.6g} s at fs = {fs:g} Hz); any window "
+                "longer than the run is the same law",
+            )
         return w
 
     def wire(self, loop: Loop) -> Wire:
@@ -236,8 +248,8 @@ class TimeRegularized:
         if isinstance(self.law, TimeRegularized):
             raise invalid("law", self.law, "is already time-regularized: give one tau")
         t = finite("tau", self.tau)
-        if t < 0:
-            raise invalid("tau", self.tau, "the minimum dwell time must be >= 0 s")
+        if not 0 <= t <= MAX_SWITCH_TIME:
+            raise invalid("tau", self.tau, f"the minimum dwell time must be in [0, {MAX_SWITCH_TIME:g}] s")
         object.__setattr__(self, "tau", t)
 
     def wire(self, loop: Loop) -> Wire:
@@ -249,7 +261,10 @@ class TimeRegularized:
             The loop the law runs in (its ``fs`` converts seconds to samples).
         """
         kind, params, _, source, filt, obs, band = self.law.wire(loop)
-        return (kind, params, round(self.tau * loop.fs), source, filt, obs, band)
+        dwell = round(self.tau * loop.fs)
+        if dwell > MAX_WINDOW_SAMPLES:
+            raise invalid("tau", self.tau, f"must be at most 2**53 samples ({MAX_WINDOW_SAMPLES / loop.fs:.6g} s)")
+        return (kind, params, dwell, source, filt, obs, band)
 
 
 def _stable_filter(filt: Any) -> StateSpace:
@@ -358,6 +373,10 @@ class Schedule:
     segments: tuple[tuple[float, Law], ...]
 
     def __init__(self, segments: Sequence[tuple[float, Law]]) -> None:
+        if not all(isinstance(seg, tuple | list) and len(seg) == 2 for seg in segments):
+            raise invalid(
+                "reset", segments, "a schedule is a list of (start time in s, law) pairs: Schedule([(0.0, law)])"
+            )
         segs = tuple((in_range("reset switching time", t, 0.0, MAX_SWITCH_TIME), law) for t, law in segments)
         if not segs or segs[0][0] != 0.0:
             raise invalid("reset", segments, "a schedule's first law must start at t = 0")
