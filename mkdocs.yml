@@ -42,6 +42,7 @@ nav:
       - Describing functions: api/describing.md
       - Loop analysis: api/loop-analysis.md
       - Margins: api/margins.md
+      - Plant sets: api/plant-sets.md
       - Stability: api/stability.md
       - Tuning: api/tuning.md
       - Sweeps: api/sweeps.md

@@ -35,6 +35,7 @@ from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
 from .margins import Margins, MultipleCrossoverWarning, margins
 from .observer import Observer, kalman_observer, observer
+from .plantset import Normal, PlantSet, normal, uncertain
 from .pseudo import PseudoSensitivity, pseudo_sensitivity
 from .quantizer import Quantizer
 from .reset import (
@@ -79,8 +80,10 @@ __all__ = [
     "MultipleCrossoverWarning",
     "NoReset",
     "NoResetWarning",
+    "Normal",
     "Observer",
     "ObserverTrigger",
+    "PlantSet",
     "PseudoSensitivity",
     "Quantizer",
     "ResetBand",
@@ -134,6 +137,7 @@ __all__ = [
     "loop_bls",
     "loop_df",
     "margins",
+    "normal",
     "numeric_hosidf",
     "observer",
     "phase_margin",
@@ -154,4 +158,5 @@ __all__ = [
     "tf",
     "tune_delta",
     "tune_law",
+    "uncertain",
 ]

@@ -186,6 +186,9 @@ class TuneConfig:
     frd, fit
         For a measured plant (``[plant] frd``): the data and the :func:`~resetband.fit` result whose ``system``
         is ``loop.plant``; None otherwise.
+    plant_set
+        The :class:`~resetband.PlantSet` of a ``[plant] frd = [...]`` list or ``[[plant.set]]`` tables (the loop,
+        ``frd`` and ``fit`` are then its nominal member's); None otherwise.
     """
 
     loop: Loop
@@ -203,6 +206,7 @@ class TuneConfig:
     design: CgLpPIDDesign | None = field(default=None, repr=False)
     frd: FrequencyResponse | None = None
     fit: FitResult | None = None
+    plant_set: Any = None
 
     @property
     def plant(self) -> StateSpace | FrequencyResponse:
@@ -494,6 +498,7 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
         design=design,
         frd=plant.frd,
         fit=plant.fit,
+        plant_set=plant.set,
     )
 
 

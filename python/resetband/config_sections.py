@@ -20,6 +20,7 @@ from .fit import FitResult, fit
 from .frd import FrequencyResponse
 from .loop import MAX_CONTROLLER_ORDER, MAX_PLANT_ORDER
 from .observer import kalman_observer
+from .plantset import PlantSet
 from .quantizer import Quantizer
 from .reset import (
     AdaptiveBand,
@@ -68,6 +69,7 @@ class _Plant:
     spec: dict[str, Any]
     frd: FrequencyResponse | None = None
     fit: FitResult | None = None
+    set: PlantSet | None = None
 
 
 def _inside(t: _Table, key: str, elsewhere: str = "") -> Path:
@@ -120,7 +122,50 @@ def _measured_plant(t: _Table) -> _Plant:
     return _Plant(result.system, spec, data, result)
 
 
+def _plant_set(t: _Table) -> _Plant:
+    """A plant set: ``frd = ["x0.csv", "x100.csv", ...]`` (one fit each, labelled by the file names' stems) or
+    ``[[plant.set]]`` tables (each a plant table with an optional ``label``), with an optional ``nominal`` label
+    (default: the set's median, :class:`~resetband.PlantSet`). The loop simulates the nominal member."""
+    nominal = t.data.get("nominal")
+    if t.has("set"):
+        t.check_keys(("set", "nominal"))
+        tables = t.data["set"]
+        if not (isinstance(tables, list) and tables and all(isinstance(x, dict) for x in tables)):
+            raise t.bad("set", "must be an array of plant tables ([[plant.set]]), at least one")
+        members, labels = [], []
+        for i, table in enumerate(tables):
+            sub = _Table(t.reader, f"plant.set[{i}]", {k: v for k, v in table.items() if k != "label"})
+            members.append(_plant(sub))
+            labels.append(str(table.get("label", i)))
+        spec_key = "set"
+        specs = [{**m.spec, "label": lab} for m, lab in zip(members, labels, strict=True)]
+    else:
+        files = t.data["frd"]
+        if not files or not all(isinstance(f, str) for f in files):
+            raise t.bad("frd", "a list of measured plants must name at least one CSV file, each a string")
+        rest = {k: v for k, v in t.data.items() if k not in ("frd", "nominal")}
+        members, labels = [], []
+        for i, name in enumerate(files):
+            members.append(_measured_plant(_Table(t.reader, f"plant (frd[{i}])", {**rest, "frd": name})))
+            labels.append(Path(name).stem)
+        spec_key = "frd"
+        specs = [m.spec for m in members]
+    if len(set(labels)) != len(labels):
+        raise t.bad(spec_key, f"the plants' labels {labels} must be distinct")
+    with t.constructing():
+        plants = PlantSet([m.fit or m.model for m in members], labels, None if nominal is None else str(nominal))
+    spec: dict[str, Any] = {spec_key: specs if spec_key == "set" else [s["frd"] for s in specs]}
+    if spec_key == "frd":
+        spec.update({k: v for k, v in specs[0].items() if k != "frd"})
+    if nominal is not None:
+        spec["nominal"] = str(nominal)
+    nom = members[plants.nominal_index]
+    return _Plant(nom.model, spec, nom.frd, nom.fit, plants)
+
+
 def _plant(t: _Table) -> _Plant:
+    if t.has("set") or isinstance(t.data.get("frd"), list):
+        return _plant_set(t)
     if t.has("frd"):
         return _measured_plant(t)
     tf_keys, ss_keys = ("num", "den"), ("A", "B", "C", "D")
