@@ -49,6 +49,7 @@ from .reset import (
     TimeRegularized,
     ZeroCrossing,
 )
+from .robust import LoopSet, PlantSetResult, SetMargins, SetRule
 from .sampled import SampledStability, sampled_stability
 from .search import TuneLawResult, TuneResult, delta_sensitivity, linear_range, tune_delta, tune_law
 from .signals import MultiSine, Sampled, Sine
@@ -75,6 +76,7 @@ __all__ = [
     "LawComparison",
     "LimitCycleWarning",
     "Loop",
+    "LoopSet",
     "Margins",
     "MultiSine",
     "MultipleCrossoverWarning",
@@ -84,6 +86,7 @@ __all__ = [
     "Observer",
     "ObserverTrigger",
     "PlantSet",
+    "PlantSetResult",
     "PseudoSensitivity",
     "Quantizer",
     "ResetBand",
@@ -93,6 +96,8 @@ __all__ = [
     "Sampled",
     "SampledStability",
     "Schedule",
+    "SetMargins",
+    "SetRule",
     "Shaped",
     "SimulationResult",
     "Sine",

@@ -26,6 +26,7 @@ from ._validate import finite, finite_array, invalid, positive
 from .describing import process_sensitivity_bls, sensitivity_bls
 from .margins import margins
 from .plant import as_plant
+from .robust import SetRule, over_plants
 from .sampled import require_stable_bls
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal
 from .systems import as_reset_system
@@ -351,6 +352,7 @@ def _rule(
     return rule
 
 
+@over_plants(SetRule)
 def delta_lemma2(
     plant: Any,
     controller: Any,
@@ -383,7 +385,9 @@ def delta_lemma2(
     Parameters
     ----------
     plant, controller
-        The loop; ``S_BLS = 1 / (1 + P C_BLS)`` uses the controller's base linear system.
+        The loop; ``S_BLS = 1 / (1 + P C_BLS)`` uses the controller's base linear system. A
+        :class:`~resetband.PlantSet` gives a :class:`~resetband.robust.SetRule`: the band of every member and the
+        largest, naming the member.
     amplitude
         Reference amplitude ``|r|`` (m).
     omega_s
@@ -433,6 +437,7 @@ def delta_lemma2(
     )
 
 
+@over_plants(SetRule)
 def delta_multisine(
     plant: Any,
     controller: Any,
@@ -457,7 +462,9 @@ def delta_multisine(
     Parameters
     ----------
     plant, controller
-        The loop; ``S_BLS = 1 / (1 + P C_BLS)`` uses the controller's base linear system.
+        The loop; ``S_BLS = 1 / (1 + P C_BLS)`` uses the controller's base linear system. A
+        :class:`~resetband.PlantSet` gives a :class:`~resetband.robust.SetRule`: the band of every member and the
+        largest, naming the member.
     reference
         A :class:`Sine`, a :class:`MultiSine`, or samples (one per ``1/fs``, decomposed by
         :func:`fourier_components`; their mean counts with ``|S_BLS(0)|``, zero with integral action).

@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._validate import finite_array, invalid, positive
 from .loop import Loop
 from .reset import Law, NoReset, Schedule, ZeroCrossing
+from .robust import LoopSet
 from .sweep import SweepResult, sweep_scenarios
 
 if TYPE_CHECKING:
@@ -86,7 +87,7 @@ class LawComparison(SweepResult):
 
 
 def compare_laws(
-    loop: Loop,
+    loop: Loop | LoopSet,
     omega: ArrayLike,
     amplitude: float,
     laws: Mapping[str, Law | Schedule],
@@ -109,7 +110,8 @@ def compare_laws(
     Parameters
     ----------
     loop
-        The loop; its reset law is replaced by each law.
+        The loop; its reset law is replaced by each law. A :class:`~resetband.robust.LoopSet`
+        (``loop.with_(plant=PlantSet)``) adds a ``plant`` dimension after ``law``, labelled by the set.
     omega
         Reference frequencies (rad/s, > 0), 1-D.
     amplitude
@@ -141,8 +143,11 @@ def compare_laws(
     >>> float(res.sel(law="band", omega=50.0).resets_per_period)
     0.0
     """
+    plants = loop.plants if isinstance(loop, LoopSet) else None
+    if plants is not None:
+        loop = loop.base
     if not isinstance(loop, Loop):
-        raise invalid("loop", loop, "must be a resetband.Loop")
+        raise invalid("loop", loop, "must be a resetband.Loop or a LoopSet")
     w = finite_array("omega", omega, 1)
     if np.any(w <= 0):
         raise invalid("omega", w.tolist(), "frequencies must be > 0 rad/s")
@@ -159,13 +164,18 @@ def compare_laws(
     ] + [{"reset": law} for law in laws.values()]
     many = seed is not None and not isinstance(seed, int | np.integer)
     seeds = list(seed) if many else [loop.seed if seed is None else seed]  # type: ignore[arg-type]
+    members: list[dict[str, Any]] = [{}] if plants is None else [{"plant": p} for p in plants.members]
     scenarios = [
-        {"omega": float(wk), "amplitude": amp, "seed": sd, **run} for wk, run, sd in itertools.product(w, runs, seeds)
+        {"omega": float(wk), "amplitude": amp, "seed": sd, **run, **member}
+        for wk, run, member, sd in itertools.product(w, runs, members, seeds)
     ]
     res = sweep_scenarios(loop, scenarios, periods=periods, settle=settle, executor=executor, progress=progress)
-    shape = (w.size, len(runs)) + ((len(seeds),) if many else ())
-    dims = ("omega", "law") + (("seed",) if many else ())
+    on_set = () if plants is None else (len(plants),)
+    shape = (w.size, len(runs), *on_set) + ((len(seeds),) if many else ())
+    dims = ("omega", "law") + (("plant",) if on_set else ()) + (("seed",) if many else ())
     coords: dict[str, NDArray[Any]] = {"omega": w, "law": np.array(refs + labels), "amplitude": np.array(amp)}
+    if plants is not None:
+        coords["plant"] = np.asarray(plants.labels)
     coords["seed"] = np.array(seeds, dtype=np.uint64) if many else np.array(seeds[0], dtype=np.uint64)
     data = {k: v.reshape(shape) for k, v in res.data.items()}
     attrs = {**res.attrs, "references": tuple(refs), "periods": periods}

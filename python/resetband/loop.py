@@ -347,6 +347,7 @@ class Loop:
         **changes
             Constructor arguments of :class:`Loop` to replace (``plant``, ``controller``, ``fs``, ``quantizer``,
             ``reset``, ``noise_std``, ``seed``, ``disturbance``, ``divergence_bound``, ``delay``, ``u_limit``).
+            ``plant=PlantSet`` gives a :class:`~resetband.robust.LoopSet`, one loop per member.
 
         Returns
         -------
@@ -368,6 +369,12 @@ class Loop:
         unknown = set(changes) - set(args)
         if unknown:
             raise invalid("changes", sorted(unknown), f"must be among {sorted(args)}")
+        from .plantset import PlantSet
+
+        if isinstance(changes.get("plant"), PlantSet):  # one loop per member
+            from .robust import LoopSet
+
+            return LoopSet(self.with_(**{k: v for k, v in changes.items() if k != "plant"}), changes["plant"])
         return Loop(**{**args, **changes})
 
     # --- the wire format of the core -------------------------------------------------------------------------

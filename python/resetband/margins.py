@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 from ._validate import finite, invalid, positive
 from .describing import Method, loop_bls, loop_df
 from .plant import as_plant
+from .robust import SetMargins, over_plants
 from .systems import as_reset_system
 
 if TYPE_CHECKING:
@@ -263,6 +264,7 @@ class Margins:
         return margins_plot(self, omega=omega, ax=ax, hz=hz)
 
 
+@over_plants(SetMargins)
 def margins(
     plant: Any,
     controller: Any,
@@ -277,7 +279,8 @@ def margins(
     Parameters
     ----------
     plant, controller
-        The loop; ``controller`` is a reset system (or a linear one).
+        The loop; ``controller`` is a reset system (or a linear one). A :class:`~resetband.PlantSet` gives a
+        :class:`~resetband.robust.SetMargins`: every member's margins and the worst over the set, naming the member.
     method
         ``"df"``: the describing-function loop ``L_DF = P G`` (SIDF, eq. (G)); ``"bls"``: the base linear loop.
     omega_range

@@ -38,6 +38,7 @@ __all__ = [
     "loop_phase",
     "margins_plot",
     "open_loop_plot",
+    "plant_set_plot",
     "s_sigma_plot",
     "time_response_plot",
     "time_responses_plot",
@@ -651,4 +652,69 @@ def error_estimate_plot(
     (le,) = a.plot(result.t[sel], est[sel] * k, color="k", linewidth=1.0, label="linear estimate Σ S_BLS R_i")
     cp.lines["estimate"] = [le]
     a.legend(loc="best", fontsize="small")
+    return cp
+
+
+def plant_set_plot(
+    result: Any, controller: Any = None, omega: ArrayLike | None = None, ax: Any = None, hz: bool = False
+) -> ControlPlot:
+    """A plant set as a band of curves (thin grey) with the worst member highlighted (red) and the nominal dashed:
+    the open loops ``L_i`` of a :class:`~resetband.robust.SetMargins` (worst: :attr:`~SetMargins.worst_plant`), or
+    the plants ``P_i`` of a :class:`~resetband.PlantSet` (with a ``controller``, the BLS loops ``P_i C_BLS`` and
+    their margins). ``lines`` holds one entry per member label (as text).
+
+    Parameters
+    ----------
+    result
+        A :class:`~resetband.robust.SetMargins` (of :func:`resetband.margins` on a set) or a
+        :class:`~resetband.PlantSet`.
+    controller
+        With a plant set: draw the BLS loops and mark the worst by their margins (None: the plants alone).
+    omega
+        Frequencies (rad/s); None: a decade beyond the set's crossovers (the plants: their common grid).
+    ax
+        Two axes (magnitude, phase), or None for a new figure.
+    hz
+        Frequency axis in Hz instead of rad/s.
+
+    Returns
+    -------
+    ControlPlot
+    """
+    from .margins import margins
+    from .plantset import PlantSet, common_grid
+    from .robust import SetMargins
+
+    if isinstance(result, PlantSet) and controller is not None:
+        result = margins(result, controller, method="bls")
+    if isinstance(result, SetMargins):
+        plants, worst = result.plants, result.worst_plant
+        lo = max(m.omega_range[0] for m in result)
+        hi = min(m.omega_range[1] for m in result)
+        marks = np.concatenate([np.concatenate([m.crossovers, m.phase_crossovers]) for m in result])
+        if marks.size:
+            lo, hi = max(lo, marks.min() / 10), min(hi, marks.max() * 10)
+        responses = {lab: m.loop for lab, m in zip(result.labels, result, strict=True)}
+        what = ("|L| (dB)", "arg L (deg)")
+    elif isinstance(result, PlantSet):
+        plants, worst = result, None
+        grid = common_grid(result.members)
+        lo, hi = grid[0], grid[-1]
+        responses = {lab: p.response for lab, p in result.items()}
+        what = ("|P| (dB)", "arg P (deg)")
+    else:
+        raise invalid("result", result, "must be a PlantSet or the SetMargins of resetband.margins on a set")
+    w = np.geomspace(lo, hi, 2000) if omega is None else finite_array("omega", omega, 1)
+    fig, axes = _axes(ax, 2)
+    curves = []
+    for lab in plants.labels:
+        style: dict[str, Any] = {"color": "0.65", "linewidth": 0.8}
+        name = f"plant {lab}"
+        if lab == worst:
+            style, name = {"color": "C3", "linewidth": 2.0}, f"plant {lab} (worst)"
+        elif lab == plants.nominal_label:
+            style, name = {"color": "k", "linewidth": 1.2, "linestyle": "--"}, f"plant {lab} (nominal)"
+        curves.append((name, responses[lab](w), style))
+    cp = _bode(fig, axes, w, curves, what, hz=hz)
+    cp.lines = {str(lab): lines for lab, lines in zip(plants.labels, cp.lines.values(), strict=True)}
     return cp

@@ -27,8 +27,10 @@ from .loop import (
     check_s_sigma_window,
     steady_state_window,
 )
+from .plantset import PlantSet
 from .quantizer import Quantizer
 from .reset import Law, ResetBand, Schedule, as_schedule
+from .robust import LoopSet
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
 from .sweep_result import FIELDS, REDUCTIONS, SweepResult
 from .sweep_run import _execute, _fields, run_scenarios, warn_diverged
@@ -76,6 +78,8 @@ def _axis(name: str, value: Any) -> tuple[bool, list[Any], NDArray[Any]]:
             return True, value, _object_array(value)
         _u_limit(value)
         return False, [value], _object_array([value]).reshape(())
+    if name == "plant" and isinstance(value, PlantSet):  # a plant set: its members, labelled
+        return True, list(value.members), np.asarray(value.labels)
     if name in _OBJECT_AXES:
         if isinstance(value, Mapping):
             labels, values = list(value.keys()), list(value.values())
@@ -245,6 +249,8 @@ def _check_grid_units(windows: list[Any], quants: list[Any], noises: list[float]
 
 
 def _check_loop(loop: Any) -> Loop:
+    if isinstance(loop, LoopSet):
+        raise invalid("loop", loop, "a set of loops is swept by resetband.sweep (its plant axis); give one Loop here")
     if not isinstance(loop, Loop):
         raise invalid("loop", loop, "must be a resetband.Loop")
     return loop
@@ -284,7 +290,8 @@ def sweep(
     Parameters
     ----------
     loop
-        The closed loop every scenario starts from.
+        The closed loop every scenario starts from, or a :class:`~resetband.robust.LoopSet` (its nominal loop with
+        its plants as the ``plant`` axis).
     omega, amplitude
         Sine reference frequency (rad/s) and amplitude (m).
     delta
@@ -303,7 +310,9 @@ def sweep(
         Computation delays (whole samples) and actuator limits (a magnitude ``U``, a pair ``(lo, hi)`` or None for
         no limit; a list is an axis, a lone pair one value): see :class:`~resetband.Loop`.
     plant, controller
-        Systems, a sequence of them (plant spread) or a mapping ``{label: system}``.
+        Systems, a sequence of them (plant spread) or a mapping ``{label: system}``; a :class:`~resetband.PlantSet`
+        (or a :class:`~resetband.robust.LoopSet` as ``loop``) is the ``plant`` axis labelled by the set. Lanes of
+        one SIMD batch may carry different plants of one size class.
     reference
         A reference for every scenario instead of the sine (a :class:`Sine`, :class:`MultiSine` or samples);
         ``A`` is then its peak and ``omega``/``amplitude`` must not be given.
@@ -337,6 +346,10 @@ def sweep(
     Ctrl-C stops a local sweep within a fraction of a second with :class:`KeyboardInterrupt`; with an executor
     the chunks not yet started are cancelled (running ones finish in their workers).
     """
+    if isinstance(loop, LoopSet):  # the set is the plant axis of its nominal loop
+        if plant is not None:
+            raise invalid("plant", plant, "a LoopSet carries its plants: give no plant axis")
+        loop, plant = loop.base, loop.plants
     lp = _check_loop(loop)
     given = {
         name: value
