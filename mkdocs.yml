@@ -26,6 +26,7 @@ nav:
       - Design a CgLp-PID: tutorials/design-cglp-pid.md
       - Tune the band and verify it: tutorials/tune-band.md
       - Monte Carlo over noise seeds and bands: tutorials/monte-carlo.md
+      - A stage that varies, plant sets: tutorials/plant-set.md
       - Mitigations beyond the band: tutorials/mitigations.md
       - Deploy to a real-time target: tutorials/deploy.md
   - Command line: cli.md

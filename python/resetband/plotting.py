@@ -696,25 +696,34 @@ def plant_set_plot(
             lo, hi = max(lo, marks.min() / 10), min(hi, marks.max() * 10)
         responses = {lab: m.loop for lab, m in zip(result.labels, result, strict=True)}
         what = ("|L| (dB)", "arg L (deg)")
+        members = dict(zip(result.labels, result, strict=True))
     elif isinstance(result, PlantSet):
         plants, worst = result, None
         grid = common_grid(result.members)
         lo, hi = grid[0], grid[-1]
         responses = {lab: p.response for lab, p in result.items()}
         what = ("|P| (dB)", "arg P (deg)")
+        members = {}
     else:
         raise invalid("result", result, "must be a PlantSet or the SetMargins of resetband.margins on a set")
     w = np.geomspace(lo, hi, 2000) if omega is None else finite_array("omega", omega, 1)
     fig, axes = _axes(ax, 2)
-    curves = []
+    curves, phases = [], {}
     for lab in plants.labels:
         style: dict[str, Any] = {"color": "0.65", "linewidth": 0.8}
         name = f"plant {lab}"
         if lab == worst:
-            style, name = {"color": "C3", "linewidth": 2.0}, f"plant {lab} (worst)"
+            style, name = {"color": "C3", "linewidth": 2.0, "zorder": 3}, f"plant {lab} (worst)"
         elif lab == plants.nominal_label:
-            style, name = {"color": "k", "linewidth": 1.2, "linestyle": "--"}, f"plant {lab} (nominal)"
-        curves.append((name, responses[lab](w), style))
-    cp = _bode(fig, axes, w, curves, what, hz=hz)
+            style, name = {"color": "k", "linewidth": 1.2, "linestyle": "--", "zorder": 2}, f"plant {lab} (nominal)"
+        g = responses[lab](w)
+        curves.append((name, g, style))
+        if lab in members:  # the loop's continuous phase, anchored at its low-frequency asymptote
+            phases[name] = loop_phase(members[lab].plant, members[lab].controller, w, g)
+    cp = _bode(fig, axes, w, curves, what, phases=phases or None, hz=hz)
     cp.lines = {str(lab): lines for lab, lines in zip(plants.labels, cp.lines.values(), strict=True)}
+    others = [str(lab) for lab in plants.labels if lab not in (worst, plants.nominal_label)]
+    for i, lab in enumerate(others):  # one legend entry for the band
+        cp.lines[lab][0].set_label(f"other plants ({len(others)})" if i == 0 else "_nolegend_")
+    axes[0].legend(loc="best", fontsize="small")
     return cp
