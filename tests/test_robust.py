@@ -50,6 +50,19 @@ def test_margins_over_a_set_are_the_extremes_of_the_per_plant_margins() -> None:
     assert "worst phase margin" in str(res)
 
 
+def test_the_set_is_stable_only_if_every_member_is_and_the_failing_ones_are_named() -> None:
+    assert rb.margins(GAINS, STAGE.controller, "bls").stable is True
+    # negative gain: positive feedback, a real closed-loop pole in the right half-plane
+    mixed = rb.PlantSet({"ok": stage_gain(1.0), "flipped": stage_gain(-1.0), "ok2": stage_gain(1.25)})
+    res = rb.margins(mixed, STAGE.controller, "bls")
+    single = [rb.margins(p, STAGE.controller, "bls").stable for p in mixed]
+    assert single == [True, False, True]
+    assert res.stable is False
+    assert res.unstable == ["flipped"]
+    assert res.worst_plant == "flipped"
+    assert res.verdict.startswith("unstable on 1 of 3 plants ['flipped']")
+
+
 def test_the_band_over_a_set_is_the_largest_per_plant_band() -> None:
     args = (30e-6, 50.0, 10e-9)
     res = rb.delta_lemma2(GAINS, STAGE.controller, *args, k=2.0)
