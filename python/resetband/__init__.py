@@ -11,6 +11,7 @@ from ._core import __version__
 from .bands import DeltaRule, LimitCycleWarning, NoResetWarning, delta_lemma2, delta_multisine, fourier_components
 from .compare import LawComparison, compare_laws
 from .controller import Controller
+from .delay import DelayEstimate, estimate_delay
 from .describing import (
     calibrate_gain,
     complementary_sensitivity_bls,
@@ -29,9 +30,11 @@ from .describing import (
 from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
 from .errors import (
+    DelayWarning,
     DesignError,
     DivergenceError,
     DivergenceWarning,
+    FitWarning,
     InvalidParameterError,
     ResetbandError,
     UnstableDesignWarning,
@@ -42,6 +45,7 @@ from .filters import Filter, lowpass, lowpass2, lti_filter, notch
 from .fit import FitResult, fit
 from .frd import FrequencyResponse, frd
 from .loop import Loop, SimulationResult, SSigmaResult
+from .loopshape import ShapedDesign, ShapingStep, shape_loop
 from .margins import Margins, MultipleCrossoverWarning, margins
 from .observer import Observer, kalman_observer, observer
 from .plantset import Normal, PlantSet, normal, uncertain
@@ -73,6 +77,8 @@ __all__ = [
     "CgLpDesign",
     "CgLpPIDDesign",
     "Controller",
+    "DelayEstimate",
+    "DelayWarning",
     "DeltaRule",
     "DesignError",
     "DiscreteStateSpace",
@@ -80,6 +86,7 @@ __all__ = [
     "DivergenceWarning",
     "Filter",
     "FitResult",
+    "FitWarning",
     "FrequencyResponse",
     "HBetaResult",
     "HysteresisBand",
@@ -110,6 +117,8 @@ __all__ = [
     "SetMargins",
     "SetRule",
     "Shaped",
+    "ShapedDesign",
+    "ShapingStep",
     "SimulationResult",
     "Sine",
     "StateSpace",
@@ -138,6 +147,7 @@ __all__ = [
     "delta_sensitivity",
     "design_cglp",
     "design_cglp_pid",
+    "estimate_delay",
     "examples",
     "export_c",
     "families",
@@ -171,6 +181,7 @@ __all__ = [
     "sensitivity_bls",
     "sensitivity_df",
     "series",
+    "shape_loop",
     "sidf",
     "sore",
     "ss",

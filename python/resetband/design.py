@@ -41,7 +41,6 @@ from .elements import cglp as cglp_element
 from .elements import cglp_pid, fore
 from .errors import InvalidParameterError, UnstableDesignWarning
 from .filters import Filter, as_filters, check_nyquist
-from .frd import measured_range
 from .margins import Margins, margins
 from .plant import as_plant
 from .resonances import find_resonances
@@ -569,7 +568,7 @@ def design_cglp_pid(
     df = margins(plant, controller, "df", omega_range=rng, open_loop_unstable=open_loop_unstable)
     bls = margins(plant, controller, "bls", omega_range=rng, open_loop_unstable=open_loop_unstable)
     sampled = None
-    if fs is not None and measured_range(plant) is None:
+    if fs is not None and not plant.is_data:
         sampled = sampled_stability(plant, controller, fs, delay)
     design = CgLpPIDDesign(
         controller, params, plant.source, wc, margin, element, budget, df.crossovers, df.phase_margins, rng,

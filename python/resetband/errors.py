@@ -6,9 +6,11 @@ Every message names the parameter, its value and what is allowed.
 from __future__ import annotations
 
 __all__ = [
+    "DelayWarning",
     "DesignError",
     "DivergenceError",
     "DivergenceWarning",
+    "FitWarning",
     "InvalidParameterError",
     "ResetbandError",
     "UnstableDesignWarning",
@@ -45,3 +47,12 @@ class DesignError(ResetbandError):
 class UnstableDesignWarning(UserWarning):
     """A designed loop is unstable (its base linear loop, its describing-function prediction or its sampled loop):
     the message names the closed-loop pole or Nyquist encirclement and its frequency, and what to change."""
+class FitWarning(UserWarning):
+    """A fit (:func:`resetband.fit`) may be wrong: the pole relocation did not converge, the relative degree was
+    raised to the integrator count, poles are more lightly damped than the data resolve, or a right-half-plane
+    zero pair near the top of the data suggests a delay the fit absorbed."""
+
+
+class DelayWarning(UserWarning):
+    """A plant's measured delay and the delay a sampled loop represents (ZOH + ``delay`` samples) differ by more
+    than a quarter sample: the loop counts the delay twice or misses part of it."""

@@ -29,9 +29,8 @@ from numpy.typing import NDArray
 
 from ._validate import finite, invalid, positive
 from .describing import Method, loop_bls, loop_df
-from .frd import measured_range
 from .nyquist import Verdict, count_open_loop, nyquist_verdict, pole_verdict
-from .plant import as_plant
+from .plant import Plant, as_plant
 from .robust import SetMargins, over_plants
 from .systems import as_reset_system
 
@@ -381,8 +380,7 @@ def margins(
             lo, hi = max(lo, measured[0]), min(hi, measured[1])
             if not lo < hi:
                 raise invalid("omega_range", omega_range, f"does not overlap the measured plant data {measured} rad/s")
-    roots = _roots(p, controller)
-    w = frequency_grid(lo, hi, roots)
+    w = frequency_grid(lo, hi, _roots(p, controller))
     x = np.log(w)
     loop = fn(w)
 
@@ -436,11 +434,7 @@ def margins(
         amplitude=None if amplitude is None else float(amplitude),
         plant=p.source,
         controller=controller,
-        # nyquist.py takes a model or data (not yet a Plant): a fit's verdict is that of its rational model
-        stability=_verdict(
-            p.data if p.is_data else p.model, controller, method, delta, amplitude, open_loop_unstable, (w, loop),
-            (lo, hi),
-        ),
+        stability=_verdict(p, controller, method, delta, amplitude, open_loop_unstable, (w, loop), (lo, hi)),
         notes=tuple(notes),
     )
 
@@ -472,7 +466,7 @@ def _merge_clusters(
 
 
 def _verdict(
-    plant: Any,
+    plant: Plant,
     controller: Any,
     method: Method,
     delta: float | None,
@@ -481,10 +475,11 @@ def _verdict(
     evaluated: tuple[NDArray[np.float64], NDArray[np.complex128]],
     searched: tuple[float, float],
 ) -> Verdict:
-    """The loop's verdict: a model's BLS from its closed-loop poles, otherwise the Nyquist count over
+    """The loop's verdict: a delay-free model's BLS from its closed-loop poles, otherwise (measured data, a fit
+    with a delay, the DF loop) the Nyquist count over
     :func:`default_omega_range` (reusing the values ``evaluated`` when the range ``searched`` is that one)."""
     what = _label(method, delta, amplitude)
-    if method == "bls" and measured_range(plant) is None:
+    if method == "bls" and not plant.is_data and not plant.delay:
         return pole_verdict(plant, controller, what)
     full = default_omega_range(plant, controller, method)
     w, loop = evaluated

@@ -27,8 +27,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._validate import invalid
-from .frd import as_frd, is_frd
-from .systems import as_reset_system, as_statespace
+from .plant import as_plant
+from .systems import as_reset_system
 from .units import format_frequency
 
 __all__ = ["Verdict", "closed_loop_poles", "count_open_loop", "nyquist_verdict", "pole_verdict"]
@@ -65,7 +65,7 @@ def closed_loop_poles(plant: Any, controller: Any) -> NDArray[np.complex128]:
     plant, controller
         A model and a (reset or linear) controller.
     """
-    p = as_statespace(plant, "plant")
+    p = as_plant(plant).rational()
     c = as_reset_system(controller).base
     den = 1.0 + c.D * p.D
     if den == 0:
@@ -119,11 +119,11 @@ def _at_origin(poles: NDArray[np.complex128]) -> NDArray[np.bool_]:
     return np.abs(poles) <= _ORIGIN_RTOL * scale
 
 
-def _slope_integrators(plant: Any) -> int:
+def _slope_integrators(data: Any) -> int:
     """Poles at s = 0 of measured data: the rounded low-frequency slope of ``|P|`` (decades per decade, >= 0)."""
     from .fit import _slope
 
-    return max(0, round(-_slope(as_frd(plant), low=True)))
+    return max(0, round(-_slope(data, low=True)))
 
 
 def count_open_loop(plant: Any, controller: Any, open_loop_unstable: int = 0) -> tuple[int, int]:
@@ -142,9 +142,10 @@ def count_open_loop(plant: Any, controller: Any, open_loop_unstable: int = 0) ->
     c = as_reset_system(controller).base.poles()
     at0 = _at_origin(c)
     k, unstable = int(at0.sum()), int(np.sum((c.real > 0) & ~at0))
-    if is_frd(plant):
-        return k + _slope_integrators(plant), unstable + open_loop_unstable
-    p = as_statespace(plant, "plant").poles()
+    plant = as_plant(plant)
+    if plant.is_data:
+        return k + _slope_integrators(plant.data), unstable + open_loop_unstable
+    p = plant.rational().poles()
     p0 = _at_origin(p)
     return k + int(p0.sum()), unstable + int(np.sum((p.real > 0) & ~p0))
 
@@ -210,9 +211,14 @@ def nyquist_verdict(
     if z == 0:
         text = f"{what}: stable by the Nyquist criterion (no net encirclement of -1)"
         return Verdict(True, text, "nyquist", unstable_poles=0)
-    # where L crosses the negative real axis left of -1 clockwise (theta decreasing through an odd multiple of pi)
+    # where L crosses the negative real axis left of -1 clockwise (theta decreasing through an odd multiple of pi);
+    # those below the first gain crossover belong to the low-frequency phase of the integrators, balanced by the
+    # indentation at s = 0: the ones above it are named first
     m = np.floor((theta - np.pi) / (2 * np.pi))
     cross = np.flatnonzero(m[1:] < m[:-1])
+    below = np.flatnonzero(np.abs(loop) < 1.0)
+    if below.size and np.any(cross + 1 > below[0]):
+        cross = cross[cross + 1 > below[0]]
     w = float(omega[cross[0] + 1]) if cross.size else None
     at = ", ".join(format_frequency(float(omega[i + 1])) for i in cross[:3]) if cross.size else "no finite frequency"
     return Verdict(

@@ -18,7 +18,7 @@ import numpy as np
 import scipy.signal
 from numpy.typing import NDArray
 
-from .frd import as_frd, is_frd, plant_response
+from .plant import as_plant
 from .units import format_frequency
 
 __all__ = ["MIN_PROMINENCE_DB", "Resonance", "find_resonances"]
@@ -42,13 +42,14 @@ class Resonance:
 
 
 def _grid(plant: Any, lo: float, hi: float) -> NDArray[np.float64]:
-    if is_frd(plant):
-        w = as_frd(plant).omega
+    p = as_plant(plant)
+    if p.is_data:
+        assert p.data is not None
+        w = p.data.omega
         return w[(w >= lo) & (w <= hi)]
     from .margins import frequency_grid
-    from .systems import as_statespace
 
-    p = as_statespace(plant, "plant")
+    p = p.rational()
     return frequency_grid(lo, hi, np.concatenate([p.poles(), p.zeros()]))
 
 
@@ -78,11 +79,12 @@ def find_resonances(plant: Any, lo: float, hi: float) -> list[Resonance]:
     -------
     list of Resonance
     """
+    plant = as_plant(plant)
     w = _grid(plant, lo, hi)
     if w.size < 3:
         return []
     x = np.log(w)
-    y = np.log(np.abs(plant_response(plant, w)))
+    y = np.log(np.abs(plant.response(w)))
     peaks, props = scipy.signal.find_peaks(y, prominence=MIN_PROMINENCE_DB * math.log(10) / 20)
     out = []
     level = math.log(math.sqrt(2.0))
