@@ -63,6 +63,7 @@ from .reset import (
     ZeroCrossing,
 )
 from .robust import LoopSet, PlantSetResult, SetMargins, SetRule
+from .robust_design import SetDesign
 from .sampled import SampledStability, sampled_stability
 from .search import TuneLawResult, TuneResult, delta_sensitivity, linear_range, tune_delta, tune_law
 from .signals import MultiSine, Sampled, Sine
@@ -114,6 +115,7 @@ __all__ = [
     "Sampled",
     "SampledStability",
     "Schedule",
+    "SetDesign",
     "SetMargins",
     "SetRule",
     "Shaped",

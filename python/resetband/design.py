@@ -44,6 +44,7 @@ from .filters import Filter, as_filters, check_nyquist
 from .margins import Margins, margins
 from .plant import as_plant
 from .resonances import find_resonances
+from .robust_design import design_on_nominal
 from .sampled import SampledStability, sampled_stability
 from .systems import ResetSystem, series
 
@@ -426,6 +427,7 @@ def _omega_range(plant: Any, omega_c: float) -> tuple[float, float]:
     return max(lo, measured[0]), min(hi, measured[1])
 
 
+@design_on_nominal()
 def design_cglp_pid(
     plant: Any,
     omega_c: float,

@@ -35,6 +35,7 @@ from .errors import DesignError, InvalidParameterError, UnstableDesignWarning
 from .filters import Filter, lowpass2, notch
 from .plant import as_plant
 from .resonances import Resonance, find_resonances
+from .robust_design import design_on_nominal
 from .units import format_frequency
 
 __all__ = ["ShapedDesign", "ShapingStep", "shape_loop"]
@@ -148,6 +149,7 @@ def _design(plant: Any, filters: list[Filter], **kwargs: Any) -> CgLpPIDDesign:
             raise DesignError(f"with the filters {shown} the CgLp-PID cannot be designed: {exc}") from exc
 
 
+@design_on_nominal(widen=True)
 def shape_loop(
     plant: Any,
     omega_c: float,
