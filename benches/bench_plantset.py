@@ -104,7 +104,76 @@ def main(argv: list[str] | None = None) -> int:
     assert s_robust == s_loop, (s_robust, s_loop)
     print(f"robust workflow (9 plants, {w.size} frequencies): {t_robust:.3f} s; per-plant Python loop: {t_loop:.3f} s "
           f"(x {t_loop / t_robust:.2f}); worst S_sigma equal: {s_robust:.6g}")  # fmt: skip
+    flexible_example(args.repeats if not args.quick else 1)
     return 0
+
+
+def moved(x: float) -> rb.StateSpace:
+    """resetband.examples.flexible_plant() with its 300/420 Hz pair moved by the factor 1 + x."""
+    old = dict(rb.examples.FLEXIBLE)
+    rb.examples.FLEXIBLE.update(f_anti=old["f_anti"] * (1 + x), f_res=old["f_res"] * (1 + x))
+    try:
+        return rb.examples.flexible_plant()
+    finally:
+        rb.examples.FLEXIBLE.update(old)
+
+
+def flexible_example(repeats: int) -> None:
+    """The flexible-stage example with its resonance moving +-10 % over 9 positions: the design shaped on the set,
+    margins per position and the worst, the band verified on all, against the same analyses plant by plant."""
+    ex = rb.examples.flexible()
+    positions = rb.PlantSet([moved(x) for x in np.linspace(-0.1, 0.1, 9)])
+    t0 = time.perf_counter()
+    d = rb.shape_loop(positions, ex.omega_c, 60.0, 0.5, fs=ex.fs, delay=ex.delay)
+    t_design = time.perf_counter() - t0
+    print(f"flexible example, 9 positions (420 Hz +-10 %): shape_loop on the set {t_design:.1f} s")
+    for w in d.widened:
+        centres = ", ".join(f"{f.params['omega'] / (2 * math.pi):.1f}" for f in w.widened)
+        print(f"  notch {w.nominal.params['omega'] / (2 * math.pi):.1f} Hz -> {centres} Hz (resonance "
+              f"{w.spread[0] / (2 * math.pi):.1f}..{w.spread[1] / (2 * math.pi):.1f} Hz)")  # fmt: skip
+    w = np.geomspace(5.0, 50.0, 6)  # the band must keep the loop reset-free up to omega_s = 50 rad/s
+    factors = np.array([1.0, 1.5, 2.0, 3.0, 4.0, 6.0])
+    base = ex.loop().with_(controller=d.controller)
+
+    def verified(res: Any, rule_delta: float) -> float:
+        """The smallest band of the grid with no steady-state reset at any frequency (and plant)."""
+        worst = res.reduce("omega", "max")
+        if "plant" in worst.dims:
+            worst = worst.reduce("plant", "max")
+        ok = np.flatnonzero(worst["resets_per_period"] == 0)
+        return float(factors[ok[0]] * rule_delta) if ok.size else math.nan
+
+    def robust() -> tuple[Any, Any, float]:
+        m = rb.margins(positions, d.controller)
+        rule = rb.delta_lemma2(positions, d.controller, ex.amplitude, 50.0, ex.quantizer.q, k=2.0, fs=ex.fs)
+        grid = base.with_(plant=positions).sweep(omega=w, amplitude=ex.amplitude, delta=factors * rule.delta)
+        return m, rule, verified(grid, rule.delta)
+
+    def per_plant() -> float:
+        bands = []
+        for p in positions:
+            rb.margins(p, d.controller)
+            rule = rb.delta_lemma2(p, d.controller, ex.amplitude, 50.0, ex.quantizer.q, k=2.0, fs=ex.fs)
+            grid = rb.sweep(base.with_(plant=p), omega=w, amplitude=ex.amplitude, delta=factors * rule.delta)
+            bands.append(verified(grid, rule.delta))
+        return max(bands)
+
+    t_robust, (m, rule, band) = best(robust, repeats)
+    t_loop, band_loop = best(per_plant, repeats)
+    assert band == band_loop, (band, band_loop)
+    print("  position  PM (deg)  GM (dB)  modulus margin")
+    for lab, mm in zip(m.labels, m, strict=True):
+        print(f"  {lab:>8} {mm.phase_margin:9.2f} {mm.gain_margin:8.2f} {mm.modulus_margin:10.3f}")
+    worst = (
+        f"PM {m.phase_margin:.2f} deg on {m.phase_margin_plant}, GM {m.gain_margin:.2f} dB on {m.gain_margin_plant}, "
+        f"modulus margin {m.modulus_margin:.3f} on {m.modulus_margin_plant}"
+    )
+    print(f"  worst: {worst}; {m.verdict}")
+    print(f"  Lemma 2 band (k = 2) {rule.delta * 1e9:.1f} nm (largest on {rule.plant}); the smallest of "
+          f"{factors.tolist()} x that reset-free on all 9 positions at {w.size} frequencies up to 50 rad/s: "
+          f"{band * 1e9:.1f} nm")  # fmt: skip
+    print(f"  analyses + verification: on the set {t_robust:.2f} s, plant by plant in Python {t_loop:.2f} s "
+          f"(x {t_loop / t_robust:.2f})")  # fmt: skip
 
 
 if __name__ == "__main__":

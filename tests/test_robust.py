@@ -63,6 +63,18 @@ def test_the_set_is_stable_only_if_every_member_is_and_the_failing_ones_are_name
     assert res.verdict.startswith("unstable on 1 of 3 plants ['flipped']")
 
 
+def test_sampled_and_hbeta_verdicts_over_a_set_name_the_failing_member() -> None:
+    mixed = rb.PlantSet({"ok": stage_gain(1.0), "flipped": stage_gain(-1.0)})
+    sampled = rb.sampled_stability(mixed, STAGE.controller, 1e4)
+    assert [v.stable for v in sampled] == [rb.sampled_stability(p, STAGE.controller, 1e4).stable for p in mixed]
+    assert sampled.unstable == ["flipped"]
+    assert sampled.verdict.startswith("unstable on 1 of 2 plants ['flipped']: Sampled BLS loop")
+    proof = rb.hbeta(mixed, STAGE.controller)
+    assert proof.stable is False
+    assert proof.unstable == ["flipped"]
+    assert proof["ok"].stable == rb.hbeta(stage_gain(1.0), STAGE.controller).stable
+
+
 def test_the_band_over_a_set_is_the_largest_per_plant_band() -> None:
     args = (30e-6, 50.0, 10e-9)
     res = rb.delta_lemma2(GAINS, STAGE.controller, *args, k=2.0)

@@ -62,7 +62,7 @@ from .reset import (
     TimeRegularized,
     ZeroCrossing,
 )
-from .robust import LoopSet, PlantSetResult, SetMargins, SetRule
+from .robust import LoopSet, PlantSetResult, SetMargins, SetRule, SetVerdict
 from .robust_design import SetDesign
 from .sampled import SampledStability, sampled_stability
 from .search import TuneLawResult, TuneResult, delta_sensitivity, linear_range, tune_delta, tune_law
@@ -118,6 +118,7 @@ __all__ = [
     "SetDesign",
     "SetMargins",
     "SetRule",
+    "SetVerdict",
     "Shaped",
     "ShapedDesign",
     "ShapingStep",

@@ -32,7 +32,7 @@ if TYPE_CHECKING:
     from .signals import Signal
     from .sweep_result import SweepResult
 
-__all__ = ["LoopSet", "PlantSetResult", "SetMargins", "SetRule", "over_plants"]
+__all__ = ["LoopSet", "PlantSetResult", "SetMargins", "SetRule", "SetVerdict", "over_plants"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -128,7 +128,38 @@ class PlantSetResult(_PerPlant):
         return f"{type(self).__name__}({len(self)} plants, labels={self.labels!r})"
 
 
-class SetMargins(PlantSetResult):
+class SetVerdict(PlantSetResult):
+    """Stability verdicts on every member of a plant set (:func:`resetband.hbeta`,
+    :func:`resetband.sampled_stability`, the margins' verdicts): the set is stable only if every member is, and
+    :attr:`unstable` names the failing ones."""
+
+    @property
+    def stable(self) -> bool | None:
+        """True if every member's verdict is stable, False if one is unstable, None if one has no verdict."""
+        verdicts = [getattr(r, "stable", None) for r in self.results]
+        if any(v is False for v in verdicts):
+            return False
+        return True if all(v is True for v in verdicts) else None
+
+    @property
+    def unstable(self) -> list[Any]:
+        """The labels of the members whose verdict is unstable."""
+        return [lab for lab, r in zip(self.labels, self.results, strict=True) if getattr(r, "stable", None) is False]
+
+    @property
+    def verdict(self) -> str:
+        """One line: every member stable, or which are unstable (with the first one's verdict)."""
+        n = len(self)
+        if self.unstable:
+            first = self[self.unstable[0]]
+            return f"unstable on {len(self.unstable)} of {n} plants {self.unstable}: {getattr(first, 'verdict', first)}"
+        if self.stable:
+            return f"stable on all {n} plants"
+        missing = [lab for lab, r in zip(self.labels, self.results, strict=True) if getattr(r, "stable", None) is None]
+        return f"no verdict on {len(missing)} of {n} plants {missing}"
+
+
+class SetMargins(SetVerdict):
     """:func:`resetband.margins` of every member of a plant set, with the worst over the set and which member:
     ``phase_margin`` the smallest (signed) phase margin, ``gain_margin`` the one closest to 0 dB,
     ``modulus_margin`` the smallest (``peak_sensitivity`` the largest, the same member); ``stable`` True only if
@@ -173,31 +204,6 @@ class SetMargins(PlantSetResult):
     def worst_plant(self) -> Any:
         """The member closest to instability: an unstable one if any, else the smallest modulus margin."""
         return self.unstable[0] if self.unstable else self.modulus_margin_plant
-
-    @property
-    def stable(self) -> bool | None:
-        """True if every member's verdict is stable, False if one is unstable, None if one has no verdict."""
-        verdicts = [getattr(r, "stable", None) for r in self.results]
-        if any(v is False for v in verdicts):
-            return False
-        return True if all(v is True for v in verdicts) else None
-
-    @property
-    def unstable(self) -> list[Any]:
-        """The labels of the members whose verdict is unstable."""
-        return [lab for lab, r in zip(self.labels, self.results, strict=True) if getattr(r, "stable", None) is False]
-
-    @property
-    def verdict(self) -> str:
-        """One line: every member stable, or which are unstable (with the first one's verdict)."""
-        n = len(self)
-        if self.unstable:
-            first = self[self.unstable[0]]
-            return f"unstable on {len(self.unstable)} of {n} plants {self.unstable}: {getattr(first, 'verdict', '')}"
-        if self.stable:
-            return f"stable on all {n} plants"
-        missing = [lab for lab, r in zip(self.labels, self.results, strict=True) if getattr(r, "stable", None) is None]
-        return f"no verdict on {len(missing)} of {n} plants {missing}"
 
     def __str__(self) -> str:
         lines = [f"Margins over {len(self)} plants (nominal {self.plants.nominal_label!r}):"]

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from ._validate import invalid, positive
 from .errors import UnstableLoopError
 from .plant import as_plant
+from .robust import SetVerdict, over_plants
 from .systems import as_reset_system
 from .units import format_frequency
 
@@ -101,6 +102,7 @@ def closed_loop_matrix(plant: Any, controller: Any, fs: float, delay: int = 0) -
     return m
 
 
+@over_plants(SetVerdict)
 def sampled_stability(plant: Any, controller: Any, fs: float, delay: int = 0) -> SampledStability:
     """Stability of the base linear loop as the core runs it at ``fs`` (Hz) with a computation delay of ``delay``
     samples: the eigenvalues of :func:`closed_loop_matrix`. :meth:`resetband.Loop.sampled_stability` calls it
@@ -109,7 +111,8 @@ def sampled_stability(plant: Any, controller: Any, fs: float, delay: int = 0) ->
     Parameters
     ----------
     plant
-        Strictly proper continuous plant, discretized by exact ZOH.
+        Strictly proper continuous plant, discretized by exact ZOH; a :class:`~resetband.PlantSet` gives a
+        :class:`~resetband.robust.SetVerdict` (stable only if every member is, the failing ones named).
     controller
         Reset system (or linear system); its base linear system, discretized by the trapezoidal rule (the reset
         matrix is ignored).

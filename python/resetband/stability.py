@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from ._validate import invalid, positive
 from .plant import as_plant
+from .robust import SetVerdict, over_plants
 from .systems import as_reset_system
 
 __all__ = ["HBetaResult", "HBetaScan", "hbeta", "hbeta_scan"]
@@ -156,6 +157,7 @@ def _closed_loop(plant: Any, controller: Any) -> tuple[Any, ...]:
     return p, c, order, a, c.A_rho[order][c.order - int(c.resetting.sum()) :]
 
 
+@over_plants(SetVerdict)
 def hbeta(plant: Any, controller: Any, tol: float = 1e-7) -> HBetaResult:
     """The H_beta stability condition of a reset control loop, by LMI (KYP lemma) with cvxpy and Clarabel.
 
@@ -169,7 +171,8 @@ def hbeta(plant: Any, controller: Any, tol: float = 1e-7) -> HBetaResult:
     Parameters
     ----------
     plant
-        Strictly proper continuous plant.
+        Strictly proper continuous plant; a :class:`~resetband.PlantSet` gives a
+        :class:`~resetband.robust.SetVerdict` (stable only if every member is, the failing ones named).
     controller
         Reset controller (:class:`~resetband.systems.ResetSystem`); a linear one gives the Hurwitz test only.
     tol
