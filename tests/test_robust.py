@@ -150,6 +150,12 @@ def test_compare_laws_over_a_set_has_a_plant_dimension_equal_to_each_plant() -> 
         one = rb.compare_laws(STAGE.loop().with_(plant=GAINS[label]), w, 30e-6, laws)
         np.testing.assert_array_equal(res["s"][:, :, j], one["s"])
     assert res.sel(plant="stiff", law="band")["s"].shape == (2,)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    drawn = res.plot().lines["band"][0].get_ydata()  # the worst plant at each frequency
+    np.testing.assert_allclose(drawn, 20 * np.log10(np.max(res["s"][:, 2, :], axis=1)))
+    matplotlib.pyplot.close("all")
 
 
 def test_the_plot_draws_every_member_and_highlights_the_worst() -> None:

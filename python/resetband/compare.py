@@ -73,7 +73,9 @@ class LawComparison(SweepResult):
         """
         from .plotting import _legend, s_sigma_plot
 
-        res = self.reduce("seed", "max") if "seed" in self.dims else self
+        res = self
+        for dim in ("seed", "plant"):  # the worst seed and the worst plant of a set
+            res = res.reduce(dim, "max") if dim in res.dims else res
         curves = [res.isel(law=i)._s_sigma_curve(name) for i, name in enumerate(self.laws)]
         cp = s_sigma_plot(curves, measured=measured, resets=True, hz=hz, **kwargs)
         for name, color in ((LINEAR, "k"), (IDEAL, "0.55")):
