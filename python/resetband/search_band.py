@@ -24,6 +24,7 @@ from .search_setup import (
     _prepare,
     _reference,
     diverged_values,
+    members,
     warn_diverged_values,
 )
 from .signals import Signal
@@ -201,7 +202,8 @@ def tune_delta(
     Parameters
     ----------
     loop
-        The loop (plant, controller, quantizer, noise, disturbance).
+        The loop (plant, controller, quantizer, noise, disturbance), or a :class:`~resetband.robust.LoopSet`
+        (``loop.with_(plant=PlantSet)``): every member is simulated like another seed and the worst counts.
     reference
         A :class:`Sine`, :class:`MultiSine` or samples (with ``period``, long enough for the longest run).
     seeds
@@ -240,13 +242,13 @@ def tune_delta(
         state. Raises :class:`~resetband.errors.UnstableLoopError` when the sampled base linear loop (at the loop's
         ``fs``, with its delay) is unstable: no band can be tuned on it.
     """
-    if not isinstance(loop, Loop):
-        raise invalid("loop", loop, "must be a resetband.Loop")
-    setup = _prepare(loop, [_reference(reference)], seeds=seeds, starts=starts, resets_per_period=resets_per_period,
-                     phases=phases, periods=periods, verify_periods=verify_periods, settle=settle,
-                     switch_time=switch_time, period=period, n_grid=n_grid, n_refine=n_refine, rtol=rtol, guard=guard,
-                     max_iter=max_iter)  # fmt: skip
-    check_loop(loop.plant, loop.controller, loop.fs, loop.delay, "tune_delta")
+    loop, loops = members(loop)
+    setup = _prepare(loop, [_reference(reference)], loops=loops, seeds=seeds, starts=starts,
+                     resets_per_period=resets_per_period, phases=phases, periods=periods,
+                     verify_periods=verify_periods, settle=settle, switch_time=switch_time, period=period,
+                     n_grid=n_grid, n_refine=n_refine, rtol=rtol, guard=guard, max_iter=max_iter)  # fmt: skip
+    for lp in loops:
+        check_loop(lp.plant, lp.controller, lp.fs, lp.delay, "tune_delta")
     (lemma,) = setup.lemma2(noise_sigmas)
     base = setup.baseline()
     bracket = setup.band_bracket(base, [lemma])

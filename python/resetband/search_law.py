@@ -31,6 +31,7 @@ from .search_setup import (
     _Setup,
     _Trials,
     diverged_values,
+    members,
     warn_diverged_values,
 )
 from .signals import MultiSine, Sampled, Signal, Sine
@@ -239,7 +240,8 @@ def tune_law(
     Parameters
     ----------
     loop
-        The loop (plant, controller, quantizer, noise, disturbance).
+        The loop (plant, controller, quantizer, noise, disturbance), or a :class:`~resetband.robust.LoopSet`
+        (``loop.with_(plant=PlantSet)``): every member is simulated like another seed and the worst counts.
     references
         A :class:`Sine`, :class:`MultiSine` or samples, or a sequence of :class:`Sine`/:class:`MultiSine`/
         :class:`Sampled` references, all met by one parameter; ``|R|`` of each is a sine's amplitude, else its peak.
@@ -285,17 +287,17 @@ def tune_law(
     """
     from .families import family as _family
 
-    if not isinstance(loop, Loop):
-        raise invalid("loop", loop, "must be a resetband.Loop")
+    loop, loops = members(loop)
     if objective not in OBJECTIVES:
         raise invalid("objective", objective, f"must be one of {OBJECTIVES}")
     refs = _references(references)
     n_verify = _int("n_verify", n_verify, 1, TUNE_LIMITS["n_grid"])
-    setup = _prepare(loop, refs, seeds=seeds, starts=starts, resets_per_period=resets_per_period, phases=phases,
-                     periods=periods, verify_periods=verify_periods, settle=settle, switch_time=switch_time,
-                     period=period, n_grid=n_grid, n_refine=n_refine, rtol=rtol, guard=guard,
+    setup = _prepare(loop, refs, loops=loops, seeds=seeds, starts=starts, resets_per_period=resets_per_period,
+                     phases=phases, periods=periods, verify_periods=verify_periods, settle=settle,
+                     switch_time=switch_time, period=period, n_grid=n_grid, n_refine=n_refine, rtol=rtol, guard=guard,
                      max_iter=max_iter)  # fmt: skip
-    check_loop(loop.plant, loop.controller, loop.fs, loop.delay, "tune_law")
+    for lp in loops:
+        check_loop(lp.plant, lp.controller, lp.fs, lp.delay, "tune_law")
     base = setup.baseline()
     omegas = [c.omega for r in refs if not isinstance(r, Sampled) for c in r.components]
     q = loop.quantizer.q if loop.quantizer is not None else 0.0

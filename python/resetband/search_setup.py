@@ -144,7 +144,7 @@ class _Variant:
 
 
 def _simulate(
-    loop: Loop,
+    loops: Sequence[Loop],
     variants: Sequence[_Variant],
     points: Sequence[tuple[str, float]],
     seeds: tuple[int, ...],
@@ -152,24 +152,27 @@ def _simulate(
     family: Callable[[float], Law],
     amplitudes: Sequence[float],
 ) -> list[dict[str, Any]]:
-    """One core call for every (start, p) x seed x reference variant, the law ``family(p)``; per point the worst
-    variant (``rpp``, ``max_abs_e``, ``max_abs_e_q``) and, per reference, the worst S_sigma of the true and the
-    measured error (``s``, ``s_q``) and resets per period (``rpp_ref``); inf where a run diverged."""
+    """One core call for every (start, p) x seed x plant (``loops``: one per member of a plant set) x reference
+    variant, the law ``family(p)``; per point the worst variant (``rpp``, ``max_abs_e``, ``max_abs_e_q``) and, per
+    reference, the worst S_sigma of the true and the measured error (``s``, ``s_q``) and resets per period
+    (``rpp_ref``); inf where a run diverged."""
     specs = []
     for start, p in points:
         law = family(p)
         for seed in seeds:
-            loops: dict[float, Loop] = {}
-            for v in variants:
-                sw = v.timing.switch_time
-                if sw not in loops:
-                    loops[sw] = loop.with_(reset=_switched(start, law, sw), seed=seed)
-                specs.append((loops[sw], v.signal, v.timing.duration(start, periods), v.timing.window_start(start)))
+            for loop in loops:
+                switched: dict[float, Loop] = {}
+                for v in variants:
+                    sw = v.timing.switch_time
+                    if sw not in switched:
+                        switched[sw] = loop.with_(reset=_switched(start, law, sw), seed=seed)
+                    window = v.timing.duration(start, periods), v.timing.window_start(start)
+                    specs.append((switched[sw], v.signal, *window))
     if not specs:
         return []
     m = run_scenarios(specs)
-    n = len(seeds) * len(variants)
-    owner = np.tile([v.index for v in variants], len(seeds))
+    n = len(seeds) * len(loops) * len(variants)
+    owner = np.tile([v.index for v in variants], len(seeds) * len(loops))
     amps = np.asarray(amplitudes, dtype=float)
 
     def worst(x: NDArray[np.float64], bad: NDArray[np.bool_], scale: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -347,6 +350,7 @@ class _Setup:
     seeds, the reset budget and the search options."""
 
     loop: Loop
+    loops: tuple[Loop, ...]
     references: tuple[Signal, ...]
     timings: tuple[_Timing, ...]
     variants: tuple[_Variant, ...]
@@ -375,33 +379,34 @@ class _Setup:
         done = self.done
         keys = [(id(family), periods, s, p) for s, p in points]
         new = list(dict.fromkeys(pt for pt, k in zip(points, keys, strict=True) if k not in done))
-        runs = _simulate(self.loop, self.variants, new, self.seeds, periods, family, self.amplitudes)
+        runs = _simulate(self.loops, self.variants, new, self.seeds, periods, family, self.amplitudes)
         for (s, p), r in zip(new, runs, strict=True):
             done[(id(family), periods, s, p)] = r
         self.families[id(family)] = family  # keeps the families whose ids key the record alive
         return [done[k] for k in keys]
 
     def lemma2(self, noise_sigmas: float) -> list[DeltaRule]:
-        """The closed-form Lemma 2 band of each reference for this loop."""
+        """The closed-form Lemma 2 band of each reference for this loop (over a plant set: the largest)."""
         pairs = zip(self.references, self.timings, strict=True)
-        return [_loop_rule(self.loop, r, t.period, noise_sigmas) for r, t in pairs]
+        return [max((_loop_rule(lp, r, t.period, noise_sigmas) for lp in self.loops), key=float) for r, t in pairs]
 
     def baseline(self) -> _Baseline:
         """Step 1: the linear and zero-crossing loops, over the verification window of the switched starts."""
         specs = [
             (
-                self.loop.with_(reset=law, seed=seed),
+                lp.with_(reset=law, seed=seed),
                 v.signal,
                 v.timing.duration("after_linear", self.vperiods),
                 v.timing.window_start("after_linear"),
             )
             for law in (NoReset(), ZeroCrossing())
             for seed in self.seeds
+            for lp in self.loops
             for v in self.variants
         ]
         m = run_scenarios(specs)
-        n_var = len(self.seeds) * len(self.variants)
-        owner = np.tile([v.index for v in self.variants], len(self.seeds))
+        n_var = len(self.seeds) * len(self.loops) * len(self.variants)
+        owner = np.tile([v.index for v in self.variants], len(self.seeds) * len(self.loops))
         lin = {k: m[k][:n_var] for k in ("max_abs_e", "max_abs_e_q")}
         zc = m["max_abs_e"][n_var : 2 * n_var]
         zc_resets = m["resets_window"][n_var : 2 * n_var]
@@ -431,10 +436,24 @@ class _Setup:
         return search, verified, escalated
 
 
+def members(loop: Any) -> tuple[Loop, tuple[Loop, ...]]:
+    """``(base loop, loops searched)``: a :class:`~resetband.Loop` alone, or the nominal loop and every member's
+    loop of a :class:`~resetband.robust.LoopSet` (``loop.with_(plant=PlantSet)``: plants are a variant like seeds
+    and phases, the worst over them counts)."""
+    from .robust import LoopSet
+
+    if isinstance(loop, LoopSet):
+        return loop.base, loop.loops
+    if not isinstance(loop, Loop):
+        raise invalid("loop", loop, "must be a resetband.Loop or a LoopSet (loop.with_(plant=PlantSet))")
+    return loop, (loop,)
+
+
 def _prepare(
     loop: Loop,
     references: Sequence[Signal],
     *,
+    loops: tuple[Loop, ...] | None = None,
     seeds: Sequence[int] | None,
     starts: Sequence[str],
     resets_per_period: float,
@@ -469,8 +488,10 @@ def _prepare(
     else:
         per = [period] * len(references)
     timings = tuple(_timing(r, p, settle, switch_time) for r, p in zip(references, per, strict=True))
+    loops = (loop,) if loops is None else loops
     for t in timings:
-        _tune_checks(loop, t, periods, vperiods, rtol, guard)
+        for lp in loops:
+            _tune_checks(lp, t, periods, vperiods, rtol, guard)
     seed_t = _seeds(seeds, loop)
     phase_t = tuple(dict.fromkeys(finite("phases", p) for p in phases))
     if not phase_t:
@@ -482,6 +503,7 @@ def _prepare(
     )
     return _Setup(
         loop=loop,
+        loops=loops,
         references=tuple(references),
         timings=timings,
         variants=variants,
