@@ -32,6 +32,7 @@ nav:
       - A stage with resonances: tutorials/stage-resonances.md
       - Tune the band and verify it: tutorials/tune-band.md
       - Monte Carlo over noise seeds and bands: tutorials/monte-carlo.md
+      - A stage that varies, plant sets: tutorials/plant-set.md
       - Mitigations beyond the band: tutorials/mitigations.md
       - Deploy to a real-time target: tutorials/deploy.md
   - Command line: cli.md
@@ -48,6 +49,7 @@ nav:
       - Describing functions: api/describing.md
       - Loop analysis: api/loop-analysis.md
       - Margins: api/margins.md
+      - Plant sets: api/plant-sets.md
       - Stability: api/stability.md
       - Tuning: api/tuning.md
       - Sweeps: api/sweeps.md

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -87,10 +88,12 @@ def test_shape_true_gives_a_stable_sampled_loop(tmp_path: Path) -> None:
 
 def test_tune_prints_the_design_and_advises_a_notch_on_an_unstable_stage(tmp_path: Path, capsys) -> None:
     path = _write(tmp_path, FLEX_DATA, "design = {omega_c_hz = 100, pm = 60, gamma = 0.5}")
-    with pytest.warns(rb.UnstableDesignWarning):
+    with warnings.catch_warnings():  # as a user runs it (pytest's filterwarnings=error would raise the warning)
+        warnings.simplefilter("default", rb.ResetbandWarning)
         status = main(["tune", str(path), "--out", str(tmp_path / "out"), "--quick"])
     out, err = capsys.readouterr()
     assert status == 2
+    assert "resetband tune: warning: UnstableDesignWarning: " in err  # the command line shows warnings on one line
     assert "CgLp-PID designed for crossover" in out
     assert "UNSTABLE" in out
     assert "notch" in err

@@ -49,6 +49,7 @@ from .loop import Loop, SimulationResult, SSigmaResult, TustinWarpingWarning
 from .loopshape import ShapedDesign, ShapingStep, shape_loop
 from .margins import Margins, MultipleCrossoverWarning, margins
 from .observer import Observer, kalman_observer, observer
+from .plantset import Normal, PlantSet, normal, uncertain
 from .pseudo import PseudoSensitivity, pseudo_sensitivity
 from .quantizer import Quantizer
 from .reset import (
@@ -62,6 +63,8 @@ from .reset import (
     TimeRegularized,
     ZeroCrossing,
 )
+from .robust import LoopSet, PlantSetResult, SetMargins, SetRule, SetVerdict
+from .robust_design import SetDesign
 from .sampled import SampledStability, sampled_stability
 from .search import TuneLawResult, TuneResult, TuningWarning, delta_sensitivity, linear_range, tune_delta, tune_law
 from .signals import MultiSine, Sampled, Sine
@@ -95,13 +98,17 @@ __all__ = [
     "LawComparison",
     "LimitCycleWarning",
     "Loop",
+    "LoopSet",
     "Margins",
     "MultiSine",
     "MultipleCrossoverWarning",
     "NoReset",
     "NoResetWarning",
+    "Normal",
     "Observer",
     "ObserverTrigger",
+    "PlantSet",
+    "PlantSetResult",
     "PseudoSensitivity",
     "Quantizer",
     "ResetBand",
@@ -112,6 +119,10 @@ __all__ = [
     "Sampled",
     "SampledStability",
     "Schedule",
+    "SetDesign",
+    "SetMargins",
+    "SetRule",
+    "SetVerdict",
     "Shaped",
     "ShapedDesign",
     "ShapingStep",
@@ -165,6 +176,7 @@ __all__ = [
     "lowpass2",
     "lti_filter",
     "margins",
+    "normal",
     "notch",
     "numeric_hosidf",
     "observer",
@@ -187,4 +199,5 @@ __all__ = [
     "tf",
     "tune_delta",
     "tune_law",
+    "uncertain",
 ]

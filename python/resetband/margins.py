@@ -33,6 +33,7 @@ from .describing import Method, band_pair, loop_bls, loop_df
 from .errors import ResetbandWarning
 from .nyquist import Verdict, count_open_loop, nyquist_verdict, pole_verdict
 from .plant import Plant, as_plant
+from .robust import SetMargins, over_plants
 from .systems import as_reset_system
 
 if TYPE_CHECKING:
@@ -298,6 +299,7 @@ class Margins:
         return margins_plot(self, omega=omega, ax=ax, hz=hz)
 
 
+@over_plants(SetMargins)
 def margins(
     plant: Any,
     controller: Any,
@@ -321,7 +323,8 @@ def margins(
     Parameters
     ----------
     plant, controller
-        The loop; ``controller`` is a reset system (or a linear one).
+        The loop; ``controller`` is a reset system (or a linear one). A :class:`~resetband.PlantSet` gives a
+        :class:`~resetband.robust.SetMargins`: every member's margins and the worst over the set, naming the member.
     method
         ``"df"``: the describing-function loop ``L_DF = P G`` (SIDF, eq. (G)); ``"bls"``: the base linear loop.
     omega_range
