@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from . import examples, families, plotting
 from ._core import __version__
+from .antiwindup import BackCalculation, Clamp, integrating_states
 from .bands import DeltaRule, LimitCycleWarning, NoResetWarning, delta_lemma2, delta_multisine, fourier_components
 from .compare import LawComparison, compare_laws
 from .controller import Controller
@@ -58,9 +59,11 @@ from .units import UnitsWarning
 
 __all__ = [
     "AdaptiveBand",
+    "BackCalculation",
     "CExport",
     "CgLpDesign",
     "CgLpPIDDesign",
+    "Clamp",
     "Controller",
     "DeltaRule",
     "DiscreteStateSpace",
@@ -127,6 +130,7 @@ __all__ = [
     "frd",
     "hbeta",
     "hosidf",
+    "integrating_states",
     "kalman_observer",
     "lead",
     "lead2",

@@ -21,7 +21,8 @@ def quantize(
 ) -> NDArray[np.float64]: ...
 
 _Abcd = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]
-_LoopWire = tuple[_Abcd, _Abcd, NDArray[np.float64], float]
+_AntiWindupWire = tuple[str, list[int], float] | None
+_LoopWire = tuple[_Abcd, _Abcd, NDArray[np.float64], float, _AntiWindupWire]
 _Signal = tuple[str, NDArray[np.float64]] | None
 _ScenarioWire = tuple[
     int,

@@ -32,6 +32,8 @@ Schema (SI units; frequencies in rad/s unless the key ends in ``_hz``; [plant], 
 
     [actuator]                       # optional: saturation, the plant receives clip(u, lo, hi)
     u_limit = 300.0                  # a magnitude U (lo, hi = -U, U) ... or u_limit = [lo, hi]
+    anti_windup = "clamp"            # optional: "clamp" (conditional integration of the integrating states)
+                                     # or {back_calculation = {gain = 50.0}} (1/T_t, 1/s); states = [...] optional
 
     [reset]                          # optional: the loop's reset law (default: zero crossing)
     law = "zero_crossing"            # zero_crossing, band (delta), hysteresis (delta_on, delta_off),
@@ -98,6 +100,7 @@ from .config_sections import (
     BLOCK_TYPES,
     CONTROLLER_TYPES,
     ENCODER_MODES,
+    _anti_windup_of,
     _controller,
     _designed,
     _encoder,
@@ -407,8 +410,11 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
     fs = float(sampling.positive("fs", unit="Hz", what="the sampling rate in Hz"))
     delay = sampling.integer("delay", 0, lo=0, hi=MAX_DELAY)
     actuator = _Table(reader, "actuator", doc.get("actuator", {}))
-    actuator.check_keys(("u_limit",))
+    actuator.check_keys(("u_limit", "anti_windup"))
     u_limit = _u_limit_of(actuator)
+    anti_windup, anti_windup_spec = _anti_windup_of(actuator)
+    if anti_windup is not None and u_limit is None:
+        raise actuator.bad("anti_windup", "acts while the actuator is at its limit: give u_limit")
     plant = _plant(_Table(reader, "plant", doc["plant"]))
     spec["plant"] = plant.spec
     controller_table = _Table(reader, "controller", doc["controller"])
@@ -420,7 +426,9 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
         controller, spec["controller"] = _controller(controller_table)
     spec["sampling"] = {"fs": fs} | ({"delay": delay} if delay else {})
     if u_limit is not None:
-        spec["actuator"] = {"u_limit": list(u_limit)}
+        spec["actuator"] = {"u_limit": list(u_limit)} | (
+            {} if anti_windup is None else {"anti_windup": anti_windup_spec}
+        )
     quantizer, spec["encoder"] = _encoder(_Table(reader, "encoder", doc["encoder"]))
     reset: Law = ZeroCrossing()
     if "reset" in doc:
@@ -471,6 +479,7 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
                 disturbance=disturbance,
                 delay=delay,
                 u_limit=u_limit,
+                anti_windup=anti_windup,
                 reset=reset,
             )
     except InvalidParameterError as exc:

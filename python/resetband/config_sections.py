@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import elements
+from .antiwindup import BackCalculation, Clamp
 from .config_reader import _MISSING, _is_finite, _is_number, _Table
 from .design import CgLpPIDDesign, design_cglp_pid
 from .fit import FitResult, fit
@@ -314,6 +315,26 @@ def _u_limit_of(t: _Table) -> tuple[float, float] | None:
         return (float(value[0]), float(value[1]))
     u = float(t.positive("u_limit", what="the actuator limit"))
     return (-u, u)
+
+
+def _anti_windup_of(t: _Table) -> tuple[Clamp | BackCalculation | None, Any]:
+    """``[actuator] anti_windup``: ``"clamp"``, ``{clamp = {states = [...]}}`` or
+    ``{back_calculation = {gain = ..., states = [...]}}`` (states optional); returns the law and its spec."""
+    if not t.has("anti_windup"):
+        return None, None
+    value = t.data["anti_windup"]
+    usage = 'must be "clamp", {clamp = {states = [...]}} or {back_calculation = {gain = 1/T_t (1/s), states = [...]}}'
+    if value == "clamp":
+        return Clamp(), "clamp"
+    if not (isinstance(value, dict) and len(value) == 1 and next(iter(value)) in ("clamp", "back_calculation")):
+        raise t.bad("anti_windup", usage)
+    kind, params = next(iter(value.items()))
+    allowed = {"states"} | ({"gain"} if kind == "back_calculation" else set())
+    if not isinstance(params, dict) or set(params) - allowed or (kind == "back_calculation" and "gain" not in params):
+        raise t.bad("anti_windup", usage)
+    with t.constructing("anti_windup: "):
+        law = Clamp(params.get("states")) if kind == "clamp" else BackCalculation(params["gain"], params.get("states"))
+    return law, value
 
 
 #: The parameters of each ``[reset] law``.

@@ -10,7 +10,8 @@ the samples ``round(t fs)`` counted from the first step, until :meth:`Controller
 
 Delay and saturation are the plant side's: ``u`` is the controller's output. An :class:`~resetband.ObserverTrigger`
 observer sees the input the plant receives, so the controller keeps the loop's delay line and actuator limit for
-the observer only. Feeding the ``y_q`` of a :meth:`Loop.simulate` run reproduces its ``u`` bit for bit.
+the observer; the loop's anti-windup (:mod:`resetband.antiwindup`) compares ``u`` with the same limit. Feeding
+the ``y_q`` of a :meth:`Loop.simulate` run reproduces its ``u`` bit for bit.
 """
 
 from __future__ import annotations
@@ -34,9 +35,9 @@ class Controller:
     Parameters
     ----------
     loop
-        The loop whose controller, reset schedule, shaping filter or observer, and (for an observer) delay and
-        actuator limit are run. Its plant, quantizer, noise and disturbance are not: the caller provides the
-        measurement.
+        The loop whose controller, reset schedule, shaping filter or observer, anti-windup, and (for an observer
+        and the anti-windup) delay and actuator limit are run. Its plant, quantizer, noise and disturbance are
+        not: the caller provides the measurement.
 
     Examples
     --------
@@ -145,9 +146,10 @@ class Controller:
     def matrices(self) -> dict[str, Any]:
         """The numbers the kernel runs, from the core's own discretization: ``controller`` (flow ``phi``,
         ``gamma``, jump ``phi_jump``, ``gamma_jump``, output ``c``, ``d`` and the folded outputs ``cu = C Phi``,
-        ``gu_prev = C Gamma``, ``gu = C Gamma + D`` and their ``_jump`` forms), ``shaping`` (the shaping filter's
-        ``phi``, ``gamma``, ``c``, ``d``, or None) and ``observer`` (``a``, ``b``, ``c`` of the ZOH model and the
-        gain ``l``, or None).
+        ``gu_prev = C Gamma``, ``gu = C Gamma + D`` and their ``_jump`` forms, and with an anti-windup
+        ``anti_windup``: ``clamp`` (bool), ``states``, their ``c`` and ``k_back = gain / (fs C_i)``),
+        ``shaping`` (the shaping filter's ``phi``, ``gamma``, ``c``, ``d``, or None) and ``observer`` (``a``,
+        ``b``, ``c`` of the ZOH model and the gain ``l``, or None).
 
         Returns
         -------

@@ -31,8 +31,10 @@ from . import __version__
 from ._files import prepare_out, write_atomic
 from ._validate import invalid
 from .controller import Controller
+from .export_antiwindup import anti_windup_code
+from .export_vectors import vectors_run
 from .loop import Loop
-from .signals import Signal, Sine
+from .signals import Signal
 
 __all__ = ["CExport", "export_c", "prepare_export_folder"]
 
@@ -201,6 +203,7 @@ def _header(
     fields: list[tuple[str, str]],
     num: _Numbers,
     observed: bool,
+    notes: Sequence[str] = (),
 ) -> str:
     up, t = name.upper(), num.t
     width = max(len(decl) for decl, _ in fields)
@@ -248,6 +251,7 @@ def _header(
         " * y_meas is what the encoder delivers (already quantized: the quantizer is hardware). Delay and saturation",
         " * are the plant side's: u is the controller's output, to be held until the next sample.",
         *plant_side,
+        *(f" * {line}" for line in notes),
         " *",
         f" * {name}_set_law(s, law, parameter) puts the law with that code in force from the next",
         f" * {name}_step on (the states carry over, as at a switch of resetband's schedule); a negative",
@@ -292,9 +296,14 @@ def _dot(num: _Numbers, fn: str, m: str, x: str, n: int) -> str:
 
 
 def _generate(
-    loop: Loop, name: str, num: _Numbers, laws: list[_Law], switches: list[tuple[int, int]]
+    loop: Loop,
+    name: str,
+    num: _Numbers,
+    laws: list[_Law],
+    switches: list[tuple[int, int]],
+    notes: Sequence[str] = (),
 ) -> tuple[str, str]:
-    """``(<name>.h, <name>.c)``."""
+    """``(<name>.h, <name>.c)``; ``notes``: lines for the header comment."""
     m = Controller(loop).matrices()
     t, lit = num.t, num.lit
     ctrl = m["controller"]
@@ -307,7 +316,9 @@ def _generate(
     cap = max((int(law.params[1]) for law in laws if law.kind == "adaptive"), default=0) + 1
     dot = f"{name}_dot"
 
-    fields = [(f"{t} x[{nc}];", "controller states"), (f"{t} e_prev;", "e at the previous sample")]
+    aw = ctrl.get("anti_windup")
+    aw_fields, aw_decls, aw_step, aw_flush, aw_init = anti_windup_code(aw, loop.u_limit, t, lit, f"{name}_flush")
+    fields = [(f"{t} x[{nc}];", "controller states"), (f"{t} e_prev;", "e at the previous sample"), *aw_fields]
     decls: list[str] = [
         num.matrix("PHI", ctrl["phi"]),
         num.vector("GAMMA", ctrl["gamma"]),
@@ -319,6 +330,7 @@ def _generate(
         f"static const {t} GU = {lit(ctrl['gu'])};",
         f"static const {t} GU_PREV_J = {lit(ctrl['gu_prev_jump'])};",
         f"static const {t} GU_J = {lit(ctrl['gu_jump'])};",
+        *aw_decls,
     ]
     nf = no = 1
     if shaped:
@@ -453,6 +465,7 @@ def _generate(
     w(f"        s->x[i] = {zero};")
     w("    }")
     w(f"    s->e_prev = {zero};")
+    body.extend(aw_init)
     if shaped:
         w(f"    for (i = 0; i < {nf}; ++i) {{")
         w(f"        s->xf[i] = {zero};")
@@ -503,6 +516,7 @@ def _generate(
     w(f"            s->x[i] = {name}_flush(s->x[i]);")
     w("        }")
     w(f"        s->e_prev = {name}_flush(s->e_prev);")
+    body.extend(aw_flush)
     if shaped:
         w(f"        for (i = 0; i < {nf}; ++i) {{")
         w(f"            s->xf[i] = {name}_flush(s->xf[i]);")
@@ -561,6 +575,7 @@ def _generate(
     w(f"            xn[i] = {dot}(PHI[i], s->x, {nc}) + GAMMA[i] * sum;")
     w("        }")
     w("    }")
+    body.extend(aw_step)
     w(f"    for (i = 0; i < {nc}; ++i) {{")
     w("        s->x[i] = xn[i];")
     w("    }")
@@ -617,7 +632,12 @@ def _generate(
     w("    return s->resets;")
     w("}")
 
-    header = _header(name, loop, laws, switches, fields, num, observed)
+    if aw is not None and loop.u_limit is not None:
+        law = "clamp" if aw["clamp"] else f"back-calculation, gain {_g(getattr(loop.anti_windup, 'gain', 0.0))} 1/s"
+        lo, hi = loop.u_limit
+        notes = [f"Anti-windup ({law}) on the states {aw['states']} with the limit [{_g(lo)}, {_g(hi)}]: resetband's",
+                 "law (resetband.antiwindup), after the flow or jump update.", *notes]  # fmt: skip
+    header = _header(name, loop, laws, switches, fields, num, observed, notes)
     source = "\n".join(
         [
             f"/* {name}.c: {MARKER} {__version__}; the controller of {name}.h (see there). */",
@@ -876,9 +896,13 @@ def export_c(
     precision
         ``"double"`` (bit-identical to the simulator) or ``"float"`` (single precision throughout).
     reference
-        Reference of the test vectors (default: ``Sine(5e-3, 50.0)``, the mass example's 5 mm at 50 rad/s).
+        Reference of the test vectors (default: a sine derived from the loop, a tenth of the crossover frequency
+        with 1000 quantization steps of amplitude or half the actuator's linear range,
+        :func:`resetband.export_vectors.default_reference`; said in the header comment). Warns
+        (:class:`~resetband.DivergenceWarning`) when the vectors drive ``u`` beyond the actuator limit; a
+        diverging run is a :class:`~resetband.DivergenceError`.
     duration
-        Length of the test vectors (s, default 2).
+        Length of the test vectors (s, default 2; with the default reference at least 10 of its periods).
     force
         Replace files of these names that resetband did not write (default: refused).
 
@@ -899,13 +923,14 @@ def export_c(
     if precision not in ("double", "float"):
         raise invalid("precision", precision, "must be 'double' or 'float'")
     laws, switches = _laws(loop)
-    run = loop.simulate(Sine(5e-3, 50.0) if reference is None else reference, 2.0 if duration is None else duration)
-    header, source = _generate(loop, name, _Numbers(precision), laws, switches)
+    run, vectors_text = vectors_run(loop, reference, duration)
+    header, source = _generate(loop, name, _Numbers(precision), laws, switches, [f"Test vectors: {vectors_text}."])
     rows = "\n".join(f"{a!r},{b!r},{c!r},{int(d)}" for a, b, c, d in zip(
         run.r.tolist(), run.y_q.tolist(), run.u.tolist(), run.reset.tolist(), strict=True))  # fmt: skip
     vectors = (
         f"# {name}_vectors.csv: {MARKER} {__version__}: Loop.simulate at fs = {loop.fs:.17g} Hz, one row per "
-        f"sample: r (m), y_meas (m, quantized), u, reset (1 where the law fired)\nr,y_meas,u,reset\n{rows}\n"
+        f"sample: r (m), y_meas (m, quantized), u, reset (1 where the law fired); reference {vectors_text}\n"
+        f"r,y_meas,u,reset\n{rows}\n"
     )
     texts = {
         f"{name}.h": header,

@@ -3,7 +3,9 @@
 At each sample ``k`` (``t_k = k / fs``): ``y_k = C_p x_p``; ``y_q = quantize(y_k + n_k)``; ``e_q = r_k - y_q``; the
 reset law decides from ``(e_q[k-1], e_q[k])``; the controller flows by the trapezoidal rule or jumps, with the
 states downstream of a reset state seeing the post-reset value at the same sample; ``u_k`` is held (ZOH) on the
-exactly discretized plant. See ``DESIGN.md`` ("Discrete-time semantics").
+exactly discretized plant; the plant receives ``clip(u, lo, hi)`` where there is an actuator limit, and the
+controller's integrating states follow its anti-windup law there (:mod:`resetband.antiwindup`). See ``DESIGN.md``
+("Discrete-time semantics").
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from . import antiwindup as _aw
 from ._validate import finite, finite_array, invalid, positive
 from .quantizer import Quantizer
 from .reset import Law, Schedule, ZeroCrossing, as_schedule
@@ -292,7 +295,12 @@ class Loop:
         is applied to the plant over ``[t_(k+delay), t_(k+delay+1))``, zeros before.
     u_limit
         Actuator saturation: a magnitude ``U`` (the plant receives ``clip(u, -U, U)``) or a pair ``(lo, hi)``.
-        The controller is not told (no anti-windup): its states integrate as if ``u`` were applied.
+        Without ``anti_windup`` the controller is not told: its states integrate as if ``u`` were applied.
+    anti_windup
+        What the controller's integrating states do while ``u`` is beyond ``u_limit`` (needs one): None (nothing,
+        the default), ``"clamp"`` or :class:`~resetband.Clamp` (conditional integration), or
+        :class:`~resetband.BackCalculation` (``gain (sat(u) - u)`` into the states); see
+        :mod:`resetband.antiwindup`.
     """
 
     def __init__(
@@ -308,6 +316,7 @@ class Loop:
         divergence_bound: float | None = None,
         delay: int = 0,
         u_limit: float | tuple[float, float] | None = None,
+        anti_windup: str | _aw.Clamp | _aw.BackCalculation | None = None,
     ) -> None:
         check_orders(plant, controller)
         self.plant = as_statespace(plant, "plant")
@@ -330,12 +339,22 @@ class Loop:
         self.divergence_bound = None if divergence_bound is None else positive("divergence_bound", divergence_bound)
         self.delay = _delay(delay)
         self.u_limit = _u_limit(u_limit)
+        self.anti_windup = _aw.as_anti_windup(anti_windup)
+        if self.anti_windup is not None:
+            if self.u_limit is None:
+                raise invalid("anti_windup", anti_windup, "acts while the actuator is at its limit: give u_limit")
+            _aw.check_gain(self.anti_windup, self.fs)
+            self._anti_windup_wire = _aw.wire(self.anti_windup, self.controller)
+        else:
+            self._anti_windup_wire = None
 
     def __repr__(self) -> str:
         return (
             f"Loop(plant={self.plant!r}, controller={self.controller!r}, fs={self.fs:g}, "
             f"quantizer={self.quantizer!r}, reset={self.reset!r}, noise_std={self.noise_std:g}, "
-            f"delay={self.delay}, u_limit={self.u_limit!r})"
+            f"delay={self.delay}, u_limit={self.u_limit!r}"
+            + ("" if self.anti_windup is None else f", anti_windup={self.anti_windup!r}")
+            + ")"
         )
 
     def with_(self, **changes: Any) -> Loop:
@@ -345,7 +364,8 @@ class Loop:
         ----------
         **changes
             Constructor arguments of :class:`Loop` to replace (``plant``, ``controller``, ``fs``, ``quantizer``,
-            ``reset``, ``noise_std``, ``seed``, ``disturbance``, ``divergence_bound``, ``delay``, ``u_limit``).
+            ``reset``, ``noise_std``, ``seed``, ``disturbance``, ``divergence_bound``, ``delay``, ``u_limit``,
+            ``anti_windup``).
 
         Returns
         -------
@@ -363,6 +383,7 @@ class Loop:
             "divergence_bound": self.divergence_bound,
             "delay": self.delay,
             "u_limit": self.u_limit,
+            "anti_windup": self.anti_windup,
         }
         unknown = set(changes) - set(args)
         if unknown:
@@ -372,7 +393,7 @@ class Loop:
     # --- the wire format of the core -------------------------------------------------------------------------
     def _wire_loop(self) -> tuple[Any, ...]:
         p, c = self.plant, self.controller
-        return ((p.A, p.B, p.C, p.D), (c.A, c.B, c.C, c.D), c.A_rho, self.fs)
+        return ((p.A, p.B, p.C, p.D), (c.A, c.B, c.C, c.D), c.A_rho, self.fs, self._anti_windup_wire)
 
     def _steps(self, duration: float) -> int:
         x = positive("duration", duration) * self.fs - 1e-9

@@ -51,12 +51,15 @@ AXES = (
     "seed",
     "delay",
     "u_limit",
+    "anti_windup",
     "plant",
     "controller",
 )
 #: Keys a scenario of :func:`sweep_scenarios` may set (besides the axes).
 SCENARIO_KEYS = (*AXES, "loop", "reference", "duration", "periods", "settle")
-_OBJECT_AXES = ("reset", "u_limit", "plant", "controller")
+_OBJECT_AXES = ("reset", "u_limit", "anti_windup", "plant", "controller")
+#: An axis not given: the loop keeps its own value (for ``anti_windup``, where None is a value).
+_KEEP: Any = object()
 
 
 # --- axes and scenarios: parsing into the core's wire format ---------------------------------------------------
@@ -127,22 +130,30 @@ class _Plan:
         self.loops: list[Any] = []
         self.signals: list[Any] = []
         self.scenarios: list[tuple[Any, ...]] = []
-        self._loops: dict[tuple[int, int, int], tuple[int, Loop]] = {}
+        self._loops: dict[tuple[int, int, int, int], tuple[int, Loop]] = {}
         self._signals: dict[Any, int] = {}
         self._disturbance: dict[int, int] = {}
         self._keep: list[Any] = []  # keeps the objects whose ids key the caches alive
 
-    def loop(self, base: Loop, plant: Any = None, controller: Any = None) -> tuple[int, Loop]:
-        """Index and loop of ``base`` with ``plant`` and/or ``controller`` replaced (discretized once)."""
-        key = (id(base), id(plant), id(controller))
+    def loop(
+        self, base: Loop, plant: Any = None, controller: Any = None, anti_windup: Any = _KEEP, limit: Any = None
+    ) -> tuple[int, Loop]:
+        """Index and loop of ``base`` with ``plant``, ``controller`` and/or ``anti_windup`` replaced (discretized
+        once). ``limit``: an actuator limit of the sweep for a base loop without one (an anti-windup needs a
+        limit to be built; the scenarios carry their own)."""
+        key = (id(base), id(plant), id(controller), id(anti_windup))
         hit = self._loops.get(key)
         if hit is None:
             changes = {k: v for k, v in (("plant", plant), ("controller", controller)) if v is not None}
+            if anti_windup is not _KEEP:
+                changes["anti_windup"] = anti_windup
+                if anti_windup is not None and base.u_limit is None and limit is not None:
+                    changes["u_limit"] = limit
             lp = base.with_(**changes) if changes else base
             hit = (len(self.loops), lp)
             self.loops.append(lp._wire_loop())
             self._loops[key] = hit
-            self._keep.append((base, plant, controller))
+            self._keep.append((base, plant, controller, anti_windup))
         return hit
 
     def disturbance(self, lp: Loop) -> int:
@@ -262,6 +273,7 @@ def sweep(
     seed: int | Sequence[int] | None = None,
     delay: int | Sequence[int] | None = None,
     u_limit: Any = None,
+    anti_windup: Any = _KEEP,
     plant: Any = None,
     controller: Any = None,
     reference: Signal | ArrayLike | None = None,
@@ -302,6 +314,9 @@ def sweep(
     delay, u_limit
         Computation delays (whole samples) and actuator limits (a magnitude ``U``, a pair ``(lo, hi)`` or None for
         no limit; a list is an axis, a lone pair one value): see :class:`~resetband.Loop`.
+    anti_windup
+        Anti-windup laws (None, ``"clamp"``, :class:`~resetband.Clamp`, :class:`~resetband.BackCalculation`; a
+        list or a mapping ``{label: law}`` is an axis): see :mod:`resetband.antiwindup`. Not given: the loop's.
     plant, controller
         Systems, a sequence of them (plant spread) or a mapping ``{label: system}``.
     reference
@@ -350,11 +365,14 @@ def sweep(
             ("seed", seed),
             ("delay", delay),
             ("u_limit", u_limit),
+            ("anti_windup", anti_windup),
             ("plant", plant),
             ("controller", controller),
         )
-        if value is not None
+        if value is not None and value is not _KEEP
     }
+    if anti_windup is None:  # None is a value here: no anti-windup
+        given["anti_windup"] = None
     if scenarios is not None:
         if given:
             raise invalid("scenarios", f"with axes {sorted(given)}", "give either grid axes or a list of scenarios")
@@ -428,7 +446,13 @@ def sweep(
         for side in sides
     ]
     # Plants and controllers.
-    inner = [plan.loop(lp, p, c)[0] for p in values("plant", None) for c in values("controller", None)]
+    limit = next((ul for _, ul in sides if ul is not None), None)
+    inner = [
+        plan.loop(lp, p, c, aw, limit)[0]
+        for aw in values("anti_windup", _KEEP)
+        for p in values("plant", None)
+        for c in values("controller", None)
+    ]
     dist = plan.disturbance(lp)
     plan.scenarios = [
         (li, qw, nz, sd, sc, ri, dist, n, k0, bd, side)
@@ -452,7 +476,7 @@ def sweep(
             if is_dim:
                 dims.append(name)
     # A grid's shape, in the order the scenarios were built (omega, amplitude, law, q, noise, seed, delay,
-    # u_limit, plant, ctrl).
+    # u_limit, anti_windup, plant, ctrl).
     shape = tuple(len(axes[d][1]) for d in dims)
     build_time = time.perf_counter() - t_start
     group = np.zeros(len(plan.scenarios), dtype=np.int64)
@@ -482,7 +506,8 @@ def sweep_scenarios(
     """Runs a list of scenarios, each a mapping of parameters that replace the loop's own.
 
     Keys (any subset, see :func:`sweep` for their meaning): ``omega``, ``amplitude``, ``delta`` or ``reset``,
-    ``q`` (None: ideal sensor), ``noise_std``, ``seed``, ``plant``, ``controller``, ``loop`` (another base
+    ``q`` (None: ideal sensor), ``noise_std``, ``seed``, ``delay``, ``u_limit``, ``anti_windup``, ``plant``,
+    ``controller``, ``loop`` (another base
     loop, e.g. at another ``fs``), ``reference``, ``duration``, ``periods``, ``settle``; the keyword arguments
     are the defaults of the last four. ``{"omega": 50.0, "amplitude": 5e-3, "delta": 20e-6}`` runs
     :meth:`Loop.s_sigma`'s window at 50 rad/s with a 20 um band.
@@ -514,7 +539,7 @@ def sweep_scenarios(
         raise invalid("scenarios", scenarios, "needs at least one scenario")
     plan = _Plan()
     keys: dict[str, None] = {}
-    loops: dict[tuple[int, int, int], tuple[int, Loop, int, Any, int]] = {}
+    loops: dict[tuple[int, int, int, int], tuple[int, Loop, int, Any, int]] = {}
     quants: dict[tuple[int, Any], Any] = {}
     laws: dict[tuple[int, str, Any], Any] = {}
     windows: dict[tuple[Any, ...], tuple[int, int, int, float, float, float]] = {}
@@ -539,11 +564,13 @@ def sweep_scenarios(
             lp0 = base
         elif not isinstance(lp0, Loop):
             raise invalid(f"scenarios[{i}] loop", lp0, "must be a resetband.Loop (or absent: the base loop)")
-        plant, controller = get("plant"), get("controller")
-        hit = loops.get((id(lp0), id(plant), id(controller)))
+        plant, controller, aw = get("plant"), get("controller"), get("anti_windup", _KEEP)
+        lkey = (id(lp0), id(plant), id(controller), id(aw))
+        hit = loops.get(lkey)
         if hit is None:
-            li, lp = plan.loop(_check_loop(lp0), plant, controller)
-            hit = loops[(id(lp0), id(plant), id(controller))] = (
+            limit = _u_limit(sc["u_limit"]) if "u_limit" in sc else None
+            li, lp = plan.loop(_check_loop(lp0), plant, controller, aw, limit)
+            hit = loops[lkey] = (
                 li,
                 lp,
                 plan.disturbance(lp),

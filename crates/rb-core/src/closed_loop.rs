@@ -7,7 +7,8 @@
 //! 4. the law decides from `(e_q,k-1, e_q,k)`; the controller takes its flow or jump map
 //!    ([`crate::controller`]) with `s = e_q,k-1 + e_q,k`;
 //! 5. `u_k = C_c x_c,k + D_c e_q,k`; the plant receives `v_k = sat(u_(k-delay)) + d_k` (zeros before the first
-//!    delayed sample, `sat` the actuator's clip to `[lo, hi]`, the controller not told), held over `[t_k, t_k+1)`:
+//!    delayed sample, `sat` the actuator's clip to `[lo, hi]`, the controller not told unless it has an
+//!    anti-windup, [`crate::antiwindup`]), held over `[t_k, t_k+1)`:
 //!    `x_p,k+1 = A_d x_p,k + B_d v_k`.
 //!
 //! One generic kernel advances `L` independent runs side by side (`L = 1`: a single trajectory); steps 3-4 are the
@@ -466,6 +467,7 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
         lanes.map(|s| s.observer.as_deref()),
         lanes.map(|s| &s.band_signal),
         ts,
+        lanes.map(|s| s.u_limit),
     );
     ctrl.fix_schedules(schedules);
 

@@ -10,6 +10,7 @@
 //! So the states downstream of a reset state (the lead and PID after a CgLp filter) see the reset at sample k,
 //! as the continuous-time reset system does. The jump is again affine: `x_k = Φ_J x_{k-1} + Γ_J s`.
 
+use crate::antiwindup::{AntiWindup, AntiWindupLaw};
 use crate::error::{Error, Result};
 use crate::lti::ContinuousSs;
 use nalgebra::{DMatrix, DVector};
@@ -31,6 +32,8 @@ pub struct DiscreteResetController {
     pub d: f64,
     /// Sample period.
     pub ts: f64,
+    /// What the integrating states do while the actuator is at its limit ([`crate::antiwindup`]; None: nothing).
+    pub anti_windup: Option<AntiWindup>,
 }
 
 impl DiscreteResetController {
@@ -59,7 +62,16 @@ impl DiscreteResetController {
                 "the controller is too badly scaled or too fast for this sampling rate",
             ));
         }
-        Ok(DiscreteResetController { phi, gamma, phi_jump, gamma_jump, c: sys.c.transpose(), d: sys.d, ts })
+        let c = sys.c.transpose();
+        Ok(DiscreteResetController { phi, gamma, phi_jump, gamma_jump, c, d: sys.d, ts, anti_windup: None })
+    }
+
+    /// The controller with the anti-windup `law` on `states`, where `a_rho` is its reset matrix's diagonal
+    /// (the states it names must not reset; see [`AntiWindup::new`]).
+    pub fn with_anti_windup(mut self, law: AntiWindupLaw, states: &[usize], a_rho: &[f64]) -> Result<Self> {
+        let resetting: Vec<bool> = a_rho.iter().map(|&r| r != 1.0).collect();
+        self.anti_windup = Some(AntiWindup::new(law, states, &self.c, &resetting, self.ts)?);
+        Ok(self)
     }
 
     /// Number of states.

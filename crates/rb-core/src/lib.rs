@@ -4,6 +4,7 @@
 //! simulated sample by sample as a fixed-rate motion controller runs. No Python here: the `rb-py` crate
 //! wraps this one.
 
+pub mod antiwindup;
 pub mod closed_loop;
 pub mod controller;
 pub mod error;

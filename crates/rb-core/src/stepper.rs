@@ -8,13 +8,16 @@
 //! 2. the law decides from `(s_{k-1}, s_k)` ([`crate::reset`]);
 //! 3. `u_k = cu x_{k-1} + gu_prev e_q,k-1 + gu e_q,k` and `x_k = Φ x_{k-1} + Γ (e_q,k-1 + e_q,k)`, with the jump
 //!    map `(Φ_J, Γ_J)` and its folded output where the law fires ([`FoldedOutput`]);
-//! 4. the observer takes `v_k`, the input the plant receives (after delay and saturation), and `y_q`.
+//! 4. where the run has an anti-windup and an actuator limit, the named states and `u_k` follow its law
+//!    ([`crate::antiwindup`]);
+//! 5. the observer takes `v_k`, the input the plant receives (after delay and saturation), and `y_q`.
 //!
 //! [`ControllerLanes`] is this step for `L` lanes: the closed-loop kernel runs it for a batch or for one run.
 //! [`Controller`] is one run stepped from outside (hardware in the loop, co-simulation): the kernel's extended
-//! scalar lane, which keeps the loop's delay line and saturation for its observer only (its output is the
-//! controller's `u`; delay and saturation are the plant side's).
+//! scalar lane, which keeps the loop's delay line and saturation for its observer and its anti-windup (its
+//! output is the controller's `u`; delay and saturation are the plant side's).
 
+use crate::antiwindup::AntiWindupLanes;
 use crate::closed_loop::{ActuatorLanes, CHUNK, MAX_CONTROLLER_ORDER, TINY, check_plant_side, check_triggers};
 use crate::controller::{DiscreteResetController, FoldedOutput};
 use crate::error::{Error, Result, finite};
@@ -56,11 +59,12 @@ pub struct ControllerLanes<const NC: usize, const L: usize, const EXT: bool, F: 
     es_prev: F,
     obs_prev: F,
     y_hat: F,
+    aw: AntiWindupLanes<NC, L, F>,
 }
 
 impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLanes<NC, L, EXT, F> {
     /// At rest: `controllers` (order <= NC) with the shaping filters, observers and varying bands their
-    /// `schedules` use, sampled every `ts` seconds.
+    /// `schedules` use, sampled every `ts` seconds; their anti-windups act with the actuator `limits`.
     pub fn new(
         controllers: [&DiscreteResetController; L],
         schedules: [&Schedule; L],
@@ -68,6 +72,7 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
         observers: [Option<&Observer>; L],
         bands: [&Signal; L],
         ts: f64,
+        limits: [Option<(f64, f64)>; L],
     ) -> Self {
         let z = F::splat(0.0);
         let uses = |f: &dyn Fn(&Trigger) -> bool| EXT && schedules.iter().any(|s| s.any(f));
@@ -108,6 +113,7 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
             es_prev: z,
             obs_prev: z,
             y_hat: z,
+            aw: AntiWindupLanes::new(controllers.map(|c| c.anti_windup.as_ref()), limits),
         }
     }
 
@@ -124,6 +130,9 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
             *x = x.flush(TINY);
         }
         self.e_prev = self.e_prev.flush(TINY);
+        if self.aw.on {
+            self.aw.excess = self.aw.excess.flush(TINY);
+        }
         if EXT {
             self.shaping.flush(TINY);
             self.observer.flush(TINY);
@@ -161,6 +170,7 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
             law.basic().fires(e_prev, e_q)
         };
         let s = e_prev + e_q;
+        let x_prev = self.x;
         let u_flow = (dot(&self.cu, &self.x) + self.gu_prev * e_prev) + self.gu * e_q;
         let flow = affine(&self.phi, &self.x, &self.gamma, s);
         let u = if fire.any() {
@@ -174,6 +184,7 @@ impl<const NC: usize, const L: usize, const EXT: bool, F: Lanes<L>> ControllerLa
             self.x = flow;
             u_flow
         };
+        let u = if self.aw.on { self.aw.apply(&mut self.x, &x_prev, u) } else { u };
         self.e_prev = e_q;
         (u, fire)
     }
@@ -246,7 +257,7 @@ impl Run {
 /// Samples between polls of the stop flag in [`Controller::steps`].
 const POLL: usize = 1 << 16;
 /// Tag of the state layout of [`Controller::state`].
-const STATE_TAG: u64 = 0x7262_7374_6570_0001;
+const STATE_TAG: u64 = 0x7262_7374_6570_0002;
 
 /// One run of a reset controller stepped sample by sample from outside: `step(r, y_q) -> u` is sample `k` of the
 /// closed-loop kernel's scalar lane (extended path), so feeding the `y_q` of a simulated run reproduces its `u`
@@ -269,7 +280,8 @@ fn same<T: PartialEq>(mine: Option<&T>, theirs: Option<&T>) -> bool {
 
 impl Controller {
     /// The controller `model` (order <= 16) at rest with its `schedule`, the shaping filter, observer and varying
-    /// band the schedule uses, and the loop's `delay` and `u_limit` (which only the observer sees).
+    /// band the schedule uses, and the loop's `delay` and `u_limit` (which only the observer and the model's
+    /// anti-windup see).
     pub fn new(
         model: &DiscreteResetController,
         schedule: Schedule,
@@ -303,6 +315,7 @@ impl Controller {
                     [observer.as_deref()],
                     [&band],
                     model.ts,
+                    [u_limit],
                 );
                 Sized::$variant(Box::new(l))
             }};
@@ -511,7 +524,7 @@ impl<const NC: usize> ControllerLanes<NC, 1, true> {
         let bits = |v: &V<1>| v.0[0].to_bits();
         w.push(NC as u64);
         w.extend(self.x.iter().map(bits));
-        w.extend([&self.e_prev, &self.es_prev, &self.obs_prev, &self.y_hat].map(bits));
+        w.extend([&self.e_prev, &self.es_prev, &self.obs_prev, &self.y_hat, &self.aw.excess].map(bits));
         w.extend(self.shaping.x.iter().map(bits));
         w.extend(self.observer.x.iter().map(bits));
         w.extend([self.state.armed.0[0], self.state.last_reset.0[0].to_bits()]);
@@ -533,7 +546,7 @@ impl<const NC: usize> ControllerLanes<NC, 1, true> {
         for x in &mut self.x {
             *x = value(it)?;
         }
-        for v in [&mut self.e_prev, &mut self.es_prev, &mut self.obs_prev, &mut self.y_hat] {
+        for v in [&mut self.e_prev, &mut self.es_prev, &mut self.obs_prev, &mut self.y_hat, &mut self.aw.excess] {
             *v = value(it)?;
         }
         for x in self.shaping.x.iter_mut().chain(self.observer.x.iter_mut()) {

@@ -7,6 +7,7 @@ use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntyped
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rb_core::Error;
+use rb_core::antiwindup::AntiWindupLaw;
 use rb_core::closed_loop::{DiscreteLoop, Metrics, Scenario, simulate as core_simulate};
 use rb_core::lti::ContinuousSs;
 use rb_core::reset::{Law, Schedule, Source, Trigger};
@@ -17,8 +18,11 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 type Abcd<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>, f64);
 
-/// `(plant (A, B, C, D), controller (A, B, C, D), A_rho, fs)`.
-pub(crate) type LoopArgs<'py> = (Abcd<'py>, Abcd<'py>, PyReadonlyArray1<'py, f64>, f64);
+/// The controller's anti-windup: `(law, states, gain)` with law `clamp` or `back_calculation` (gain in 1/s).
+pub(crate) type AntiWindupArgs = Option<(String, Vec<usize>, f64)>;
+
+/// `(plant (A, B, C, D), controller (A, B, C, D), A_rho, fs, anti_windup)` (see [`AntiWindupArgs`]).
+pub(crate) type LoopArgs<'py> = (Abcd<'py>, Abcd<'py>, PyReadonlyArray1<'py, f64>, f64, AntiWindupArgs);
 
 /// One schedule segment: `(start_step, kind, params, dwell, source, filter, observer, band)` with kind `none`,
 /// `zero_crossing`, `band` `[delta]`, `hysteresis` `[on, off]`, `adaptive` `[kappa, window, delta_min]` or
@@ -64,7 +68,19 @@ fn continuous(name: &str, m: &Abcd<'_>) -> rb_core::Result<ContinuousSs> {
 pub(crate) fn discrete_loop(args: &LoopArgs<'_>) -> rb_core::Result<Arc<DiscreteLoop>> {
     let plant = continuous("plant", &args.0)?;
     let ctrl = continuous("controller", &args.1)?;
-    Ok(Arc::new(DiscreteLoop::new(&plant, &ctrl, &args.2.as_array().to_vec(), args.3)?))
+    let a_rho = args.2.as_array().to_vec();
+    let mut model = DiscreteLoop::new(&plant, &ctrl, &a_rho, args.3)?;
+    if let Some((law, states, gain)) = &args.4 {
+        let law = match law.as_str() {
+            "clamp" => AntiWindupLaw::Clamp,
+            "back_calculation" => AntiWindupLaw::BackCalculation { gain: *gain },
+            other => {
+                return Err(Error::invalid("anti_windup", format!("{other:?}"), "clamp or back_calculation"));
+            }
+        };
+        model.controller = model.controller.with_anti_windup(law, states, &a_rho)?;
+    }
+    Ok(Arc::new(model))
 }
 
 /// A signal: `None`, `("sines", K x 3 array of (amplitude, omega, phase))` or `("samples", array)`.
@@ -281,7 +297,7 @@ fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict
 /// Simulates one closed-loop scenario.
 ///
 /// Args:
-///     loop: (plant (A, B, C, D), controller (A, B, C, D), A_rho, fs).
+///     loop: (plant (A, B, C, D), controller (A, B, C, D), A_rho, fs, anti_windup None | (law, states, gain)).
 ///     signals: signal descriptions referenced by index from the scenario.
 ///     scenario: the scenario tuple (see `resetband.loop`).
 ///     record: also return the trajectory.

@@ -8,6 +8,7 @@ use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 use rb_core::Error;
+use rb_core::antiwindup::AntiWindupLaw;
 use rb_core::controller::DiscreteResetController;
 use rb_core::reset::Schedule;
 use rb_core::stepper::Controller as Stepper;
@@ -40,6 +41,14 @@ fn controller_dict<'py>(py: Python<'py>, c: &DiscreteResetController) -> PyResul
     d.set_item("cu_jump", f.cu_jump.as_slice().to_vec())?;
     d.set_item("gu_prev_jump", f.gu_prev_jump)?;
     d.set_item("gu_jump", f.gu_jump)?;
+    if let Some(aw) = &c.anti_windup {
+        let a = PyDict::new(py);
+        a.set_item("clamp", aw.law == AntiWindupLaw::Clamp)?;
+        a.set_item("states", aw.states.clone())?;
+        a.set_item("c", aw.c.clone())?;
+        a.set_item("k_back", aw.k_back.clone())?;
+        d.set_item("anti_windup", a)?;
+    }
     Ok(d)
 }
 
@@ -50,7 +59,7 @@ impl Controller {
     /// Args:
     ///     loop: (plant (A, B, C, D), controller (A, B, C, D), A_rho, fs), as for `simulate`.
     ///     schedule: the schedule's segments, as in a scenario.
-    ///     plant_side: (delay, u_limit) of the loop, which only an observer trigger sees.
+    ///     plant_side: (delay, u_limit) of the loop, which only an observer trigger and the anti-windup see.
     #[new]
     fn new(
         py: Python<'_>,
