@@ -237,6 +237,15 @@ def test_export_warns_when_the_vectors_saturate(tmp_path) -> None:
     rb.export_c(loop, tmp_path / "default")
 
 
+def test_export_names_the_vectors_when_their_run_diverges(tmp_path) -> None:
+    c = DESIGN.controller
+    positive_feedback = rb.ResetSystem(c.A, c.B, -c.C, -c.D, c.A_rho)
+    loop = rb.Loop(PLANT, positive_feedback, FS, rb.Quantizer(Q))
+    with pytest.raises(rb.DivergenceError, match=r"the test vectors' run \(Sine\("):
+        rb.export_c(loop, tmp_path)
+    assert not (tmp_path / "rb_controller.c").exists()
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
