@@ -23,7 +23,7 @@ loop = ex.loop(reset=rb.Schedule([(0.0, rb.ZeroCrossing()), (1.0, rb.ResetBand(b
 print(f"verified band {band * 1e6:.1f} um, switched on at t = 1 s")
 
 # --- 2. The C code ------------------------------------------------------------------------------------------------
-exp = rb.export_c(loop, "controller", duration=2.0)  # the vectors: the 5 mm, 50 rad/s run of this loop
+exp = rb.export_c(loop, "controller", reference=ref, duration=2.0)  # the vectors: the 5 mm, 50 rad/s run
 print(f"wrote {', '.join(p.name for p in exp.files)}: {exp.code_bytes} bytes, {exp.code_lines} lines of C99")
 for code, law in enumerate(exp.laws):
     print(f"  law {code}: {law}")
