@@ -35,6 +35,7 @@ pub fn mass_scenario(model: &Arc<DiscreteLoop>, band: bool, quantized: bool, ome
         n_steps,
         window_start: n_steps / 2,
         bound: 1e3,
+        u_bound: f64::INFINITY,
         delay: 0,
         u_limit: None,
         shaping: None,

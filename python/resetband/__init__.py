@@ -28,7 +28,14 @@ from .describing import (
 )
 from .design import CgLpDesign, CgLpPIDDesign, cglp_max_phase, design_cglp, design_cglp_pid
 from .elements import cglp, cglp2, cglp_pid, clegg, fore, lead, lead2, pi, pi_ci, sore
-from .errors import DivergenceError, DivergenceWarning, InvalidParameterError, ResetbandError, UnstableLoopError
+from .errors import (
+    DivergenceError,
+    DivergenceWarning,
+    InvalidParameterError,
+    ResetbandError,
+    SaturationWarning,
+    UnstableLoopError,
+)
 from .export import CExport, export_c
 from .fit import FitResult, fit
 from .frd import FrequencyResponse, frd
@@ -89,6 +96,8 @@ __all__ = [
     "SSigmaResult",
     "Sampled",
     "SampledStability",
+    # kernel: saturation and divergence flags
+    "SaturationWarning",
     "Schedule",
     "Shaped",
     "SimulationResult",

@@ -6,6 +6,7 @@ from numpy.typing import NDArray
 __version__: str
 MAX_PLANT_ORDER: int
 MAX_CONTROLLER_ORDER: int
+MAX_OBSERVER_ORDER: int
 KERNEL_ISA: str
 
 _Discretized = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]
@@ -33,7 +34,8 @@ _ScenarioWire = tuple[
     int,
     int,
     int,
-    float,
+    tuple[float, float],
+    tuple[int, tuple[float, float] | None],
 ]
 
 def simulate(

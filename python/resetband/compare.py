@@ -42,6 +42,50 @@ class LawComparison(SweepResult):
         """The law labels, references included."""
         return [str(x) for x in self.coords["law"]]
 
+    def best(self, measured: bool = False) -> tuple[str | None, str]:
+        """The law (references aside) with the lowest worst-case S_sigma over every omega (and seed), and a note.
+        A law with a flagged run (diverged, or more than ``attrs["saturation_flag"]`` of a window at the actuator
+        limit, :attr:`flags`) is never chosen: the note names each one excluded and why.
+
+        Parameters
+        ----------
+        measured
+            Rank by the measured-error S_sigma ``s_q`` instead of the true error ``s``.
+
+        Returns
+        -------
+        tuple
+            ``(label, note)``; the label is None when every law is excluded.
+        """
+        axis = self.dims.index("law")
+        refs = set(self.attrs.get("references", ()))
+        values = np.moveaxis(self.s_q if measured else self.s, axis, 0)
+        flagged, flags = np.moveaxis(self.flagged, axis, 0), np.moveaxis(self.flags, axis, 0)
+        best: tuple[float, str] | None = None
+        excluded = []
+        for i, law in enumerate(self.laws):
+            if law in refs:
+                continue
+            if flagged[i].any():
+                first = int(np.flatnonzero(flagged[i].reshape(-1))[0])
+                w = np.moveaxis(np.broadcast_to(self._omega_grid(), self.shape), axis, 0)[i].reshape(-1)[first]
+                excluded.append(f"{law!r} ({flags[i].reshape(-1)[first]} at omega = {w:.6g} rad/s)")
+                continue
+            worst = float(np.max(values[i]))
+            if best is None or worst < best[0]:
+                best = (worst, law)
+        note = f"excluded: {', '.join(excluded)}" if excluded else ""
+        if best is None:
+            return None, note or "no law besides the references"
+        head = f"{best[1]!r}: worst S_sigma {20 * np.log10(best[0]):+.1f} dB"
+        return best[1], f"{head}; {note}" if note else head
+
+    def _omega_grid(self) -> NDArray[np.float64]:
+        """omega broadcast along the data's dimensions."""
+        shape = [1] * len(self.dims)
+        shape[self.dims.index("omega")] = -1
+        return self.coords["omega"].reshape(shape)
+
     def excess_db(self, reference: str = IDEAL) -> NDArray[np.float64]:
         """``S_sigma`` of every law minus that of ``reference`` in dB (true error), shaped as the data: the cost of
         a law against the ideal reset loop (default) or the linear loop at each frequency.

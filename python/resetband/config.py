@@ -71,7 +71,7 @@ Schema (SI units; frequencies in rad/s unless the key ends in ``_hz``; [plant], 
 Every error is a :class:`ConfigError` naming the file, the section and the key, e.g.
 ``examples/bad.toml: [encoder] bits = -3: must be an integer in [0, 62]``. Files are read only if they are
 regular files (no devices or pipes) of at most 64 MiB (config) or 256 MiB (CSV); a UTF-8 byte-order mark is
-skipped; the plant order is at most 8 and the controller order at most 16 (the core's limits), checked before
+skipped; the plant order is at most 16 and the controller order at most 16 (the core's limits), checked before
 any matrix is built.
 """
 

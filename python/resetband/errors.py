@@ -5,7 +5,14 @@ Every message names the parameter, its value and what is allowed.
 
 from __future__ import annotations
 
-__all__ = ["DivergenceError", "DivergenceWarning", "InvalidParameterError", "ResetbandError", "UnstableLoopError"]
+__all__ = [
+    "DivergenceError",
+    "DivergenceWarning",
+    "InvalidParameterError",
+    "ResetbandError",
+    "SaturationWarning",
+    "UnstableLoopError",
+]
 
 
 class ResetbandError(Exception):
@@ -26,4 +33,10 @@ class UnstableLoopError(ResetbandError):
 
 
 class DivergenceWarning(UserWarning):
-    """Some scenarios of a batch (S_sigma, a sweep) diverged; their rows are NaN."""
+    """Some scenarios of a batch (S_sigma, a sweep) diverged; their rows are NaN. The message names the first run
+    and the quantity (``|y|`` or ``|u|``) that left its bound."""
+
+
+class SaturationWarning(UserWarning):
+    """Some scenarios of a batch had the actuator at its limit over most of their window (flagged
+    ``"saturated N %"``): their S_sigma measures the limit, not the controller."""

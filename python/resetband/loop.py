@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._validate import finite, finite_array, invalid, positive
+from .flags import SATURATION_FLAG
 from .quantizer import Quantizer
 from .reset import Law, Schedule, ZeroCrossing, as_schedule
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
@@ -25,6 +26,8 @@ from .systems import ResetSystem, StateSpace, as_reset_system, as_statespace
 from .units import check_units
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from .plotting import ControlPlot
     from .sampled import SampledStability
 
@@ -63,9 +66,12 @@ MAX_RECORD_BYTES = 2 * 1024**3
 #: Runs longer than this many samples are refused (about 28 hours at 10 kHz).
 MAX_STEPS = 10**9
 _BYTES_PER_SAMPLE = 7 * 8 + 1 + 8
-#: Largest peak of a reference (m): its default divergence bound ``1e6`` times that, and the squares of the RMS
-#: sums over a run, stay finite.
+#: Largest peak of a reference (m): its divergence bound (:data:`DIVERGENCE_FACTOR` times that) and the squares
+#: of the RMS sums over a run stay finite.
 MAX_AMPLITUDE = 1e100
+#: Default factor of the divergence bounds: a run diverged where ``|y|`` exceeds this many times the reference's
+#: peak, or (with an actuator limit) the ``|u|`` the controller requests exceeds this many times the limit.
+DIVERGENCE_FACTOR = 1e3
 #: Largest plant order the core's kernels take (``MAX_PLANT_ORDER`` of ``rb-core/closed_loop.rs``).
 MAX_PLANT_ORDER: int = _core.MAX_PLANT_ORDER
 #: Largest controller order the core's kernels take (``MAX_CONTROLLER_ORDER`` of ``rb-core/closed_loop.rs``).
@@ -147,6 +153,30 @@ def check_s_sigma_window(fs: float, omega: NDArray[np.float64], periods: float, 
         )
 
 
+def divergence_bounds(loop: Loop, reference_peak: float, u_limit: tuple[float, float] | None) -> tuple[float, float]:
+    """``(bound on |y|, bound on |u|)`` of a run of ``loop``: the loop's ``divergence_bound`` or
+    ``divergence_factor`` times the reference's peak (1 m for a zero reference), and ``divergence_factor`` times
+    the larger magnitude of the actuator limit ``u_limit`` (``inf`` without one: ``u`` must only stay finite).
+
+    Parameters
+    ----------
+    loop
+        The loop (its ``divergence_bound`` and ``divergence_factor``).
+    reference_peak
+        The reference's peak ``|r|`` (m).
+    u_limit
+        The run's actuator limit ``(lo, hi)`` or None.
+
+    Returns
+    -------
+    tuple of float
+    """
+    factor = loop.divergence_factor
+    y_bound = loop.divergence_bound or (factor * reference_peak if reference_peak > 0 else 1.0)
+    u_bound = math.inf if u_limit is None else factor * max(abs(u_limit[0]), abs(u_limit[1]))
+    return y_bound, u_bound
+
+
 def check_reference(loop: Loop, reference: Signal | None, name: str) -> Signal:
     """``reference`` (not None), refused when its peak exceeds :data:`MAX_AMPLITUDE` or when the loop's sensor
     cannot quantize signals up to the divergence bound (``|y| / q`` would overflow)."""
@@ -156,7 +186,7 @@ def check_reference(loop: Loop, reference: Signal | None, name: str) -> Signal:
     if not p <= MAX_AMPLITUDE:
         raise invalid(name, reference, f"its peak |r| = {p:.3g} m must be at most {MAX_AMPLITUDE:g} m")
     q = loop.quantizer
-    bound = loop.divergence_bound or max(1e6 * p, 1.0)
+    bound = divergence_bounds(loop, p, None)[0]
     if q is not None and not bound / q.q < np.finfo(np.float64).max:
         what = "divergence_bound" if loop.divergence_bound else name
         raise invalid(
@@ -168,22 +198,40 @@ def check_reference(loop: Loop, reference: Signal | None, name: str) -> Signal:
     return reference
 
 
+def _divergence_note(metrics: dict[str, NDArray[np.float64]], i: int) -> str:
+    """``": |u| = ... left its bound at t = ... s"`` for run ``i`` of the core's metrics, ``""`` if it stayed
+    bounded."""
+    from .flags import divergence_text
+
+    at = float(metrics["diverged_at"][i])
+    if math.isnan(at):
+        return ""
+    return ": " + divergence_text(bool(metrics["diverged_on_u"][i] == 1), float(metrics["diverged_value"][i]), at)
+
+
 def s_sigma_fields(metrics: dict[str, NDArray[np.float64]], amplitude: float, periods: float) -> dict[str, Any]:
     """``s``, ``s_q`` (``S_sigma = max |e| / amplitude`` of eq. (Ssigma), NaN where the run diverged),
-    ``resets_per_period`` and ``diverged`` from the core's metrics of runs with a ``periods``-period window."""
+    ``resets_per_period``, ``diverged``, ``saturation`` (share of the window at the actuator limit),
+    ``saturation_total`` (of the run) and ``u_peak`` (peak requested ``|u|``) from the core's metrics of runs with a
+    ``periods``-period window."""
     diverged = ~np.isnan(metrics["diverged_at"])
     return {
         "s": np.where(diverged, np.nan, metrics["max_abs_e"] / amplitude),
         "s_q": np.where(diverged, np.nan, metrics["max_abs_e_q"] / amplitude),
         "resets_per_period": metrics["resets_window"] / periods,
         "diverged": diverged,
+        "saturation": metrics["saturation_window"].copy(),
+        "saturation_total": metrics["saturation_total"].copy(),
+        "u_peak": metrics["u_peak"].copy(),
     }
 
 
 @dataclass(frozen=True, eq=False)
 class SimulationResult:
     """A closed-loop run: arrays per sample (``t, r, y, y_q, e, e_q, u`` in SI units, ``reset`` booleans) and
-    the metrics over the window ``t >= window_start``."""
+    the metrics over the window ``t >= window_start`` (``max_abs_e``, ``rms_e``, ``max_abs_e_q``, ``rms_e_q``,
+    ``resets_window``, ``resets_total``, ``saturation_window``, ``saturation_total``, ``u_peak``). A run that
+    diverges raises :class:`~resetband.DivergenceError`, so ``diverged`` is always False here."""
 
     t: NDArray[np.float64]
     r: NDArray[np.float64]
@@ -205,6 +253,40 @@ class SimulationResult:
     def reset_times(self) -> NDArray[np.float64]:
         """Times of the samples where the law fired (s)."""
         return self.t[self.reset]
+
+    @property
+    def saturation(self) -> float:
+        """Share of the window's samples where the plant received the actuator's limit (0 without ``u_limit``)."""
+        return float(self.metrics["saturation_window"])
+
+    @property
+    def saturation_total(self) -> float:
+        """Share of the run's samples where the plant received the actuator's limit."""
+        return float(self.metrics["saturation_total"])
+
+    @property
+    def u_peak(self) -> float:
+        """Peak ``|u|`` the controller requested over the run."""
+        return float(self.metrics["u_peak"])
+
+    @property
+    def diverged(self) -> bool:
+        """False: a run that diverges raises :class:`~resetband.DivergenceError` instead of returning."""
+        return False
+
+    @property
+    def flag(self) -> str:
+        """``"saturated N %"`` where more than :data:`~resetband.flags.SATURATION_FLAG` of the window was at the
+        actuator limit, else ``""`` (:func:`~resetband.flags.flag_text`)."""
+        from .flags import flag_text
+
+        return flag_text(False, self.saturation)
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The run's metrics as a one-row table, with ``diverged`` and ``flag``."""
+        import pandas as pd
+
+        return pd.DataFrame([{**self.metrics, "diverged": self.diverged, "flag": self.flag}])
 
     def plot(self, **kwargs: Any) -> ControlPlot:
         """Error and reset instants over time (see :func:`resetband.plotting.time_response_plot`).
@@ -239,7 +321,10 @@ class SSigmaDecibels:
 @dataclass(frozen=True, eq=False)
 class SSigmaResult(SSigmaDecibels):
     """Pseudo-sensitivity ``S_sigma(omega) = max |e| / A`` over the steady-state window (eq. (Ssigma)), for the
-    true error ``s`` (r - y) and the measured error ``s_q`` (r - y_q), with resets per period."""
+    true error ``s`` (r - y) and the measured error ``s_q`` (r - y_q), with resets per period; per omega also
+    ``diverged``, ``saturation`` (share of the window at the actuator limit), ``saturation_total`` (of the run)
+    and ``u_peak`` (peak requested ``|u|``). A diverged run, or one more than ``saturation_flag`` of whose window
+    was at the limit, is flagged (:attr:`flags`): tables mark it and plots draw it apart from the curve."""
 
     omega: NDArray[np.float64]
     s: NDArray[np.float64]
@@ -248,6 +333,47 @@ class SSigmaResult(SSigmaDecibels):
     amplitude: float
     label: str = ""
     diverged: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, bool))
+    saturation: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    saturation_total: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    u_peak: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    saturation_flag: float = SATURATION_FLAG
+
+    @property
+    def flags(self) -> NDArray[Any]:
+        """Per omega ``"diverged"``, ``"saturated N %"`` or ``""`` (:func:`~resetband.flags.run_flags`)."""
+        from .flags import run_flags
+
+        return run_flags(self._diverged(), self.saturation, self.saturation_flag)
+
+    @property
+    def flagged(self) -> NDArray[np.bool_]:
+        """Per omega: diverged or mostly saturated (:func:`~resetband.flags.flagged`)."""
+        from .flags import flagged
+
+        return flagged(self._diverged(), self.saturation, self.saturation_flag)
+
+    def _diverged(self) -> NDArray[np.bool_]:
+        return self.diverged if self.diverged.shape == self.s.shape else np.zeros(self.s.shape, bool)
+
+    def to_pandas(self) -> pd.DataFrame:
+        """One row per omega: ``omega``, ``s``, ``s_db``, ``s_q``, ``s_q_db``, ``resets_per_period``,
+        ``diverged``, ``saturation``, ``saturation_total``, ``u_peak`` and ``flag``."""
+        import pandas as pd
+
+        n = self.s.shape
+        extra = {k: getattr(self, k) for k in ("saturation", "saturation_total", "u_peak")}
+        columns = {
+            "omega": self.omega,
+            "s": self.s,
+            "s_db": self.s_db,
+            "s_q": self.s_q,
+            "s_q_db": self.s_q_db,
+            "resets_per_period": self.resets_per_period,
+            "diverged": self._diverged(),
+            **{k: v if v.shape == n else np.full(n, np.nan) for k, v in extra.items()},
+            "flag": self.flags,
+        }
+        return pd.DataFrame(columns)
 
     def plot(self, **kwargs: Any) -> ControlPlot:
         """S_sigma in dB against frequency (see :func:`resetband.plotting.s_sigma_plot`).
@@ -286,13 +412,18 @@ class Loop:
     disturbance
         Input disturbance added to ``u`` at the plant input (a signal or samples).
     divergence_bound
-        |y| above this means the loop diverged (default ``max(1e6 * peak |r|, 1 m)``).
+        |y| above this (m) means the loop diverged (default ``divergence_factor`` times the reference's peak; 1 m
+        for a zero reference).
     delay
         Computation/transport delay in whole samples (0 to :data:`MAX_DELAY`): ``u[k]``, computed from ``e[k]``,
         is applied to the plant over ``[t_(k+delay), t_(k+delay+1))``, zeros before.
     u_limit
         Actuator saturation: a magnitude ``U`` (the plant receives ``clip(u, -U, U)``) or a pair ``(lo, hi)``.
         The controller is not told (no anti-windup): its states integrate as if ``u`` were applied.
+    divergence_factor
+        The divergence bounds relative to the problem (default :data:`DIVERGENCE_FACTOR`): ``|y|`` above this many
+        times the reference's peak (unless ``divergence_bound`` is given) and, with ``u_limit``, the requested
+        ``|u|`` above this many times the limit means the run diverged.
     """
 
     def __init__(
@@ -308,6 +439,7 @@ class Loop:
         divergence_bound: float | None = None,
         delay: int = 0,
         u_limit: float | tuple[float, float] | None = None,
+        divergence_factor: float = DIVERGENCE_FACTOR,
     ) -> None:
         check_orders(plant, controller)
         self.plant = as_statespace(plant, "plant")
@@ -330,6 +462,7 @@ class Loop:
         self.divergence_bound = None if divergence_bound is None else positive("divergence_bound", divergence_bound)
         self.delay = _delay(delay)
         self.u_limit = _u_limit(u_limit)
+        self.divergence_factor = positive("divergence_factor", divergence_factor)
 
     def __repr__(self) -> str:
         return (
@@ -345,7 +478,8 @@ class Loop:
         ----------
         **changes
             Constructor arguments of :class:`Loop` to replace (``plant``, ``controller``, ``fs``, ``quantizer``,
-            ``reset``, ``noise_std``, ``seed``, ``disturbance``, ``divergence_bound``, ``delay``, ``u_limit``).
+            ``reset``, ``noise_std``, ``seed``, ``disturbance``, ``divergence_bound``, ``delay``, ``u_limit``,
+            ``divergence_factor``).
 
         Returns
         -------
@@ -363,6 +497,7 @@ class Loop:
             "divergence_bound": self.divergence_bound,
             "delay": self.delay,
             "u_limit": self.u_limit,
+            "divergence_factor": self.divergence_factor,
         }
         unknown = set(changes) - set(args)
         if unknown:
@@ -389,7 +524,7 @@ class Loop:
         self, reference: Signal | None, n_steps: int, window_start: int, loop_index: int = 0, signal_base: int = 0
     ) -> tuple[tuple[Any, ...], list[Any]]:
         q = self.quantizer
-        bound = self.divergence_bound or max(1e6 * peak(reference), 1.0)
+        bounds = divergence_bounds(self, peak(reference), self.u_limit)
         signals = [wire(reference, n_steps, "reference"), wire(self.disturbance, n_steps, "disturbance")]
         scenario = (
             loop_index,
@@ -401,7 +536,7 @@ class Loop:
             signal_base + 1,
             n_steps,
             window_start,
-            bound,
+            bounds,
             (self.delay, self.u_limit),
         )
         return scenario, signals
@@ -522,8 +657,14 @@ class Loop:
         for wk in w:
             start, duration = steady_state_window(float(wk), periods, settle)
             specs.append((self, Sine(amp, float(wk)), duration, start))
-        fields = s_sigma_fields(run_scenarios(specs), amp, periods)
-        warn_diverged(fields["diverged"], lambda i: f"omega = {w[i]:.6g} rad/s")
+        metrics = run_scenarios(specs)
+        fields = s_sigma_fields(metrics, amp, periods)
+
+        def describe(i: int) -> str:
+            run = f"omega = {w[i]:.6g} rad/s, amplitude = {amp:g} m, reset = {self.reset!r}, seed = {self.seed}"
+            return f"{run}, window from t = {specs[i][3]:.4g} s{_divergence_note(metrics, i)}"
+
+        warn_diverged(fields["diverged"], describe, saturation=fields["saturation"])
         return SSigmaResult(omega=w, amplitude=amp, label=label, **fields)
 
     def sampled_stability(self) -> SampledStability:

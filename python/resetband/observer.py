@@ -15,6 +15,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from ._validate import finite_array, invalid, positive
 from .systems import StateSpace, as_statespace
 
@@ -23,8 +24,9 @@ if TYPE_CHECKING:
 
 __all__ = ["Observer", "kalman_observer", "observer"]
 
-#: Largest order of an observer's model (the core's limit).
-MAX_OBSERVER_ORDER = 8
+#: Largest order of an observer's model (the core's limit, the plant's: ``MAX_OBSERVER_ORDER`` of
+#: ``rb-core/trigger.rs``).
+MAX_OBSERVER_ORDER: int = _core.MAX_OBSERVER_ORDER
 
 
 @dataclass(frozen=True, eq=False)

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite_array, invalid
 from .describing import hosidf, loop_bls, loop_df, sidf
@@ -234,6 +234,38 @@ def _legend(a: Axes, max_entries: int = MAX_LEGEND) -> None:
     a.legend(handles, labels, loc="best", fontsize="small")
 
 
+def _gap(y: NDArray[np.float64], flagged: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """``y`` with NaN (a gap in the curve) at the flagged runs."""
+    return np.where(flagged, np.nan, y) if flagged.shape == np.shape(y) else y
+
+
+def _mark_flagged(
+    a: Axes, x: NDArray[np.float64], res: SSigmaResult, bad: NDArray[np.bool_], color: Any, name: str
+) -> list[Any]:
+    """The flagged runs of ``res`` as unconnected markers: a saturated run at its S_sigma (x), a diverged one (no
+    S_sigma) as a triangle at the top of the axes; each with its flag as a note."""
+    out: list[Any] = []
+    flags = res.flags
+    sat = bad & ~np.isnan(res.s)
+    div = bad & np.isnan(res.s)
+    if sat.any():
+        mark = {"linestyle": "none", "markersize": 7, "color": color}
+        (m,) = a.semilogx(x[sat], res.s_db[sat], marker="x", label=f"{name}: saturated (flagged)", **mark)
+        out.append(m)
+        for xi, yi, f in zip(x[sat], res.s_db[sat], flags[sat], strict=True):
+            note = a.annotate(f, (xi, yi), textcoords="offset points", xytext=(4, 4), fontsize="x-small", color=color)
+            out.append(note)
+    if div.any():
+        top = a.get_xaxis_transform()
+        y_top = np.full(int(div.sum()), 0.97)
+        (m,) = a.plot(
+            x[div], y_top, linestyle="none", marker="v", markersize=7, color=color, transform=top,
+            label=f"{name}: diverged (flagged)",
+        )
+        out.append(m)
+    return out
+
+
 def s_sigma_plot(
     results: Sequence[SSigmaResult],
     ax: Axes | None = None,
@@ -282,15 +314,18 @@ def s_sigma_plot(
         name = res.label or f"simulated {k + 1}"
         style = {"color": colors[k]} if many else {}
         x = _x(res.omega, hz)
-        (ln,) = a.semilogx(x, res.s_db, marker="o", markersize=3, label=name, **style)
+        bad = res.flagged
+        (ln,) = a.semilogx(x, _gap(res.s_db, bad), marker="o", markersize=3, label=name, **style)
         lines[name] = [ln]
+        if bad.any():
+            lines[f"{name} (flagged)"] = _mark_flagged(a, x, res, bad, ln.get_color(), name)
         if bands is not None:
             with np.errstate(divide="ignore", invalid="ignore"):
                 low, high = (20 * np.log10(np.asarray(b, dtype=float)) for b in bands[k])
             lines[name].append(a.fill_between(x, low, high, color=ln.get_color(), alpha=0.2, linewidth=0))
         if measured:
             mname = f"{name} (measured error)"
-            (lm,) = a.semilogx(x, res.s_q_db, linestyle=":", color=ln.get_color(), label=mname)
+            (lm,) = a.semilogx(x, _gap(res.s_q_db, bad), linestyle=":", color=ln.get_color(), label=mname)
             lines[mname] = [lm]
     preds: list[Any]
     if predicted is None:
@@ -323,9 +358,8 @@ def s_sigma_plot(
         for k, res in enumerate(results):
             name = res.label or f"simulated {k + 1}"
             color = lines[name][0].get_color()
-            (lr,) = b.semilogx(
-                _x(res.omega, hz), res.resets_per_period, marker="o", markersize=3, color=color, label=name
-            )
+            rpp = _gap(res.resets_per_period, res.flagged)
+            (lr,) = b.semilogx(_x(res.omega, hz), rpp, marker="o", markersize=3, color=color, label=name)
             lines[name].append(lr)
         b.set_yscale("symlog", linthresh=1.0)
         b.set_ylabel("resets per period")

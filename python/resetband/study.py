@@ -28,6 +28,7 @@ from .compare import compare_laws
 from .design import design_cglp_pid
 from .examples import Example, mass, stage
 from .families import Family
+from .flags import flag_note, with_flag
 from .loop import Loop, SimulationResult, SSigmaResult, steady_state_window
 from .margins import margins
 from .observer import kalman_observer
@@ -235,6 +236,8 @@ def s_sigma_section(st: Study, delta: float) -> None:
         key = name.replace(", ", "_").replace(" ", "_").replace("(", "").replace(")", "")
         cols[f"{key}_db"] = c.s_db
         cols[f"{key}_resets_per_period"] = c.resets_per_period
+        if c.flagged.any():
+            cols[f"{key}_flag"] = c.flags
     cols["hosidf_prediction_db"] = pred.peak_db
     st.table("s_sigma", cols)
     st.figure(
@@ -264,6 +267,8 @@ def s_sigma_section(st: Study, delta: float) -> None:
         f"{curves['ideal, zero crossing'].resets_per_period[k]:.0f}. With the band of {_len(delta, 3)} the "
         "quantized reset loop follows the linear one at low frequency.",
     )
+    if note := flag_note(list(curves.values())):
+        st.text(note)
 
 
 def _steady(lp: Loop, w: float, amp: float) -> SimulationResult:
@@ -586,6 +591,8 @@ def mitigations_section(st: Study) -> dict[str, Any]:
         key = law.replace(" ", "_").replace("-", "_")
         cols[f"{key}_db"] = cmp.s_db[:, i]
         cols[f"{key}_resets_per_period"] = cmp.resets_per_period[:, i]
+        if cmp.flagged[:, i].any():
+            cols[f"{key}_flag"] = cmp.flags[:, i]
     st.table("mitigations", cols)
     cp = cmp.plot()
     st.figure(
@@ -595,6 +602,8 @@ def mitigations_section(st: Study) -> dict[str, Any]:
         "tuned for the paper's references, on the quantized loop; dashed: the linear loop (black, no reset) and "
         "the ideal reset loop (grey, zero crossing without quantization).",
     )
+    if note := flag_note(cmp.s_sigma_curves()):
+        st.text(note, f"Best law: {cmp.best()[1]}.")
     # the tuning table
     names = list(cases)
     head = " | ".join(f"S_sigma at {c}" for c in names)
@@ -637,7 +646,7 @@ def mitigations_section(st: Study) -> dict[str, Any]:
     freq = ["| law | " + " | ".join(_freq(x, 3) for x in table_w) + " |", "|---|" + "---|" * len(table_w)]
     at = [int(np.argmin(np.abs(w - x))) for x in table_w]
     for i, law in enumerate(cmp.laws):
-        freq.append(f"| {law} | " + " | ".join(f"{cmp.s_db[k, i]:.1f}" for k in at) + " |")
+        freq.append(f"| {law} | " + " | ".join(with_flag(f"{cmp.s_db[k, i]:.1f}", cmp.flags[k, i]) for k in at) + " |")
     out["s_sigma_db_at"] = {law: dict(zip([f"{x:.4g}" for x in table_w], [float(cmp.s_db[k, i]) for k in at],
                                           strict=True)) for i, law in enumerate(cmp.laws)}  # fmt: skip
     out["high_frequency_cost_db"] = cost

@@ -25,6 +25,7 @@ from .loop import (
     _u_limit,
     check_reference,
     check_s_sigma_window,
+    divergence_bounds,
     steady_state_window,
 )
 from .quantizer import Quantizer
@@ -204,8 +205,7 @@ class _Plan:
         if key[0] == "ref":
             self._keep.append(ref)
         ref_ix = self._signal(key, wire(ref, n, "reference"))
-        bound = lp.divergence_bound or max(1e6 * peak(ref), 1.0)
-        return ref_ix, n, k0, bound, peak(ref), window_periods
+        return ref_ix, n, k0, divergence_bounds(lp, peak(ref), None)[0], peak(ref), window_periods
 
 
 def _quantizer_wire(lp: Loop, q: Any) -> tuple[float, str, tuple[float, float] | None] | None:
@@ -431,7 +431,7 @@ def sweep(
     inner = [plan.loop(lp, p, c)[0] for p in values("plant", None) for c in values("controller", None)]
     dist = plan.disturbance(lp)
     plan.scenarios = [
-        (li, qw, nz, sd, sc, ri, dist, n, k0, bd, side)
+        (li, qw, nz, sd, sc, ri, dist, n, k0, (bd, divergence_bounds(lp, 0.0, side[1])[1]), side)
         for (ri, n, k0, bd, _, _) in windows
         for (qw, nz, sd, sc, _, side) in middle
         for li in inner
@@ -463,7 +463,7 @@ def sweep(
             data = {k: np.take(v, repeats[d][1], axis=i) for k, v in data.items()}
     info.update(fs=lp.fs, periods=periods, build_time=build_time, elapsed=time.perf_counter() - t_start)
     res = SweepResult(tuple(dims), coords, data, info)
-    warn_diverged(res.data["diverged"], res.scenario_label)
+    warn_diverged(res.data["diverged"], res.scenario_label, saturation=res.data["saturation"])
     return res
 
 
@@ -609,7 +609,8 @@ def sweep_scenarios(
                 plan._keep.append(ref)
         nz, sd = float(nz), int(sd)
         side = (_delay(get("delay", lp.delay)), _u_limit(sc["u_limit"]) if "u_limit" in sc else lp.u_limit)
-        plan.scenarios.append((li, qw, nz, sd, sched, win[0], dist, win[1], win[2], win[3], side))
+        bounds = (win[3], divergence_bounds(lp, 0.0, side[1])[1])
+        plan.scenarios.append((li, qw, nz, sd, sched, win[0], dist, win[1], win[2], bounds, side))
         used.append((win, qw, nz, sd, li, fs_group))
     wins = np.array([u[0][1:] for u in used])
     n_steps = wins[:, 0].astype(np.int64)
@@ -630,7 +631,7 @@ def sweep_scenarios(
     data = _fields(metrics, amp, window_periods, (len(scenarios),))
     info.update(fs=base.fs, periods=periods0, build_time=build_time, elapsed=time.perf_counter() - t_start)
     res = SweepResult(("scenario",), coords, data, info)
-    warn_diverged(res.data["diverged"], res.scenario_label)
+    warn_diverged(res.data["diverged"], res.scenario_label, saturation=res.data["saturation"])
     return res
 
 

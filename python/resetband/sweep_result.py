@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._validate import finite, invalid
+from .flags import SATURATION_FLAG, divergence_text, flagged, run_flags
 from .loop import SSigmaDecibels, SSigmaResult
 from .reset import Law, Schedule
 
@@ -36,7 +37,14 @@ FIELDS = (
     "resets_total",
     "diverged",
     "diverged_at",
+    "diverged_u",
+    "diverged_value",
+    "saturation",
+    "saturation_total",
+    "u_peak",
 )
+#: Fixed coordinates a scenario's label names beside its dimensions (the run a warning is about).
+_NAMED_FIXED = ("amplitude", "seed")
 #: The named reductions of :meth:`SweepResult.reduce` (besides quantiles, given as a number in [0, 1]).
 REDUCTIONS = ("max", "mean", "min")
 
@@ -61,8 +69,16 @@ class SweepResult(SSigmaDecibels):
           and the measured error ``r - y_q``, with ``A`` the reference amplitude (its peak for other references);
         - ``max_abs_e``, ``max_abs_e_q``: ``max |e|`` itself (m); ``rms``, ``rms_q``: RMS of ``e`` over the window;
         - ``resets_per_period``, ``resets_window`` (in the window), ``resets_total`` (the whole run);
-        - ``diverged`` (bool) and ``diverged_at`` (time in s, NaN where the run stayed bounded). Error metrics
-          are NaN where the run diverged; reset counts then stop at the divergence.
+        - ``diverged`` (bool) and ``diverged_at`` (time in s, NaN where the run stayed bounded), ``diverged_u``
+          (True where ``|u|`` left its bound, not ``|y|``) and ``diverged_value`` (the value that left it). Error
+          metrics are NaN where the run diverged; reset counts then stop at the divergence;
+        - ``saturation`` (share of the window's samples at the actuator limit), ``saturation_total`` (of the run)
+          and ``u_peak`` (the peak ``|u|`` the controller requested).
+
+        A diverged run, or one with more than ``attrs["saturation_flag"]`` (default
+        :data:`~resetband.flags.SATURATION_FLAG`) of its window at the limit, is flagged (:attr:`flags`): the
+        ``flag`` column of :meth:`to_pandas` says ``"diverged"`` or ``"saturated N %"`` and plots draw it apart from
+        the curves.
     attrs
         Run information: ``fs``, ``periods``, ``n_chunks``, ``n_scenarios``, ``run_steps`` and the timings
         ``build_time``, ``core_time`` (local runs) and ``elapsed`` in seconds.
@@ -198,8 +214,26 @@ class SweepResult(SSigmaDecibels):
             ]
         else:
             parts = [f"{d}={_label(_item(self.coords[d][i]))}" for d, i in zip(self.dims, pos, strict=True)]
+        fixed = [f"{k}={_label(_item(v))}" for k, v in self.coords.items() if v.ndim == 0 and k in _NAMED_FIXED]
+        label = ", ".join(parts)
         at = self.data["diverged_at"].reshape(-1)[index] if "diverged_at" in self.data else math.nan
-        return ", ".join(parts) + (f" (diverged at t = {at:.4g} s)" if math.isfinite(at) else "")
+        if math.isfinite(at) and "diverged_u" in self.data:
+            on_u, value = self.data["diverged_u"].reshape(-1)[index], self.data["diverged_value"].reshape(-1)[index]
+            label += f" ({divergence_text(bool(on_u), float(value), float(at))})"
+        elif math.isfinite(at):
+            label += f" (diverged at t = {at:.4g} s)"
+        return label + (f"; {', '.join(fixed)}" if fixed else "")
+
+    @property
+    def flags(self) -> NDArray[Any]:
+        """Per run ``"diverged"``, ``"saturated N %"`` (more than ``attrs["saturation_flag"]``, default
+        :data:`~resetband.flags.SATURATION_FLAG`, of the window at the actuator limit) or ``""``."""
+        return run_flags(self.data["diverged"], self.data.get("saturation", ()), self.attrs.get("saturation_flag"))
+
+    @property
+    def flagged(self) -> NDArray[np.bool_]:
+        """Per run: diverged or mostly saturated (see :attr:`flags`)."""
+        return flagged(self.data["diverged"], self.data.get("saturation", ()), self.attrs.get("saturation_flag"))
 
     def reduce(self, dim: str, how: str | float = "max") -> SweepResult:
         """The result with dimension ``dim`` reduced: every metric by ``how``, one of :data:`REDUCTIONS`
@@ -239,8 +273,10 @@ class SweepResult(SSigmaDecibels):
         axis = self.dims.index(dim)
         data: dict[str, NDArray[Any]] = {}
         for k, v in self.data.items():
-            if k == "diverged":
+            if k in ("diverged", "diverged_u"):
                 data[k] = np.any(v, axis=axis)
+            elif k == "diverged_value":
+                data[k] = np.fmax.reduce(v, axis=axis)
             elif k == "diverged_at":
                 data[k] = np.fmin.reduce(v, axis=axis)
             else:
@@ -272,6 +308,8 @@ class SweepResult(SSigmaDecibels):
             amplitude=math.nan if amplitude is None else float(amplitude),
             label=label,
             diverged=self.data["diverged"],
+            **{k: self.data[k] for k in ("saturation", "saturation_total", "u_peak") if k in self.data},
+            saturation_flag=self.attrs.get("saturation_flag", SATURATION_FLAG),
         )
 
     def plot(self, seeds: str | tuple[float, float] = "minmax", **kwargs: Any) -> ControlPlot:
@@ -312,7 +350,8 @@ class SweepResult(SSigmaDecibels):
         return s_sigma_plot(median, bands=bands, **kwargs)
 
     def to_pandas(self) -> pd.DataFrame:
-        """A long table, one row per scenario: a column per coordinate (fixed ones repeated), then the fields."""
+        """A long table, one row per scenario: a column per coordinate (fixed ones repeated), then the fields, then
+        ``flag`` (``"diverged"``, ``"saturated N %"`` or ``""``, :attr:`flags`)."""
         import pandas as pd
 
         n = self.size
@@ -326,6 +365,8 @@ class SweepResult(SSigmaDecibels):
             columns[k] = np.repeat(v[None], n, axis=0) if v.ndim == 0 else v
         for k, v in self.data.items():
             columns[k] = v.reshape(-1)
+        if "diverged" in self.data:
+            columns["flag"] = self.flags.reshape(-1)
         return pd.DataFrame(columns)
 
 

@@ -18,7 +18,8 @@ from numpy.typing import NDArray
 
 from . import _core
 from ._validate import invalid
-from .errors import DivergenceWarning
+from .errors import DivergenceWarning, SaturationWarning
+from .flags import SATURATION_FLAG
 
 if TYPE_CHECKING:
     from .loop import Loop
@@ -31,6 +32,21 @@ __all__ = ["CHUNK_MULTIPLE", "CHUNK_RUN_STEPS", "run_scenarios", "warn_diverged"
 CHUNK_RUN_STEPS = 3e8
 #: Automatic chunks are multiples of this many scenarios (SIMD lanes times a few threads).
 CHUNK_MULTIPLE = 16
+#: The per-run metrics of the core's ``sweep``.
+CORE_METRICS = (
+    "max_abs_e",
+    "rms_e",
+    "max_abs_e_q",
+    "rms_e_q",
+    "resets_window",
+    "resets_total",
+    "saturation_window",
+    "saturation_total",
+    "u_peak",
+    "diverged_at",
+    "diverged_value",
+    "diverged_on_u",
+)
 
 
 def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[str, NDArray[np.float64]]:
@@ -59,9 +75,17 @@ def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[st
     return _core.sweep(loops, signals, scenarios)
 
 
-def warn_diverged(diverged: NDArray[np.bool_], describe: Callable[[int], str], stacklevel: int = 3) -> None:
+def warn_diverged(
+    diverged: NDArray[np.bool_],
+    describe: Callable[[int], str],
+    stacklevel: int = 3,
+    saturation: NDArray[np.float64] | None = None,
+) -> None:
     """One :class:`~resetband.errors.DivergenceWarning` naming how many runs diverged and the first one
-    (``describe(flat index)``); nothing if none did."""
+    (``describe(flat index)``: the run and the quantity that left its bound), and one
+    :class:`~resetband.errors.SaturationWarning` naming how many bounded runs had more than
+    :data:`~resetband.flags.SATURATION_FLAG` of their window at the actuator limit (``saturation``) and the worst;
+    nothing if none did."""
     flat = np.asarray(diverged, dtype=bool).reshape(-1)
     n = int(np.count_nonzero(flat))
     if n:
@@ -69,6 +93,19 @@ def warn_diverged(diverged: NDArray[np.bool_], describe: Callable[[int], str], s
             f"{n} of {flat.size} scenarios diverged (their S_sigma and error metrics are NaN, diverged=True); the "
             f"first: {describe(int(np.flatnonzero(flat)[0]))}",
             DivergenceWarning,
+            stacklevel=stacklevel,
+        )
+    if saturation is None:
+        return
+    sat = np.where(flat, 0.0, np.asarray(saturation, dtype=float).reshape(-1))
+    m = int(np.count_nonzero(sat > SATURATION_FLAG))
+    if m:
+        worst = int(np.argmax(sat))
+        warnings.warn(
+            f"{m} of {flat.size} scenarios had the actuator at its limit over more than "
+            f"{100 * SATURATION_FLAG:.0f} % of the window (flagged 'saturated': their S_sigma measures the limit, "
+            f"not the controller); the worst, saturated {100 * sat[worst]:.0f} %: {describe(worst)}",
+            SaturationWarning,
             stacklevel=stacklevel,
         )
 
@@ -139,8 +176,7 @@ def _execute(
         chunks = [order[i : min(i + size, b)] for a, b in itertools.pairwise(cuts) for i in range(a, b, size)]
     else:
         chunks = [np.arange(n)]
-    out = {k: np.empty(n) for k in ("max_abs_e", "rms_e", "max_abs_e_q", "rms_e_q", "resets_window", "resets_total")}
-    out["diverged_at"] = np.empty(n)
+    out = {k: np.empty(n) for k in CORE_METRICS}
     core_time = 0.0
     scen = plan.scenarios
 
@@ -208,5 +244,10 @@ def _fields(
         "resets_total": m["resets_total"].astype(np.int64),
         "diverged": diverged,
         "diverged_at": m["diverged_at"].copy(),
+        "diverged_u": m["diverged_on_u"] == 1,
+        "diverged_value": m["diverged_value"].copy(),
+        "saturation": m["saturation_window"].copy(),
+        "saturation_total": m["saturation_total"].copy(),
+        "u_peak": m["u_peak"].copy(),
     }
     return {k: v.reshape(shape) for k, v in fields.items()}

@@ -33,6 +33,7 @@ from ._files import prepare_out
 from .config import TuneConfig, load_config
 from .examples import Example
 from .export import export_c, prepare_export_folder
+from .flags import flag_columns, flag_note, with_flag
 from .loop import SSigmaResult, steady_state_window
 from .margins import Margins, margins
 from .reset import NoReset, ResetBand, ZeroCrossing
@@ -159,13 +160,19 @@ def tune_config(
             "omega_rad_s": omega_ref,
             "s_db": float(at_ref.s_db[0]),
             "resets_per_period": float(at_ref.resets_per_period[0]),
+            "flag": str(at_ref.flags[0]),
+            "saturation": float(at_ref.saturation[0]),
+            "u_peak": float(at_ref.u_peak[0]),
         }
         st.text(
-            f"The configured law ({label}) at the reference's frequency: S_sigma {at_ref.s_db[0]:.1f} dB with "
+            f"The configured law ({label}) at the reference's frequency: S_sigma "
+            f"{with_flag(f'{at_ref.s_db[0]:.1f} dB', at_ref.flags[0])} with "
             f"{at_ref.resets_per_period[0]:g} resets per period."
         )
     st.figure("s_sigma", plotting.s_sigma_plot(curves, resets=True), "S_sigma and resets per period.")
-    st.table("s_sigma", {"omega_rad_s": grid, **{c.label: c.s_db for c in curves}})
+    if note := flag_note(curves):
+        st.text(note)
+    st.table("s_sigma", {"omega_rad_s": grid, **{c.label: c.s_db for c in curves}, **flag_columns(curves)})
 
     deltas = np.linspace(0.0, 2.5 * tuned.delta, 11 if quick else 31)
     sens = search.delta_sensitivity(lp, cfg.simulation_reference(cfg.tune_duration()), deltas, period=cfg.period)
@@ -302,7 +309,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"recommended delta (k = {v['safety_factor']:g}): {format_length(v['recommended_m'])}")
     if "configured_law" in r:
         c = r["configured_law"]
-        print(f"configured law ({_law_label(c['spec'])}): S_sigma {c['s_db']:.1f} dB, {c['resets_per_period']:g} "
+        s_db = with_flag(f"{c['s_db']:.1f} dB", c["flag"])
+        print(f"configured law ({_law_label(c['spec'])}): S_sigma {s_db}, {c['resets_per_period']:g} "
               "resets per period at the reference")  # fmt: skip
     if "measured_plant" in r:
         m = r["measured_plant"]

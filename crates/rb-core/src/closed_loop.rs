@@ -11,8 +11,9 @@
 //!    `x_p,k+1 = A_d x_p,k + B_d v_k`.
 //!
 //! One generic kernel advances `L` independent runs side by side (`L = 1`: a single trajectory); steps 3-4 are the
-//! controller's ([`crate::stepper::ControllerLanes`]), 5 the plant side's ([`ActuatorLanes`]). Metrics are
-//! streamed; trajectories are stored only when asked.
+//! controller's ([`crate::stepper::ControllerLanes`]), 5 the plant side's ([`ActuatorLanes`]). Metrics (errors,
+//! resets, the share of samples at the actuator limit, the peak requested |u|) are streamed; trajectories are
+//! stored only when asked. A run diverges where `|y|` exceeds its bound or `|u|` its bound (or is not finite).
 
 use crate::controller::DiscreteResetController;
 use crate::error::{Error, Result, positive};
@@ -31,7 +32,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Largest plant order the kernels take.
-pub const MAX_PLANT_ORDER: usize = 8;
+pub const MAX_PLANT_ORDER: usize = 16;
 /// Largest controller order the kernels take.
 pub const MAX_CONTROLLER_ORDER: usize = 16;
 /// Largest computation delay in samples.
@@ -52,7 +53,7 @@ pub struct DiscreteLoop {
 }
 
 impl DiscreteLoop {
-    /// Discretizes `plant` (strictly proper, order 1..=8) and the reset controller `(controller, a_rho)`
+    /// Discretizes `plant` (strictly proper, order 1..=[`MAX_PLANT_ORDER`]) and the reset controller `(controller, a_rho)`
     /// (order <= 16) at the sampling rate `fs` (Hz).
     pub fn new(plant: &ContinuousSs, controller: &ContinuousSs, a_rho: &[f64], fs: f64) -> Result<Self> {
         positive("fs", fs)?;
@@ -104,8 +105,10 @@ pub struct Scenario {
     pub n_steps: usize,
     /// First sample of the metric window.
     pub window_start: usize,
-    /// Divergence bound on |y| (and u must stay finite).
+    /// Divergence bound on |y|.
     pub bound: f64,
+    /// Divergence bound on the |u| the controller requests (`f64::INFINITY`: u must only stay finite).
+    pub u_bound: f64,
     /// Computation delay in samples: `u_k` reaches the plant at sample `k + delay`.
     pub delay: usize,
     /// Actuator saturation `(lo, hi)`: the plant receives `clip(u, lo, hi)` (None: no limit).
@@ -135,6 +138,9 @@ impl Scenario {
             return Err(Error::invalid("noise_std", self.noise_std, "must be a finite number >= 0"));
         }
         positive("divergence bound", self.bound)?;
+        if !(self.u_bound > 0.0) {
+            return Err(Error::invalid("u divergence bound", self.u_bound, "must be > 0 (infinite: no bound)"));
+        }
         check_plant_side(self.delay, self.u_limit)?;
         let (np, nc) = (self.model.plant.order(), self.model.controller.order());
         if !(1..=MAX_PLANT_ORDER).contains(&np) || nc > MAX_CONTROLLER_ORDER {
@@ -159,7 +165,7 @@ impl Scenario {
     /// Which kernel variant runs this scenario; scenarios with equal keys may share a batch.
     pub fn kernel_key(&self) -> KernelKey {
         KernelKey {
-            plant_order: size_class(self.model.plant.order(), &[2, 4, 8]),
+            plant_order: size_class(self.model.plant.order(), &[2, 4, 8, MAX_PLANT_ORDER]),
             controller_order: size_class(self.model.controller.order(), &[4, 8, 16]),
             quantizer: self.quantizer.map(|q| (q.mode(), q.saturation().is_some())),
             noise: self.noise_std > 0.0,
@@ -260,6 +266,13 @@ impl<const L: usize, F: Lanes<L>> ActuatorLanes<L, F> {
         v
     }
 
+    /// Where `v` (from [`Self::apply`]) is at the limit: the lanes the actuator clipped (or that asked exactly
+    /// for the limit).
+    #[inline(always)]
+    pub(crate) fn at_limit(&self, v: F) -> F::Mask {
+        v.le(self.lo).or(self.hi.le(v))
+    }
+
     /// Lane 0's limit.
     pub(crate) fn limit(&self) -> Option<(f64, f64)> {
         self.saturate.then_some((self.lo.lane(0), self.hi.lane(0)))
@@ -316,7 +329,7 @@ pub struct Divergence {
     pub signal: &'static str,
     /// The value there.
     pub value: f64,
-    /// The bound.
+    /// The bound it exceeded (for a non-finite `u` without a bound on it, the largest finite number).
     pub bound: f64,
 }
 
@@ -342,6 +355,12 @@ pub struct Metrics {
     pub resets_window: u64,
     /// Resets in the whole run.
     pub resets_total: u64,
+    /// Fraction of the window's samples where the plant received the actuator's limit (0 without a limit).
+    pub saturation_window: f64,
+    /// Fraction of the run's samples where the plant received the actuator's limit (0 without a limit).
+    pub saturation_total: f64,
+    /// Peak |u| the controller requested over the run (up to a divergence, without its sample).
+    pub u_peak: f64,
     /// Set when the run diverged (the other fields are then NaN or partial).
     pub divergence: Option<Divergence>,
 }
@@ -453,6 +472,8 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
     let mut reference = SignalLanes::<L, F>::new(lanes.map(|s| &s.reference), ts);
     let mut disturbance = SignalLanes::<L, F>::new(lanes.map(|s| &s.disturbance), ts);
     let bound = F::from_array(lanes.map(|s| s.bound));
+    // |u| <= f64::MAX is `u` finite: the one comparison checks both.
+    let u_bound = F::from_array(lanes.map(|s| s.u_bound.min(f64::MAX)));
     let n_end: [usize; L] = lanes.map(|s| s.n_steps);
     let n_max = n_end.iter().copied().max().unwrap_or(0);
     let win_start = lanes.map(|s| s.window_start);
@@ -474,6 +495,10 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
     let mut y = zero;
     let (mut max_e, mut max_eq, mut sum_e2, mut sum_eq2) = (zero, zero, zero, zero);
     let (mut resets_win, mut resets_all) = (zero, zero);
+    let (mut sat_win, mut sat_all) = (zero, zero);
+    let saturate = actuator.saturate;
+    // The peak |u| of the runs' counted samples.
+    let mut u_peak = zero;
     let mut divergence: [Option<Divergence>; L] = [None; L];
     let mut alive = !F::Mask::none();
 
@@ -512,6 +537,9 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
         let running = F::Mask::from_fn(|l| k < n_end[l]);
         let (counted, active) = (in_window.and(running).and(alive), running.and(alive));
         let counting = counted.any();
+        // The chunk's peak |u| in every lane, off the loop's chain: merged where counted at the chunk's end or at a
+        // divergence.
+        let mut chunk_peak = zero;
         // The sample loop; `$common` for the configuration of most runs (`common`), whose checks it drops: the
         // same operations on the same numbers.
         macro_rules! samples {
@@ -525,24 +553,30 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
                     let (u, fire) = ctrl.step(k, &law, r, y_q);
                     rec.record(r.lane(0), y.lane(0), y_q.lane(0), (r - y).lane(0), e_q.lane(0), u.lane(0), fire.get(0));
 
-                    let ok = y.abs().le(bound).and(u.finite());
+                    let u_abs = u.abs();
+                    let ok = y.abs().le(bound).and(u_abs.le(u_bound));
                     if (!ok).and(alive).any() {
                         crate::simd::cold_path();
-                        let (ys, us, bounds) = (y.to_array(), u.to_array(), bound.to_array());
+                        let (ys, us, bounds, u_bounds) =
+                            (y.to_array(), u.to_array(), bound.to_array(), u_bound.to_array());
                         for l in 0..L {
                             if alive.get(l) && !ok.get(l) && k < n_end[l] {
-                                let (signal, value) =
-                                    if ys[l].abs() <= bounds[l] { ("u", us[l]) } else { ("y", ys[l]) };
-                                divergence[l] =
-                                    Some(Divergence { time: k as f64 * ts, signal, value, bound: bounds[l] });
+                                divergence[l] = Some(if ys[l].abs() <= bounds[l] {
+                                    Divergence { time: k as f64 * ts, signal: "u", value: us[l], bound: u_bounds[l] }
+                                } else {
+                                    Divergence { time: k as f64 * ts, signal: "y", value: ys[l], bound: bounds[l] }
+                                });
                             }
                         }
+                        // The diverging lanes' peak up to the previous sample.
+                        u_peak = F::select(active.and(alive).and(!ok), u_peak.max(chunk_peak), u_peak);
                         alive = alive.and(ok);
                         if L == 1 {
                             break;
                         }
                     }
                     resets_all = resets_all + F::ones(fire.and(active).and(ok));
+                    chunk_peak = chunk_peak.max(u_abs);
                     // Before every lane's window (half of a typical run) the window's metrics would add zeros.
                     if counting {
                         // The true error only here: computed beside e_q, it was packed with it into the loop's chain.
@@ -556,6 +590,13 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
                     }
 
                     let v = actuator.apply(u);
+                    if saturate {
+                        let at_limit = actuator.at_limit(v);
+                        sat_all = sat_all + F::ones(at_limit.and(active).and(ok));
+                        if counting {
+                            sat_win = sat_win + F::ones(at_limit.and(counted).and(ok));
+                        }
+                    }
                     ctrl.observe(v, y_q);
                     y = (dot(&p.cy, &xp) + p.gy * d) + p.gy * v;
                     xp = affine(&p.ad, &xp, &p.bd, v + d);
@@ -568,12 +609,14 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
         } else {
             samples!(false);
         }
+        u_peak = F::select(active.and(alive), u_peak.max(chunk_peak), u_peak);
         if !alive.and(running).any() && (L == 1 || !alive.any() || k >= n_max) {
             break;
         }
     }
     let (max_e, max_eq, sum_e2, sum_eq2) = (max_e.to_array(), max_eq.to_array(), sum_e2.to_array(), sum_eq2.to_array());
     let (resets_win, resets_all) = (resets_win.to_array(), resets_all.to_array());
+    let (sat_win, sat_all, u_peak) = (sat_win.to_array(), sat_all.to_array(), u_peak.to_array());
     Ok(std::array::from_fn(|l| {
         let count = (n_end[l] - win_start[l]) as f64;
         Metrics {
@@ -583,6 +626,9 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             rms_e_q: (sum_eq2[l] / count).sqrt(),
             resets_window: resets_win[l] as u64,
             resets_total: resets_all[l] as u64,
+            saturation_window: sat_win[l] / count,
+            saturation_total: sat_all[l] / n_end[l] as f64,
+            u_peak: u_peak[l],
             divergence: divergence[l],
         }
     }))
@@ -601,6 +647,10 @@ macro_rules! by_size {
             (8, 4) => $f::<8, 4 $(, $extra)*>($($arg),*),
             (8, 8) => $f::<8, 8 $(, $extra)*>($($arg),*),
             (8, 16) => $f::<8, 16 $(, $extra)*>($($arg),*),
+            // Plants of 9-16 states (three or four modes) with the controllers that come with them.
+            (16, 4) => $f::<16, 4 $(, $extra)*>($($arg),*),
+            (16, 8) => $f::<16, 8 $(, $extra)*>($($arg),*),
+            (16, 16) => $f::<16, 16 $(, $extra)*>($($arg),*),
             _ => unreachable!("DiscreteLoop::new bounds the orders"),
         }
     };

@@ -589,6 +589,7 @@ mod tests {
             n_steps: 3000,
             window_start: 1000,
             bound: 1e3,
+            u_bound: f64::INFINITY,
             delay,
             u_limit,
             shaping: None,

@@ -15,8 +15,10 @@ use crate::simd::{Lanes, Mask, Matrix, V, affine, dot, from_lanes};
 
 /// Largest order of a shaping filter.
 pub const MAX_FILTER_ORDER: usize = 4;
-/// Largest order of an observer's model.
-pub const MAX_OBSERVER_ORDER: usize = 8;
+/// Largest order of an observer's model: the plant's ([`crate::closed_loop::MAX_PLANT_ORDER`]).
+pub const MAX_OBSERVER_ORDER: usize = crate::closed_loop::MAX_PLANT_ORDER;
+/// The padding of the observers of up to this many states (those of the kernels before 16-state plants).
+const SMALL_OBSERVER_PADDING: usize = 8;
 
 /// A shaping filter discretized at the loop's rate.
 #[derive(Debug, Clone, PartialEq)]
@@ -169,24 +171,28 @@ impl<const L: usize, F: Lanes<L>> ShapingLanes<L, F> {
     }
 }
 
-/// The observers of `L` lanes (zero where a lane has none) and their estimates, zero-padded to
-/// [`MAX_OBSERVER_ORDER`] states.
+/// The observers of `L` lanes (zero where a lane has none) and their estimates, zero-padded to 8 states
+/// (observers of up to 8 states) or [`MAX_OBSERVER_ORDER`] (larger ones).
 ///
-/// The products run over the smallest size class (2, 4 or 8 states) that holds every lane's observer: the terms
-/// beyond it are zeros times zeros. That changes no estimate (at most the sign of an exact zero inside the
+/// The products run over the smallest size class (2, 4, 8 or 16 states) that holds every lane's observer: the
+/// terms beyond it are zeros times zeros. That changes no estimate (at most the sign of an exact zero inside the
 /// observer, which no law can see: they compare magnitudes) until an input turns non-finite, where the padding's
-/// `0 x inf = NaN` is part of the full products' result: from that sample on the products run over every state.
+/// `0 x inf = NaN` is part of the padded products' result: from that sample on the products run over every state
+/// of the padding.
 #[derive(Debug, Clone)]
 pub struct ObserverLanes<const L: usize, F: Lanes<L> = V<L>> {
     a: Matrix<MAX_OBSERVER_ORDER, L, F>,
     a2: Matrix<2, L, F>,
     a4: Matrix<4, L, F>,
+    a8: Matrix<8, L, F>,
     b: [F; MAX_OBSERVER_ORDER],
     c: [F; MAX_OBSERVER_ORDER],
     l: [F; MAX_OBSERVER_ORDER],
     pub(crate) x: [F; MAX_OBSERVER_ORDER],
-    /// 2, 4 or [`MAX_OBSERVER_ORDER`]: the states the products run over.
+    /// 2, 4, 8 or [`MAX_OBSERVER_ORDER`]: the states the products run over.
     class: usize,
+    /// 8 or [`MAX_OBSERVER_ORDER`]: the states of the padding (the class once an input is not finite).
+    padding: usize,
 }
 
 /// The leading `N` entries of `y`.
@@ -196,7 +202,7 @@ fn lead<const N: usize, const M: usize, const L: usize, F: Lanes<L>>(y: &[F; M])
 }
 
 /// `x[..N] = A x[..N] + B v + L innovation` for the leading `N` states; false (and nothing done) if `v` or the
-/// innovation is not finite in some lane while `N` is below the padding. The innovation `y_q - C x` of this `x`
+/// innovation is not finite in some lane while `N` is below the `padding`. The innovation `y_q - C x` of this `x`
 /// ([`ObserverLanes::estimate`]) is not finite where a leading state is not (a term `c_i x_i` is then inf or NaN).
 #[inline(always)]
 fn observe_in<const N: usize, const L: usize, F: Lanes<L>>(
@@ -204,10 +210,10 @@ fn observe_in<const N: usize, const L: usize, F: Lanes<L>>(
     b: &[F; MAX_OBSERVER_ORDER],
     l: &[F; MAX_OBSERVER_ORDER],
     x: &mut [F; MAX_OBSERVER_ORDER],
-    v: F,
-    innovation: F,
+    (v, innovation): (F, F),
+    padding: usize,
 ) -> bool {
-    if N < MAX_OBSERVER_ORDER && (!v.finite().and(innovation.finite())).any() {
+    if N < padding && (!v.finite().and(innovation.finite())).any() {
         crate::simd::cold_path();
         return false;
     }
@@ -233,11 +239,13 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
             a: Matrix::from_fn(a),
             a2: Matrix::from_fn(a),
             a4: Matrix::from_fn(a),
+            a8: Matrix::from_fn(a),
             b: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.model.b[i]))),
             c: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.model.c[i]))),
             l: std::array::from_fn(|i| from_lanes(|l| at(l, i, &|o| o.gain[i]))),
             x: [F::splat(0.0); MAX_OBSERVER_ORDER],
-            class: size_class(order, &[2, 4, MAX_OBSERVER_ORDER]),
+            class: size_class(order, &[2, 4, 8, MAX_OBSERVER_ORDER]),
+            padding: size_class(order, &[SMALL_OBSERVER_PADDING, MAX_OBSERVER_ORDER]),
         }
     }
 
@@ -269,11 +277,13 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
         let y_hat = match self.class {
             2 => sized::<2, L, F>(self),
             4 => sized::<4, L, F>(self),
+            8 if self.padding > 8 => sized::<8, L, F>(self),
             _ => None,
         };
-        match y_hat {
-            Some(y_hat) => y_hat,
-            None => dot(&self.c, &self.x),
+        match (y_hat, self.padding) {
+            (Some(y_hat), _) => y_hat,
+            (None, SMALL_OBSERVER_PADDING) => dot(lead::<8, MAX_OBSERVER_ORDER, L, F>(&self.c), lead(&self.x)),
+            (None, _) => dot(&self.c, &self.x),
         }
     }
 
@@ -281,15 +291,20 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
     #[inline(always)]
     pub fn update(&mut self, v: F, y_q: F, y_hat: F) {
         let innovation = y_q - y_hat;
-        let (b, l, x) = (&self.b, &self.l, &mut self.x);
+        let (b, l, x, padding) = (&self.b, &self.l, &mut self.x, self.padding);
+        let inputs = (v, innovation);
         let done = match self.class {
-            2 => observe_in(&self.a2, b, l, x, v, innovation),
-            4 => observe_in(&self.a4, b, l, x, v, innovation),
-            _ => observe_in(&self.a, b, l, x, v, innovation),
+            2 => observe_in(&self.a2, b, l, x, inputs, padding),
+            4 => observe_in(&self.a4, b, l, x, inputs, padding),
+            8 => observe_in(&self.a8, b, l, x, inputs, padding),
+            _ => observe_in(&self.a, b, l, x, inputs, padding),
         };
         if !done {
-            self.class = MAX_OBSERVER_ORDER;
-            observe_in(&self.a, b, l, x, v, innovation);
+            self.class = padding;
+            match padding {
+                SMALL_OBSERVER_PADDING => observe_in(&self.a8, b, l, x, inputs, padding),
+                _ => observe_in(&self.a, b, l, x, inputs, padding),
+            };
         }
     }
 }
@@ -298,19 +313,19 @@ impl<const L: usize, F: Lanes<L>> ObserverLanes<L, F> {
 mod tests {
     use super::*;
 
-    /// The observer as the padded products compute it: every row and column of the 8 states.
-    struct Padded {
-        a: [[f64; MAX_OBSERVER_ORDER]; MAX_OBSERVER_ORDER],
-        b: [f64; MAX_OBSERVER_ORDER],
-        c: [f64; MAX_OBSERVER_ORDER],
-        l: [f64; MAX_OBSERVER_ORDER],
-        x: [f64; MAX_OBSERVER_ORDER],
+    /// The observer as the padded products compute it: every row and column of the `P` states.
+    struct Padded<const P: usize> {
+        a: [[f64; P]; P],
+        b: [f64; P],
+        c: [f64; P],
+        l: [f64; P],
+        x: [f64; P],
     }
 
-    impl Padded {
+    impl<const P: usize> Padded<P> {
         fn new(o: &Observer) -> Self {
             let n = o.model.order();
-            let mut p = Padded { a: [[0.0; 8]; 8], b: [0.0; 8], c: [0.0; 8], l: [0.0; 8], x: [0.0; 8] };
+            let mut p = Padded { a: [[0.0; P]; P], b: [0.0; P], c: [0.0; P], l: [0.0; P], x: [0.0; P] };
             for i in 0..n {
                 for j in 0..n {
                     p.a[i][j] = o.model.a[(i, j)];
@@ -321,17 +336,36 @@ mod tests {
         }
 
         fn estimate(&self) -> f64 {
-            (1..8).fold(self.c[0] * self.x[0], |acc, j| acc + self.c[j] * self.x[j])
+            (1..P).fold(self.c[0] * self.x[0], |acc, j| acc + self.c[j] * self.x[j])
         }
 
         fn update(&mut self, v: f64, y_q: f64, y_hat: f64) {
             let innovation = y_q - y_hat;
             let x = self.x;
-            for i in 0..8 {
-                let dot = (1..8).fold(self.a[i][0] * x[0], |acc, j| acc + self.a[i][j] * x[j]);
+            for i in 0..P {
+                let dot = (1..P).fold(self.a[i][0] * x[0], |acc, j| acc + self.a[i][j] * x[j]);
                 self.x[i] = (dot + self.b[i] * v) + self.l[i] * innovation;
             }
         }
+    }
+
+    /// Steps the sized observer and its padding `P` side by side for 3000 samples; whether the estimate overflowed.
+    fn padded_and_sized_agree<const P: usize>(o: &Observer, class: usize) -> bool {
+        let (mut sized, mut padded) = (ObserverLanes::<1, f64>::new([Some(o)]), Padded::<P>::new(o));
+        assert_eq!((sized.class, sized.padding), (class, P));
+        let mut overflowed = false;
+        for k in 0..3000 {
+            let (y_hat, want) = (sized.estimate(), padded.estimate());
+            assert!(same(y_hat, want), "gain {:?}, sample {k}: {y_hat} vs {want}", o.gain);
+            overflowed |= !want.is_finite();
+            let (v, y_q) = ((f64::from(k) * 0.01).sin(), 1e-3 * (f64::from(k) * 0.003).cos());
+            sized.update(v, y_q, y_hat);
+            padded.update(v, y_q, want);
+        }
+        if overflowed {
+            assert_eq!(sized.class, P, "the overflow switches to the padded products");
+        }
+        overflowed
     }
 
     /// Equal as a law sees them: the same number, or both NaN (the sign of an exact zero aside).
@@ -375,18 +409,30 @@ mod tests {
         let plant = ContinuousSs::new(&[0.0, 0.0, 1.0, 0.0], &[1.0, 0.0], &[0.0, 1.0], 0.0).unwrap();
         for gain in [vec![0.3, 0.02], vec![-60.0, 3.5]] {
             let o = Observer::new(plant.zoh(1e-4).unwrap(), gain.clone()).unwrap();
-            let (mut sized, mut padded) = (ObserverLanes::<1, f64>::new([Some(&o)]), Padded::new(&o));
-            assert_eq!(sized.class, 2);
-            let mut overflowed = false;
-            for k in 0..3000 {
-                let (y_hat, want) = (sized.estimate(), padded.estimate());
-                assert!(same(y_hat, want), "gain {gain:?}, sample {k}: {y_hat} vs {want}");
-                overflowed |= !want.is_finite();
-                let (v, y_q) = ((f64::from(k) * 0.01).sin(), 1e-3 * (f64::from(k) * 0.003).cos());
-                sized.update(v, y_q, y_hat);
-                padded.update(v, y_q, want);
-            }
+            let overflowed = padded_and_sized_agree::<8>(&o, 2);
             assert_eq!(overflowed, gain[0] < 0.0, "the unstable gain must overflow, the stable one not");
         }
+    }
+
+    #[test]
+    fn observers_of_up_to_16_states_estimate_as_their_16_state_padding_through_overflow() {
+        let mass = ContinuousSs::new(&[0.0, 0.0, 1.0, 0.0], &[1.0, 0.0], &[0.0, 1.0], 0.0).unwrap();
+        let lowpass = |w: f64| ContinuousSs::new(&[-w], &[w], &[1.0], 0.0).unwrap();
+        // 10 and 16 states: the mass behind 8 and 14 first-order lags.
+        for (lags, class) in [(8, 16), (14, 16)] {
+            let plant = (0..lags).fold(mass.clone(), |p, i| lowpass(3e3 + 500.0 * f64::from(i)).series(&p));
+            let n = plant.order();
+            let stable = Observer::new(plant.zoh(1e-4).unwrap(), vec![0.0; n]).unwrap();
+            assert!(!padded_and_sized_agree::<16>(&stable, class), "{n} states, no gain: no overflow");
+            let unstable = Observer::new(plant.zoh(1e-4).unwrap(), vec![-60.0; n]).unwrap();
+            assert!(padded_and_sized_agree::<16>(&unstable, class), "{n} states, gain -60: overflows");
+        }
+        // 6 states: class 8 in the 8-state padding of the kernels before 16-state plants.
+        let plant = (0..4).fold(mass.clone(), |p, i| lowpass(3e3 + 500.0 * f64::from(i)).series(&p));
+        let unstable = Observer::new(plant.zoh(1e-4).unwrap(), vec![-60.0; 6]).unwrap();
+        assert!(padded_and_sized_agree::<8>(&unstable, 8), "6 states, gain -60: overflows");
+        let big = (0..15).fold(mass, |p, i| lowpass(3e3 + 500.0 * f64::from(i)).series(&p));
+        let err = Observer::new(big.zoh(1e-4).unwrap(), vec![0.0; 17]).unwrap_err();
+        assert!(err.to_string().contains("1..=16"), "{err}");
     }
 }

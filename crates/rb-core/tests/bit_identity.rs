@@ -122,6 +122,7 @@ fn base(model: &Arc<DiscreteLoop>, omega: f64) -> Scenario {
         n_steps: N,
         window_start: N / 2,
         bound: 1e3,
+        u_bound: f64::INFINITY,
         delay: 0,
         u_limit: None,
         shaping: None,

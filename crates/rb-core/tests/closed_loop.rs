@@ -40,6 +40,7 @@ fn scenario(model: Arc<DiscreteLoop>, law: Law, omega: f64, q: Option<f64>, n_st
         n_steps,
         window_start: n_steps / 2,
         bound: 1e3,
+        u_bound: f64::INFINITY,
         delay: 0,
         u_limit: None,
         shaping: None,

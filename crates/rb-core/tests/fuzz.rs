@@ -145,6 +145,7 @@ proptest! {
             n_steps,
             window_start: window,
             bound,
+            u_bound: f64::INFINITY,
             delay: 0,
             u_limit: None,
             shaping: None,

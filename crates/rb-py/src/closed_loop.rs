@@ -36,8 +36,9 @@ pub(crate) type SegmentArgs<'py> = (
 );
 
 /// `(loop index, quantizer, noise_std, seed, schedule, reference index, disturbance index, n_steps, window_start,
-/// bound, (delay, u_limit))` with quantizer `None | (q, mode, saturation)`, schedule `[segment]` (see
-/// [`SegmentArgs`]) and u_limit `None | (lo, hi)`.
+/// (bound, u_bound), (delay, u_limit))` with quantizer `None | (q, mode, saturation)`, schedule `[segment]` (see
+/// [`SegmentArgs`]), the divergence bounds on |y| and |u| (`inf`: u must only stay finite) and u_limit
+/// `None | (lo, hi)`.
 type ScenarioArgs<'py> = (
     usize,
     Option<(f64, String, Option<(f64, f64)>)>,
@@ -48,7 +49,7 @@ type ScenarioArgs<'py> = (
     usize,
     usize,
     usize,
-    f64,
+    (f64, f64),
     (usize, Option<(f64, f64)>),
 );
 
@@ -207,7 +208,7 @@ fn scenario(args: ScenarioArgs<'_>, loops: &[Arc<DiscreteLoop>], signals: &[Sign
         disturbance,
         n_steps,
         window_start,
-        bound,
+        (bound, u_bound),
         plant_side,
     ) = args;
     let pick = |what: &str, i: usize| {
@@ -226,6 +227,7 @@ fn scenario(args: ScenarioArgs<'_>, loops: &[Arc<DiscreteLoop>], signals: &[Sign
         n_steps,
         window_start,
         bound,
+        u_bound,
         delay: plant_side.0,
         u_limit: plant_side.1,
         shaping: t.shaping,
@@ -275,6 +277,9 @@ fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict
     d.set_item("rms_e_q", m.rms_e_q)?;
     d.set_item("resets_window", m.resets_window)?;
     d.set_item("resets_total", m.resets_total)?;
+    d.set_item("saturation_window", m.saturation_window)?;
+    d.set_item("saturation_total", m.saturation_total)?;
+    d.set_item("u_peak", m.u_peak)?;
     Ok(d)
 }
 
@@ -327,8 +332,10 @@ pub fn simulate<'py>(
 ///     scenarios: scenario tuples.
 ///
 /// Returns:
-///     dict of arrays: max_abs_e, rms_e, max_abs_e_q, rms_e_q, resets_window, resets_total (float64) and
-///     diverged_at (time in s, NaN where the run did not diverge).
+///     dict of arrays: max_abs_e, rms_e, max_abs_e_q, rms_e_q, resets_window, resets_total, saturation_window,
+///     saturation_total, u_peak (float64), diverged_at (time in s, NaN where the run did not diverge),
+///     diverged_value (the value that left its bound, NaN where none) and diverged_on_u (1 where u left its
+///     bound, 0 where y did, NaN where none).
 #[pyfunction]
 #[pyo3(name = "sweep")]
 pub fn sweep<'py>(
@@ -352,7 +359,15 @@ pub fn sweep<'py>(
         d.set_item("rms_e_q", column(&|m| m.rms_e_q))?;
         d.set_item("resets_window", column(&|m| m.resets_window as f64))?;
         d.set_item("resets_total", column(&|m| m.resets_total as f64))?;
+        d.set_item("saturation_window", column(&|m| m.saturation_window))?;
+        d.set_item("saturation_total", column(&|m| m.saturation_total))?;
+        d.set_item("u_peak", column(&|m| m.u_peak))?;
         d.set_item("diverged_at", column(&|m| m.divergence.map_or(f64::NAN, |v| v.time)))?;
+        d.set_item("diverged_value", column(&|m| m.divergence.map_or(f64::NAN, |v| v.value)))?;
+        d.set_item(
+            "diverged_on_u",
+            column(&|m| m.divergence.map_or(f64::NAN, |v| f64::from(u8::from(v.signal == "u")))),
+        )?;
         Ok(d)
     })
 }

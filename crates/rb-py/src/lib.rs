@@ -31,6 +31,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("MAX_PLANT_ORDER", rb_core::closed_loop::MAX_PLANT_ORDER)?;
     m.add("MAX_CONTROLLER_ORDER", rb_core::closed_loop::MAX_CONTROLLER_ORDER)?;
+    m.add("MAX_OBSERVER_ORDER", rb_core::trigger::MAX_OBSERVER_ORDER)?;
     m.add("KERNEL_ISA", rb_core::isa::Isa::selected().name())?;
     m.add_function(wrap_pyfunction!(lti::zoh, m)?)?;
     m.add_function(wrap_pyfunction!(lti::tustin, m)?)?;
