@@ -231,14 +231,14 @@ def _scenarios(**extra: object) -> rb.SweepResult:
         (lambda: rb.Quantizer(1e-10).apply([1e300]), "x", "overflows for q = 1e-10 m"),
         (
             lambda: rb.Loop(MASS.plant, MASS.controller, 1e4, quantizer=rb.Quantizer(1e-306)).simulate(
-                rb.Sine(1e-3, 50.0), 0.1
+                rb.Sine(1.0, 50.0), 0.1
             ),
             "reference",
             "cannot quantize signals up to the divergence bound",
         ),
         (lambda: _scenarios(noise_std=True), "scenarios[0] noise_std", "must be a finite number >= 0"),
         (lambda: _scenarios(loop=0), "scenarios[0] loop", "must be a resetband.Loop"),
-        (lambda: rb.Loop(rb.ss(-np.eye(9), np.ones(9), np.ones(9)), MASS.controller, 1e4), "plant", "at most 8"),
+        (lambda: rb.Loop(rb.ss(-np.eye(17), np.ones(17), np.ones(17)), MASS.controller, 1e4), "plant", "at most 16"),
         (lambda: rb.Loop(MASS.plant, rb.series(*[rb.fore(100.0)] * 17), 1e4), "controller", "at most 16"),
     ],
 )
@@ -280,7 +280,7 @@ def test_the_order_limit_is_checked_before_the_plant_is_converted(monkeypatch: p
 
     monkeypatch.setattr(rb.loop, "as_statespace", never)
     big = control.tf([1.0], np.poly(-np.linspace(1.0, 2.0, 3000)))
-    with pytest.raises(rb.InvalidParameterError, match=r"invalid plant = 'a system of order 3000': .* at most 8"):
+    with pytest.raises(rb.InvalidParameterError, match=r"invalid plant = 'a system of order 3000': .* at most 16"):
         rb.Loop(big, MASS.controller, 1e4)
 
 
@@ -591,7 +591,7 @@ def test_a_panic_while_holding_the_gil_is_a_resetband_error() -> None:
 
 def test_the_order_limits_are_the_cores() -> None:
     assert (rb.loop.MAX_PLANT_ORDER, rb.loop.MAX_CONTROLLER_ORDER) == (_core.MAX_PLANT_ORDER, 16)
-    assert rb.loop.MAX_PLANT_ORDER == 8
+    assert rb.loop.MAX_PLANT_ORDER == 16
 
 
 SWEEP_CODE = (

@@ -15,10 +15,9 @@ from resetband.errors import DivergenceWarning, InvalidParameterError, Saturatio
 matplotlib.use("Agg")
 
 MASS = rb.examples.mass()
-#: Zero crossing well above the bandwidth, where tracking 5 mm needs about m omega^2 A = 1.1e4 N.
-HIGH = 1500.0
-#: A current limit that the high-frequency reference saturates over most of the window, and one it blows up.
-LIMIT, TIGHT = 400.0, 20.0
+#: A current limit of 1 kN: tracking 5 mm at 3000 rad/s needs m omega^2 A = 4.5e4 N, so zero crossing sits at the
+#: limit over most of the window there; at 1500 rad/s its states wind up until the requested u leaves 1e3 x 1 kN.
+LIMIT, HIGH, WINDUP = 1000.0, 3000.0, 1500.0
 
 
 def _counted(res: rb.SimulationResult, lo: float, hi: float, delay: int = 0) -> tuple[float, float, float]:
@@ -30,10 +29,10 @@ def _counted(res: rb.SimulationResult, lo: float, hi: float, delay: int = 0) -> 
     return float(np.mean(at[k0:])), float(np.mean(at)), float(np.max(np.abs(res.u)))
 
 
-@pytest.mark.parametrize(("delay", "u_limit"), [(0, (-LIMIT, LIMIT)), (2, (-300.0, 500.0))])
+@pytest.mark.parametrize(("delay", "u_limit"), [(0, (-1e4, 1e4)), (2, (-1.5e4, 1.2e4))])
 def test_saturation_and_peak_u_equal_the_counts_on_the_trajectory(delay: int, u_limit: tuple[float, float]) -> None:
     loop = MASS.loop(u_limit=u_limit, delay=delay)
-    res = loop.simulate(rb.Sine(5e-3, 600.0), 0.3)
+    res = loop.simulate(rb.Sine(5e-3, WINDUP), 0.3)
     sat, total, peak = _counted(res, *u_limit, delay)
     assert 0 < sat < 1
     assert 0 < total < 1
@@ -46,7 +45,7 @@ def test_without_a_limit_saturation_is_zero_and_the_peak_is_the_largest_requeste
     res = MASS.loop().simulate(rb.Sine(5e-3, 600.0), 0.3)
     assert (res.saturation, res.saturation_total, res.flag) == (0.0, 0.0, "")
     assert res.u_peak == np.max(np.abs(res.u))
-    assert set(res.to_pandas().columns) >= {"saturation_window", "saturation_total", "u_peak", "diverged", "flag"}
+    assert set(res.to_pandas().columns) >= {"saturation", "saturation_total", "u_peak", "diverged", "flag"}
 
 
 def test_the_divergence_bound_is_relative_to_the_reference() -> None:
@@ -63,13 +62,13 @@ def test_the_divergence_bound_is_relative_to_the_reference() -> None:
 
 
 def test_a_requested_u_far_above_the_limit_is_a_divergence_naming_u() -> None:
-    loop = MASS.loop(u_limit=TIGHT)
-    with pytest.raises(rb.DivergenceError, match=r"\|u\| = .* exceeds 2e4"):
-        loop.simulate(rb.Sine(5e-3, HIGH), 1.0)
+    loop = MASS.loop(u_limit=LIMIT)
+    with pytest.raises(rb.DivergenceError, match=r"\|u\| = .* exceeds 1e6"):
+        loop.simulate(rb.Sine(5e-3, WINDUP), 1.0)
 
 
 def _saturating_s_sigma() -> rb.SSigmaResult:
-    with pytest.warns(SaturationWarning, match=r"saturated 9\d %: omega = 1500 rad/s, amplitude = 0.005 m"):
+    with pytest.warns(SaturationWarning, match=r"saturated 9\d %: omega = 3000 rad/s, amplitude = 0.005 m"):
         return MASS.loop(u_limit=LIMIT).s_sigma([50.0, HIGH], 5e-3)
 
 
@@ -89,17 +88,18 @@ def test_a_mostly_saturated_run_keeps_its_s_sigma_and_is_flagged() -> None:
 
 
 def test_a_diverged_run_is_flagged_and_the_warning_names_the_run_and_u() -> None:
-    pattern = r"omega = 1500 rad/s, amplitude = 0.005 m, reset = ZeroCrossing\(.*seed = 0.*\|u\| = .* left its bound"
+    pattern = r"omega = 1500 rad/s, amplitude = 0.005 m, reset = .*ZeroCrossing\(.*seed = 0.*\|u\| = .* left its bound"
     with pytest.warns(DivergenceWarning, match=pattern):
-        res = MASS.loop(u_limit=TIGHT).s_sigma([50.0, HIGH], 5e-3)
+        res = MASS.loop(u_limit=LIMIT).s_sigma([50.0, WINDUP], 5e-3)
     assert list(res.diverged) == [False, True]
     assert list(res.flags) == ["", "diverged"]
     assert np.isnan(res.s[1])
 
 
 def test_sweep_fields_carry_saturation_and_flags_shaped_like_s() -> None:
+    laws = [rb.ZeroCrossing(), rb.ResetBand(20e-6)]
     with pytest.warns(SaturationWarning):
-        res = rb.sweep(MASS.loop(u_limit=LIMIT), omega=[50.0, HIGH], amplitude=5e-3, delta=[0.0, 20e-6])
+        res = rb.sweep(MASS.loop(u_limit=LIMIT), omega=[50.0, HIGH], amplitude=5e-3, reset=laws)
     for name in ("saturation", "saturation_total", "u_peak", "diverged"):
         assert res[name].shape == res["s"].shape
     assert res.flagged[1].all()
@@ -110,15 +110,17 @@ def test_sweep_fields_carry_saturation_and_flags_shaped_like_s() -> None:
 
 
 def test_compare_laws_excludes_a_diverged_law_from_the_best_with_a_note() -> None:
-    # The band of 3 mm hardly resets: near the linear loop; zero crossing asks for far more than the limit.
+    # At 300 rad/s zero crossing winds up past the bound; the band of 4 mm hardly resets and stays bounded.
     laws = {"zero crossing": rb.ZeroCrossing(), "band": rb.ResetBand(4e-3)}
-    with pytest.warns((DivergenceWarning, SaturationWarning)):
-        cmp = rb.compare_laws(MASS.loop(u_limit=TIGHT), [50.0, HIGH], 5e-3, laws, references=False)
+    named = r"omega=300, amplitude=0.005, seed=0, reset=ZeroCrossing\(\) \(diverged at t = .*: \|u\| = "
+    with pytest.warns(DivergenceWarning, match=named):
+        cmp = rb.compare_laws(MASS.loop(u_limit=LIMIT), [50.0, 300.0], 5e-3, laws, references=False)
     zc = cmp.laws.index("zero crossing")
     assert cmp.diverged[:, zc].any()
     best, note = cmp.best()
-    assert best != "zero crossing"
-    assert "excluded: 'zero crossing' (diverged at omega = 1500" in note
+    assert best == "band"
+    assert note.startswith("'band': worst S_sigma ")
+    assert note.endswith("excluded: 'zero crossing' (diverged at omega = 300 rad/s)")
 
 
 def test_no_plotted_curve_contains_a_flagged_point() -> None:

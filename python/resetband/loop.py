@@ -155,7 +155,8 @@ def check_s_sigma_window(fs: float, omega: NDArray[np.float64], periods: float, 
 
 def divergence_bounds(loop: Loop, reference_peak: float, u_limit: tuple[float, float] | None) -> tuple[float, float]:
     """``(bound on |y|, bound on |u|)`` of a run of ``loop``: the loop's ``divergence_bound`` or
-    ``divergence_factor`` times the reference's peak (1 m for a zero reference), and ``divergence_factor`` times
+    ``divergence_factor`` times the larger of the reference's peak and the quantizer's step (1 m where both are
+    zero), and ``divergence_factor`` times
     the larger magnitude of the actuator limit ``u_limit`` (``inf`` without one: ``u`` must only stay finite).
 
     Parameters
@@ -172,7 +173,9 @@ def divergence_bounds(loop: Loop, reference_peak: float, u_limit: tuple[float, f
     tuple of float
     """
     factor = loop.divergence_factor
-    y_bound = loop.divergence_bound or (factor * reference_peak if reference_peak > 0 else 1.0)
+    # The sensor sees nothing below its step: the loop may wander that far whatever the reference.
+    scale = max(reference_peak, 0.0 if loop.quantizer is None else loop.quantizer.q)
+    y_bound = loop.divergence_bound or (factor * scale if scale > 0 else 1.0)
     u_bound = math.inf if u_limit is None else factor * max(abs(u_limit[0]), abs(u_limit[1]))
     return y_bound, u_bound
 
@@ -230,8 +233,10 @@ def s_sigma_fields(metrics: dict[str, NDArray[np.float64]], amplitude: float, pe
 class SimulationResult:
     """A closed-loop run: arrays per sample (``t, r, y, y_q, e, e_q, u`` in SI units, ``reset`` booleans) and
     the metrics over the window ``t >= window_start`` (``max_abs_e``, ``rms_e``, ``max_abs_e_q``, ``rms_e_q``,
-    ``resets_window``, ``resets_total``, ``saturation_window``, ``saturation_total``, ``u_peak``). A run that
-    diverges raises :class:`~resetband.DivergenceError`, so ``diverged`` is always False here."""
+    ``resets_window``, ``resets_total``), with ``saturation`` (share of the window's samples where the plant
+    received the actuator's limit, 0 without ``u_limit``), ``saturation_total`` (of the run) and ``u_peak`` (the
+    peak ``|u|`` the controller requested). A run that diverges raises :class:`~resetband.DivergenceError`, so
+    ``diverged`` is always False here."""
 
     t: NDArray[np.float64]
     r: NDArray[np.float64]
@@ -243,6 +248,9 @@ class SimulationResult:
     reset: NDArray[np.bool_]
     metrics: dict[str, float]
     window_start: float
+    saturation: float = 0.0
+    saturation_total: float = 0.0
+    u_peak: float = 0.0
 
     @property
     def n_resets(self) -> int:
@@ -253,21 +261,6 @@ class SimulationResult:
     def reset_times(self) -> NDArray[np.float64]:
         """Times of the samples where the law fired (s)."""
         return self.t[self.reset]
-
-    @property
-    def saturation(self) -> float:
-        """Share of the window's samples where the plant received the actuator's limit (0 without ``u_limit``)."""
-        return float(self.metrics["saturation_window"])
-
-    @property
-    def saturation_total(self) -> float:
-        """Share of the run's samples where the plant received the actuator's limit."""
-        return float(self.metrics["saturation_total"])
-
-    @property
-    def u_peak(self) -> float:
-        """Peak ``|u|`` the controller requested over the run."""
-        return float(self.metrics["u_peak"])
 
     @property
     def diverged(self) -> bool:
@@ -286,7 +279,8 @@ class SimulationResult:
         """The run's metrics as a one-row table, with ``diverged`` and ``flag``."""
         import pandas as pd
 
-        return pd.DataFrame([{**self.metrics, "diverged": self.diverged, "flag": self.flag}])
+        extra = {"saturation": self.saturation, "saturation_total": self.saturation_total, "u_peak": self.u_peak}
+        return pd.DataFrame([{**self.metrics, **extra, "diverged": self.diverged, "flag": self.flag}])
 
     def plot(self, **kwargs: Any) -> ControlPlot:
         """Error and reset instants over time (see :func:`resetband.plotting.time_response_plot`).
@@ -412,8 +406,8 @@ class Loop:
     disturbance
         Input disturbance added to ``u`` at the plant input (a signal or samples).
     divergence_bound
-        |y| above this (m) means the loop diverged (default ``divergence_factor`` times the reference's peak; 1 m
-        for a zero reference).
+        |y| above this (m) means the loop diverged (default ``divergence_factor`` times the larger of the
+        reference's peak and the quantizer's step; 1 m where both are zero).
     delay
         Computation/transport delay in whole samples (0 to :data:`MAX_DELAY`): ``u[k]``, computed from ``e[k]``,
         is applied to the plant over ``[t_(k+delay), t_(k+delay+1))``, zeros before.
@@ -607,7 +601,16 @@ class Loop:
         metrics, traj = _core.simulate(self._wire_loop(), signals, scenario, record)
         t = np.arange(n) / self.fs if record else np.zeros(0)
         arrays = traj or {k: np.zeros(0) for k in ("r", "y", "y_q", "e", "e_q", "u")} | {"reset": np.zeros(0, bool)}
-        return SimulationResult(t=t, metrics=metrics, window_start=k0 / self.fs, **arrays)
+        extra = {k: float(metrics.pop(k)) for k in ("saturation_window", "saturation_total", "u_peak")}
+        return SimulationResult(
+            t=t,
+            metrics=metrics,
+            window_start=k0 / self.fs,
+            saturation=extra["saturation_window"],
+            saturation_total=extra["saturation_total"],
+            u_peak=extra["u_peak"],
+            **arrays,
+        )
 
     def s_sigma(
         self,
