@@ -138,7 +138,7 @@ impl Scenario {
             return Err(Error::invalid("noise_std", self.noise_std, "must be a finite number >= 0"));
         }
         positive("divergence bound", self.bound)?;
-        if !(self.u_bound > 0.0) {
+        if self.u_bound.is_nan() || self.u_bound <= 0.0 {
             return Err(Error::invalid("u divergence bound", self.u_bound, "must be > 0 (infinite: no bound)"));
         }
         check_plant_side(self.delay, self.u_limit)?;
