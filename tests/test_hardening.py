@@ -231,7 +231,7 @@ def _scenarios(**extra: object) -> rb.SweepResult:
         (lambda: rb.Quantizer(1e-10).apply([1e300]), "x", "overflows for q = 1e-10 m"),
         (
             lambda: rb.Loop(MASS.plant, MASS.controller, 1e4, quantizer=rb.Quantizer(1e-306)).simulate(
-                rb.Sine(1e-3, 50.0), 0.1
+                rb.Sine(1.0, 50.0), 0.1
             ),
             "reference",
             "cannot quantize signals up to the divergence bound",
@@ -590,10 +590,8 @@ def test_a_panic_while_holding_the_gil_is_a_resetband_error() -> None:
 
 
 def test_the_order_limits_are_the_cores() -> None:
-    # one plant limit for Loop and fit (resetband.plant); the core's kernels take up to it (16 with the kernel
-    # branch's size classes, 8 before: a 9..16-state plant is then refused by the core)
-    assert rb.loop.MAX_PLANT_ORDER == rb.plant.MAX_PLANT_ORDER == 16
-    assert _core.MAX_PLANT_ORDER <= rb.plant.MAX_PLANT_ORDER
+    # one plant limit for Loop, fit (resetband.plant) and the core's kernels
+    assert rb.loop.MAX_PLANT_ORDER == rb.plant.MAX_PLANT_ORDER == _core.MAX_PLANT_ORDER == 16
     assert rb.loop.MAX_CONTROLLER_ORDER == _core.MAX_CONTROLLER_ORDER == 16
 
 

@@ -39,6 +39,7 @@ from .errors import (
     InvalidParameterError,
     ResetbandError,
     ResetbandWarning,
+    SaturationWarning,
     UnstableDesignWarning,
     UnstableLoopError,
 )
@@ -121,6 +122,8 @@ __all__ = [
     "SSigmaResult",
     "Sampled",
     "SampledStability",
+    # kernel: saturation and divergence flags
+    "SaturationWarning",
     "Schedule",
     "SetDesign",
     "SetMargins",

@@ -14,6 +14,7 @@ __all__ = [
     "InvalidParameterError",
     "ResetbandError",
     "ResetbandWarning",
+    "SaturationWarning",
     "UnstableDesignWarning",
     "UnstableLoopError",
 ]
@@ -42,7 +43,13 @@ class ResetbandWarning(UserWarning):
 
 
 class DivergenceWarning(ResetbandWarning):
-    """Some scenarios of a batch (S_sigma, a sweep) diverged; their rows are NaN."""
+    """Some scenarios of a batch (S_sigma, a sweep) diverged; their rows are NaN. The message names the first run
+    and the quantity (``|y|`` or ``|u|``) that left its bound."""
+
+
+class SaturationWarning(ResetbandWarning):
+    """Some scenarios of a batch had the actuator at its limit over most of their window (flagged
+    ``"saturated N %"``): their S_sigma measures the limit, not the controller."""
 
 
 class DesignError(ResetbandError):

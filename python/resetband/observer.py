@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from ._lazy import scipy
 from ._memo import Memo, value_key
 from ._validate import finite_array, invalid, positive
@@ -39,8 +40,9 @@ def _zoh(model: StateSpace, fs: float) -> tuple[NDArray[np.float64], NDArray[np.
     return d.A, d.B, d.C
 
 
-#: Largest order of an observer's model (the core's limit).
-MAX_OBSERVER_ORDER = 8
+#: Largest order of an observer's model (the core's limit, the plant's: ``MAX_OBSERVER_ORDER`` of
+#: ``rb-core/trigger.rs``).
+MAX_OBSERVER_ORDER: int = _core.MAX_OBSERVER_ORDER
 
 
 @dataclass(frozen=True, eq=False)
