@@ -84,3 +84,24 @@ def test_the_worst_margins_of_a_plant_set_are_the_extremes_of_the_members(masses
     each = [rb.margins(p, MASS.controller) for p in plants]
     assert got.phase_margin == min(e.phase_margin for e in each)
     assert got.modulus_margin == min(e.modulus_margin for e in each)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    law=st.sampled_from(["clamp", "back"]),
+    gain=st.one_of(st.floats(-1e3, 3e4), st.just(math.nan), st.just(math.inf)),
+    states=st.one_of(st.none(), st.lists(st.integers(-2, 8), min_size=1, max_size=3)),
+    limit=st.floats(50.0, 1e4),
+)
+def test_anti_windup_gives_a_named_error_or_a_finite_run(law, gain, states, limit) -> None:
+    try:
+        aw = rb.Clamp(states) if law == "clamp" else rb.BackCalculation(gain, states)
+        lp = MASS.loop().with_(u_limit=limit, anti_windup=aw)
+    except InvalidParameterError:
+        return
+    try:
+        run = lp.simulate(rb.Sine(5e-3, 50.0), 0.2)
+    except rb.DivergenceError:  # a limit too low for the reference: named, with the run and the quantity
+        return
+    assert np.all(np.isfinite(run.u))
+    assert np.all(np.isfinite(run.y))
