@@ -34,8 +34,10 @@ DESIGN = rb.design_cglp_pid(PLANT, omega_c=2 * math.pi * 100.0, pm=45.0, gamma=0
 def voice_coil(anti_windup=None, reset=None, u_limit=FORCE_LIMIT) -> rb.Loop:
     """A 2 kg mass (force in N, position in m) with the CgLp-PID at 100 Hz, 10 kHz, a 5 nm encoder and a +-10 N
     force limit."""
+    # Windup is the subject: the requested u of the loop without anti-windup passes 1e3 times the limit (1.4e6 N),
+    # which Loop's default divergence bound (divergence_factor = 1e3) would call divergence; it stays bounded.
     return rb.Loop(PLANT, DESIGN.controller, FS, rb.Quantizer(Q), reset=reset, u_limit=u_limit,
-                   anti_windup=anti_windup)  # fmt: skip
+                   anti_windup=anti_windup, divergence_factor=1e9)  # fmt: skip
 
 
 def step(duration: float = 1.0) -> np.ndarray:
@@ -162,7 +164,8 @@ def test_anti_windup_acts_only_while_the_actuator_is_at_its_limit(plain) -> None
         np.testing.assert_array_equal(run.reset, wide.reset)
     np.testing.assert_array_equal(plain.with_(anti_windup=None).simulate(r, 0.1).u, plain.simulate(r, 0.1).u)
     # In a sweep over u_limit, a scenario without a limit has no anti-windup to act.
-    res = rb.sweep(voice_coil("clamp"), reference=r, duration=0.1, u_limit=[None, 10.0])
+    with pytest.warns(rb.SaturationWarning, match="saturated 98 %: u_limit=10"):  # the 1 mm step at 10 N
+        res = rb.sweep(voice_coil("clamp"), reference=r, duration=0.1, u_limit=[None, 10.0])
     free = voice_coil(u_limit=None).simulate(r, 0.1)
     assert res["max_abs_e"][0] == free.metrics["max_abs_e"]
     assert res["max_abs_e"][1] == voice_coil("clamp").simulate(r, 0.1).metrics["max_abs_e"]
@@ -171,7 +174,8 @@ def test_anti_windup_acts_only_while_the_actuator_is_at_its_limit(plain) -> None
 def test_sweep_batches_and_single_runs_agree_bit_for_bit() -> None:
     r = step(0.1)
     laws = {"none": None, "clamp": "clamp", "back": rb.BackCalculation(200.0)}
-    res = rb.sweep(voice_coil(), reference=r, duration=0.1, anti_windup=laws, u_limit=[5.0, 10.0, 20.0, 40.0])
+    with pytest.warns(rb.SaturationWarning):  # the low limits saturate the step: the sweep says so
+        res = rb.sweep(voice_coil(), reference=r, duration=0.1, anti_windup=laws, u_limit=[5.0, 10.0, 20.0, 40.0])
     assert res.dims == ("u_limit", "anti_windup")
     for i, ul in enumerate([5.0, 10.0, 20.0, 40.0]):
         for j, aw in enumerate(laws.values()):

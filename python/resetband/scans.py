@@ -29,7 +29,8 @@ __all__ = ["DeltaSensitivityResult", "LinearRangeResult", "delta_sensitivity", "
 @dataclass(frozen=True, eq=False)
 class DeltaSensitivityResult(SSigmaDecibels):
     """``S_sigma`` against the band ``delta`` at one reference (the paper's Fig. "Sqdelta"): true error ``s``,
-    measured error ``s_q`` and steady-state resets per period for each delta."""
+    measured error ``s_q`` and steady-state resets per period for each delta, with each run's ``diverged``,
+    ``saturation`` (share of the window at the actuator limit), ``saturation_total`` and ``u_peak``."""
 
     delta: NDArray[np.float64]
     s: NDArray[np.float64]
@@ -38,6 +39,9 @@ class DeltaSensitivityResult(SSigmaDecibels):
     amplitude: float
     start: str
     diverged: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, bool))
+    saturation: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    saturation_total: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    u_peak: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
     def plot(self, marks: dict[str, float] | None = None) -> ControlPlot:
         """S_sigma (dB) and resets per period against delta (:func:`resetband.plotting.delta_sensitivity_plot`)."""

@@ -156,6 +156,7 @@ def _wire(
     window_rows: list[tuple[Any, ...]],
 ) -> tuple[_Plan, dict[str, Any]]:
     """The plan from the checked columns: each distinct sensor, law and window wired once."""
+    from .loop import divergence_bounds
     from .sweep import _band_wires, _law_of, _loop_quantizer, _options, _Plan, _quantizer_wire, _structure
 
     plan = _Plan()
@@ -190,6 +191,7 @@ def _wire(
     wins = np.array([x[1:] for x in windows], dtype=np.float64)[win_index]  # n_steps, k0, bound, A, periods
     nz = np.where(np.isnan(noise), lp.noise_std, noise)
     sd = [lp.seed if s is None else int(s) for s in seeds_raw]
+    u_bound = divergence_bounds(lp, 0.0, lp.u_limit)[1]  # the loop's: u_limit is not a column
     plan.scenarios = list(
         zip(
             itertools.repeat(li, n),
@@ -201,7 +203,7 @@ def _wire(
             itertools.repeat(dist, n),
             [windows[i][1] for i in win_index],
             [windows[i][2] for i in win_index],
-            [windows[i][3] for i in win_index],
+            [(windows[i][3], u_bound) for i in win_index],
             itertools.repeat((lp.delay, lp.u_limit), n),
             strict=False,
         )

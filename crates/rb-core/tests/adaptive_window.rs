@@ -26,6 +26,7 @@ fn mass(window: usize) -> Scenario {
         n_steps: 3000,
         window_start: 1000,
         bound: 1e3,
+        u_bound: f64::INFINITY,
         delay: 0,
         u_limit: None,
         shaping: None,

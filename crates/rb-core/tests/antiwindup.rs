@@ -35,6 +35,7 @@ fn mass(law: Option<AntiWindupLaw>, amplitude: f64) -> Scenario {
         n_steps: 3000,
         window_start: 1000,
         bound: 1e3,
+        u_bound: f64::INFINITY,
         delay: 2,
         u_limit: Some((-400.0, 400.0)),
         shaping: None,

@@ -55,6 +55,7 @@ fn scenario(plant: &ContinuousSs, seed: u64) -> Scenario {
         n_steps: N,
         window_start: N / 2,
         bound: 1e3,
+        u_bound: f64::INFINITY,
         delay: 0,
         u_limit: None,
         shaping: None,
