@@ -487,8 +487,10 @@ def test_a_cglp_pid_design_over_any_gamma_and_margin_is_a_design_or_a_named_erro
 def test_a_fit_over_any_order_is_a_model_or_a_named_error(order) -> None:
     w = np.geomspace(10.0, 1e4, 60)
     data = rb.FrequencyResponse(w, MASS.plant.frequency_response(w))
-    result = _result_or_named_error(lambda: rb.fit(data, order=order), "order")
-    assert result is None or np.all(np.isfinite(result.response))
+    with warnings.catch_warnings():  # an over-sized order may be a fit that says it is poor (FitWarning): a verdict
+        warnings.simplefilter("ignore", rb.FitWarning)
+        result = _result_or_named_error(lambda: rb.fit(data, order=order), "order")
+    assert result is None or np.all(np.isfinite(result.response(w)))
 
 
 def test_a_toml_tau_beyond_the_longest_run_names_file_section_and_key(tmp_path) -> None:
