@@ -41,5 +41,6 @@ pub fn mass_scenario(model: &Arc<DiscreteLoop>, band: bool, quantized: bool, ome
         shaping: None,
         observer: None,
         band_signal: Signal::Zero,
+        early_stop: rb_core::early_stop::EarlyStop::default(),
     }
 }

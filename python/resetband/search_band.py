@@ -163,6 +163,7 @@ def tune_delta(
     guard: float = 0.2,
     noise_sigmas: float = 3.0,
     max_iter: int = 60,
+    early_stop: bool = False,
 ) -> TuneResult:
     """The smallest reset band ``delta`` whose steady state has no resets (or at most ``resets_per_period``),
     verified by simulation over start conditions, noise seeds and reference phases.
@@ -232,6 +233,14 @@ def tune_delta(
         The Lemma 2 value for comparison adds ``noise_sigmas * noise_std``.
     max_iter
         Most refinement and verification rounds (>= 1).
+    early_stop
+        End runs once their answer is known (off by default: every run over its whole window): a run ends at its
+        first window reset beyond the budget (the band fails; verification runs too), and a search run (not a
+        verification) once 10 consecutive periods of its window repeat (the same resets, peaks of ``|r - y|``
+        within 1 %: ``search_setup.STEADY_PERIODS``, ``STEADY_RTOL``). Several
+        times faster for slow references (``benches/bench_tune_low_freq.py``); the band found may differ from
+        the full runs' by the search's resolution, and a failing band's resets per period in ``trials`` is then
+        its rate up to the stop.
 
     Returns
     -------
@@ -246,7 +255,8 @@ def tune_delta(
     setup = _prepare(loop, [_reference(reference)], loops=loops, seeds=seeds, starts=starts,
                      resets_per_period=resets_per_period, phases=phases, periods=periods,
                      verify_periods=verify_periods, settle=settle, switch_time=switch_time, period=period,
-                     n_grid=n_grid, n_refine=n_refine, rtol=rtol, guard=guard, max_iter=max_iter)  # fmt: skip
+                     n_grid=n_grid, n_refine=n_refine, rtol=rtol, guard=guard, max_iter=max_iter,
+                     early_stop=early_stop)  # fmt: skip
     for lp in loops:
         check_loop(lp.plant, lp.controller, lp.fs, lp.delay, "tune_delta")
     (lemma,) = setup.lemma2(noise_sigmas)

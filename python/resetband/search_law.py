@@ -218,6 +218,7 @@ def tune_law(
     noise_sigmas: float = 3.0,
     max_iter: int = 60,
     n_verify: int = 3,
+    early_stop: bool = False,
 ) -> TuneLawResult:
     """The parameter ``p`` of a one-parameter reset-law family ``p -> law`` tuned by simulation, over start
     conditions, noise seeds, reference phases and every reference at once.
@@ -267,6 +268,9 @@ def tune_law(
     n_verify
         ``"s_sigma"``: how many of the search's best values (and of its plateau) are judged again on the
         verification window (>= 1).
+    early_stop
+        ``"no_resets"`` only: as in :func:`tune_delta` (runs end at their first reset beyond the budget or at a
+        repeating steady state).
 
     Returns
     -------
@@ -295,7 +299,7 @@ def tune_law(
     setup = _prepare(loop, refs, loops=loops, seeds=seeds, starts=starts, resets_per_period=resets_per_period,
                      phases=phases, periods=periods, verify_periods=verify_periods, settle=settle,
                      switch_time=switch_time, period=period, n_grid=n_grid, n_refine=n_refine, rtol=rtol, guard=guard,
-                     max_iter=max_iter)  # fmt: skip
+                     max_iter=max_iter, early_stop=early_stop)  # fmt: skip
     for lp in loops:
         check_loop(lp.plant, lp.controller, lp.fs, lp.delay, "tune_law")
     base = setup.baseline()

@@ -143,6 +143,21 @@ class _Variant:
     index: int
 
 
+#: The steady-state test of :func:`tune_delta`'s ``early_stop`` (rb-core's ``early_stop``): a search run ends once
+#: this many consecutive periods of its window had the same resets and peaks of ``|r - y|`` within this tolerance.
+STEADY_PERIODS, STEADY_RTOL = 10, 0.01
+
+
+def reset_allowance(budget: float, periods: float) -> int:
+    """The most window resets with ``resets / periods <= budget`` (the searches' pass test, in floating point)."""
+    n = math.floor(budget * periods)
+    while (n + 1) / periods <= budget:
+        n += 1
+    while n > 0 and n / periods > budget:
+        n -= 1
+    return n
+
+
 def _simulate(
     loops: Sequence[Loop],
     variants: Sequence[_Variant],
@@ -151,12 +166,19 @@ def _simulate(
     periods: float,
     family: Callable[[float], Law],
     amplitudes: Sequence[float],
+    stop: tuple[float, bool] | None = None,
 ) -> list[dict[str, Any]]:
     """One core call for every (start, p) x seed x plant (``loops``: one per member of a plant set) x reference
     variant, the law ``family(p)``; per point the worst variant (``rpp``, ``max_abs_e``, ``max_abs_e_q``) and, per
     reference, the worst S_sigma of the true and the measured error (``s``, ``s_q``) and resets per period
-    (``rpp_ref``); inf where a run diverged."""
+    (``rpp_ref``); inf where a run diverged.
+
+    ``stop = (budget, steady)``: each run ends at its first window reset beyond ``budget`` resets per period (a
+    run that fails is not continued) and, with ``steady``, once :data:`STEADY_PERIODS` periods repeat; its resets
+    then count as their rate over the periods it ran (``resets * periods / periods run``) and ``stopped`` is set
+    where a run ended early."""
     specs = []
+    stops: list[Any] = []
     for start, p in points:
         law = family(p)
         for seed in seeds:
@@ -168,9 +190,21 @@ def _simulate(
                         switched[sw] = loop.with_(reset=_switched(start, law, sw), seed=seed)
                     window = v.timing.duration(start, periods), v.timing.window_start(start)
                     specs.append((switched[sw], v.signal, *window))
+                    if stop is not None:
+                        spp = loop.fs * v.timing.period  # samples per period
+                        steady = (spp, STEADY_PERIODS, STEADY_RTOL) if stop[1] and spp >= 2 else None
+                        stops.append((reset_allowance(stop[0], periods), steady))
     if not specs:
         return []
-    m = run_scenarios(specs)
+    m = run_scenarios(specs) if stop is None else run_scenarios(specs, stops)
+    stopped = ~np.isnan(m["stopped_after"]) if "stopped_after" in m else np.zeros(len(specs), bool)
+    if np.any(stopped):
+        resets = m["resets_window"].copy()
+        for i in np.flatnonzero(stopped):
+            lp, _, duration, start = specs[i]
+            run = m["stopped_after"][i] - lp._window_step(start, lp._steps(duration))
+            resets[i] *= periods / (run / (lp.fs * variants[i % len(variants)].timing.period))
+        m = {**m, "resets_window": resets}
     n = len(seeds) * len(loops) * len(variants)
     owner = np.tile([v.index for v in variants], len(seeds) * len(loops))
     amps = np.asarray(amplitudes, dtype=float)
@@ -193,6 +227,7 @@ def _simulate(
                 "s": worst(m["max_abs_e"][sl], bad, amps),
                 "s_q": worst(m["max_abs_e_q"][sl], bad, amps),
                 "rpp_ref": worst(m["resets_window"][sl], bad, np.full(amps.size, float(periods))),
+                "stopped": bool(np.any(stopped[sl])),
             }
         )
     return out
@@ -271,8 +306,13 @@ class _Search:
         self.verify_log: dict[tuple[str, float], dict[str, Any]] = {}
         self.escalate = False
 
-    def simulate(self, points: Sequence[tuple[str, float]], periods: float) -> list[dict[str, Any]]:
-        return self.setup.simulate(points, periods, self.family)
+    def simulate(
+        self, points: Sequence[tuple[str, float]], periods: float, steady: bool | None = None
+    ) -> list[dict[str, Any]]:
+        """The points' runs; with the setup's ``early_stop`` and ``steady`` not None, stopped early (``steady``:
+        also at a repeating steady state)."""
+        stop = (self.budget, steady) if self.setup.early_stop and steady is not None else None
+        return self.setup.simulate(points, periods, self.family, stop)
 
     def evaluate(self, points: Sequence[tuple[str, float]]) -> None:
         """Simulates the points missing from the verification log over the verification window."""
@@ -281,15 +321,18 @@ class _Search:
             self.verify_log[p] = r
 
     def test(self, points: list[tuple[str, float]], periods: float) -> None:
-        for (s, d), r in zip(points, self.simulate(points, periods), strict=True):
+        for (s, d), r in zip(points, self.simulate(points, periods, steady=True), strict=True):
             self.trials.add(s, d, r["rpp"])
 
     def verify(self, points: list[tuple[str, float]], periods: float) -> bool:
-        """Simulates the points over the verification window; failures join the trials. True if all pass."""
+        """Simulates the points over the verification window (with ``early_stop``, a failing run ends at its first
+        reset beyond the budget, and only runs to the end are logged); failures join the trials. True if all
+        pass."""
         points = [p for p in dict.fromkeys(points) if p not in self.verify_log]
         ok = True
-        for p, r in zip(points, self.simulate(points, periods), strict=True):
-            self.verify_log[p] = r
+        for p, r in zip(points, self.simulate(points, periods, steady=False), strict=True):
+            if not r["stopped"]:
+                self.verify_log[p] = r
             if not r["rpp"] <= self.budget:
                 self.trials.add(p[0], p[1], r["rpp"])
                 ok = False
@@ -366,22 +409,28 @@ class _Setup:
     guard: float
     periods: float
     vperiods: float
+    #: Stop the search's runs early (:func:`_simulate`'s ``stop``).
+    early_stop: bool = False
     #: Every simulated (family id, window, start, value) of this setup and its figures.
-    done: dict[tuple[int, float, str, float], dict[str, Any]] = field(default_factory=dict)
+    done: dict[tuple[Any, ...], dict[str, Any]] = field(default_factory=dict)
     families: dict[int, Callable[[float], Law]] = field(default_factory=dict)
 
     def simulate(
-        self, points: Sequence[tuple[str, float]], periods: float, family: Callable[[float], Law]
+        self,
+        points: Sequence[tuple[str, float]],
+        periods: float,
+        family: Callable[[float], Law],
+        stop: tuple[float, bool] | None = None,
     ) -> list[dict[str, Any]]:
         """:func:`_simulate` of the points on this setup; a (start, value) already simulated over the same window
-        with the same family (the escalated search repeats the first one's windows, its verification repeats its
-        own tests) is taken from the setup's record, not run again: the same numbers, fewer runs."""
+        with the same family and stop (the escalated search repeats the first one's windows, its verification
+        repeats its own tests) is taken from the setup's record, not run again: the same numbers, fewer runs."""
         done = self.done
-        keys = [(id(family), periods, s, p) for s, p in points]
+        keys = [(id(family), periods, stop, s, p) for s, p in points]
         new = list(dict.fromkeys(pt for pt, k in zip(points, keys, strict=True) if k not in done))
-        runs = _simulate(self.loops, self.variants, new, self.seeds, periods, family, self.amplitudes)
+        runs = _simulate(self.loops, self.variants, new, self.seeds, periods, family, self.amplitudes, stop)
         for (s, p), r in zip(new, runs, strict=True):
-            done[(id(family), periods, s, p)] = r
+            done[(id(family), periods, stop, s, p)] = r
         self.families[id(family)] = family  # keeps the families whose ids key the record alive
         return [done[k] for k in keys]
 
@@ -468,6 +517,7 @@ def _prepare(
     rtol: float,
     guard: float,
     max_iter: int,
+    early_stop: bool = False,
 ) -> _Setup:
     """Validates the search options and builds the reference variants (each reference delayed by each phase)."""
     st = _starts(starts)
@@ -519,7 +569,14 @@ def _prepare(
         guard=guard,
         periods=periods,
         vperiods=vperiods,
+        early_stop=_flag("early_stop", early_stop),
     )
+
+
+def _flag(name: str, value: Any) -> bool:
+    if not isinstance(value, bool | np.bool_):
+        raise invalid(name, value, "must be True or False")
+    return bool(value)
 
 
 def _bounds(bounds: Any, what: str) -> tuple[float, float]:

@@ -67,12 +67,22 @@ CORE_METRICS = (
     "diverged_at",
     "diverged_value",
     "diverged_on_u",
+    "stopped_after",
 )
 
 
-def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[str, NDArray[np.float64]]:
+#: An early stop of one run (rb-core's ``early_stop``): ``(resets, steady)``, the run ending at its first window
+#: reset beyond ``resets`` (None: never) or once ``steady = (period in samples, periods, rtol)`` repeats (None:
+#: never). Its metrics then cover the window up to ``stopped_after`` samples.
+EarlyStop = tuple[int | None, tuple[float, int, float] | None]
+
+
+def run_scenarios(
+    specs: Sequence[tuple[Loop, Signal, float, float]], early: Sequence[EarlyStop | None] | None = None
+) -> dict[str, NDArray[np.float64]]:
     """Metrics of each ``(loop, reference, duration, window_start)`` run (arrays in input order; ``diverged_at``
-    is NaN where the run stayed bounded). Identical loops are discretized once."""
+    is NaN where the run stayed bounded, ``stopped_after`` where it ran to the end). Identical loops are
+    discretized once. ``early``: each run's :data:`EarlyStop` (default: none)."""
     loops: list[Any] = []
     loop_index: dict[int, int] = {}
     signals: list[Any] = []
@@ -92,7 +102,9 @@ def run_scenarios(specs: Sequence[tuple[Loop, Signal, float, float]]) -> dict[st
                 signal_index[id(obj)] = len(signals)
                 signals.append(w)
             ix.append(signal_index[id(obj)])
-        scenarios.append((*scenario[:5], *ix, *scenario[7:]))
+        stop = None if early is None else early[len(scenarios)]
+        bounds = scenario[9] if stop is None else (*scenario[9], *stop)
+        scenarios.append((*scenario[:5], *ix, scenario[7], scenario[8], bounds, scenario[10]))
     return _core.sweep(loops, signals, scenarios)
 
 

@@ -17,6 +17,7 @@
 //! stored only when asked. A run diverges where `|y|` exceeds its bound or `|u|` its bound (or is not finite).
 
 use crate::controller::DiscreteResetController;
+use crate::early_stop::{EarlyStop, SteadyLane};
 use crate::error::{Error, Result, positive};
 use crate::isa::Isa;
 use crate::lti::{ContinuousSs, DiscreteSs};
@@ -120,6 +121,8 @@ pub struct Scenario {
     pub observer: Option<Arc<Observer>>,
     /// The half-width of the schedule's varying bands, one sample per step (m).
     pub band_signal: Signal,
+    /// When the run may end before `n_steps` ([`crate::early_stop`]; the default: never).
+    pub early_stop: EarlyStop,
 }
 
 impl Scenario {
@@ -143,6 +146,7 @@ impl Scenario {
             return Err(Error::invalid("u divergence bound", self.u_bound, "must be > 0 (infinite: no bound)"));
         }
         check_plant_side(self.delay, self.u_limit)?;
+        self.early_stop.validate()?;
         let (np, nc) = (self.model.plant.order(), self.model.controller.order());
         if !(1..=MAX_PLANT_ORDER).contains(&np) || nc > MAX_CONTROLLER_ORDER {
             return Err(Error::invalid(
@@ -364,6 +368,9 @@ pub struct Metrics {
     pub u_peak: f64,
     /// Set when the run diverged (the other fields are then NaN or partial).
     pub divergence: Option<Divergence>,
+    /// The samples the run ran where its [`EarlyStop`] ended it before `n_steps` (None: it ran to the end); the
+    /// window metrics then cover `[window_start, stopped_after)`.
+    pub stopped_after: Option<usize>,
 }
 
 /// A recorded trajectory, one entry per sample.
@@ -503,6 +510,13 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
     let mut u_peak = zero;
     let mut divergence: [Option<Divergence>; L] = [None; L];
     let mut alive = !F::Mask::none();
+    // Early stops (off unless a lane asks): the window resets beyond a budget, a repeating steady state.
+    let early = lanes.map(|s| s.early_stop);
+    let reset_stop = early.iter().any(|e| e.resets.is_some());
+    let reset_limit = F::from_array(early.map(|e| e.resets.map_or(f64::INFINITY, |r| r as f64)));
+    let steady_on = early.iter().any(|e| e.steady.is_some());
+    let mut steady: [SteadyLane; L] = std::array::from_fn(|l| SteadyLane::new(early[l].steady, win_start[l], n_end[l]));
+    let mut stopped: [Option<usize>; L] = [None; L];
 
     // Most runs (the paper's): one sine, no disturbance, no noise, a round-mode encoder.
     let common = !noise && quantizer.is_plain_round() && reference.is_one_sine() && disturbance.is_zero();
@@ -532,9 +546,12 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             (law, next_switch) = (TriggerLanes::new(triggers), next);
         }
         // The chunk ends where any lane's law, window or run changes, so the masks below hold throughout it.
-        let next_event =
+        let mut next_event =
             lanes.iter().flat_map(|s| [s.window_start, s.n_steps]).filter(|&s| s > k).fold(next_switch, usize::min);
-        let end = (k - k % CHUNK + CHUNK).min(n_max).min(next_event);
+        if steady_on {
+            next_event = steady.iter().map(SteadyLane::next).filter(|&s| s > k).fold(next_event, usize::min);
+        }
+        let mut end = (k - k % CHUNK + CHUNK).min(n_max).min(next_event);
         let in_window = F::Mask::from_fn(|l| k >= win_start[l]);
         let running = F::Mask::from_fn(|l| k < n_end[l]);
         let (counted, active) = (in_window.and(running).and(alive), running.and(alive));
@@ -589,6 +606,22 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
                         max_eq = F::select(win, max_eq.max(e_q.abs()), max_eq);
                         sum_e2 = sum_e2 + F::select(win, e * e, zero);
                         sum_eq2 = sum_eq2 + F::select(win, e_q * e_q, zero);
+                        if reset_stop {
+                            let over = reset_limit.lt(resets_win).and(win);
+                            if over.any() {
+                                crate::simd::cold_path();
+                                for l in 0..L {
+                                    if over.get(l) {
+                                        stopped[l] = Some(k + 1);
+                                        steady[l].end();
+                                    }
+                                }
+                                u_peak = F::select(over, u_peak.max(chunk_peak), u_peak);
+                                alive = alive.and(!over);
+                                // The chunk ends after this sample: its masks are recomputed without the lane.
+                                end = k + 1;
+                            }
+                        }
                     }
 
                     let v = actuator.apply(u);
@@ -612,7 +645,19 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             samples!(false);
         }
         u_peak = F::select(active.and(alive), u_peak.max(chunk_peak), u_peak);
-        if !alive.and(running).any() && (L == 1 || !alive.any() || k >= n_max) {
+        if steady_on {
+            let (peaks, resets) = (max_e.to_array(), resets_win.to_array());
+            let holds: [bool; L] =
+                std::array::from_fn(|l| steady[l].next() == k && alive.get(l) && steady[l].close(peaks[l], resets[l]));
+            if holds.contains(&true) {
+                for l in (0..L).filter(|&l| holds[l]) {
+                    stopped[l] = Some(k);
+                }
+                alive = alive.and(!F::Mask::from_fn(|l| holds[l]));
+            }
+        }
+        // Done when no lane that is still counted (not diverged, not stopped) has samples left.
+        if !F::Mask::from_fn(|l| k < n_end[l]).and(alive).any() {
             break;
         }
     }
@@ -620,7 +665,8 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
     let (resets_win, resets_all) = (resets_win.to_array(), resets_all.to_array());
     let (sat_win, sat_all, u_peak) = (sat_win.to_array(), sat_all.to_array(), u_peak.to_array());
     Ok(std::array::from_fn(|l| {
-        let count = (n_end[l] - win_start[l]) as f64;
+        let ran = stopped[l].unwrap_or(n_end[l]);
+        let count = (ran - win_start[l]) as f64;
         Metrics {
             max_abs_e: max_e[l],
             rms_e: (sum_e2[l] / count).sqrt(),
@@ -629,9 +675,10 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             resets_window: resets_win[l] as u64,
             resets_total: resets_all[l] as u64,
             saturation_window: sat_win[l] / count,
-            saturation_total: sat_all[l] / n_end[l] as f64,
+            saturation_total: sat_all[l] / ran as f64,
             u_peak: u_peak[l],
             divergence: divergence[l],
+            stopped_after: stopped[l],
         }
     }))
 }
@@ -695,7 +742,8 @@ fn on_avx2<const NP: usize, const NC: usize, const L: usize, R: Recorder, F: Lan
 }
 
 /// One run compiled for `isa` (which the CPU must have): scalars, with the matrix products four rows per AVX
-/// register where the CPU has AVX2.
+/// register where the CPU has AVX2 (on AVX-512 CPUs too: these kernels use 256-bit registers only, and one
+/// compiled copy fewer keeps the source build short).
 fn single<const NP: usize, const NC: usize, R: Recorder>(
     isa: Isa,
     s: &Scenario,
@@ -705,12 +753,9 @@ fn single<const NP: usize, const NC: usize, R: Recorder>(
     debug_assert!(isa.available());
     let lanes = [s];
     let m = match isa {
-        // SAFETY: every caller passes a level the CPU has (`Isa::check`ed).
+        // SAFETY: every caller passes a level the CPU has (`Isa::check`ed); AVX-512 includes AVX2 and FMA.
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { on_avx512::<NP, NC, 1, R, x86::Avx1>(&lanes, rec, stop) },
-        // SAFETY: as above.
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { on_avx2::<NP, NC, 1, R, x86::Avx1>(&lanes, rec, stop) },
+        Isa::Avx512 | Isa::Avx2 => unsafe { on_avx2::<NP, NC, 1, R, x86::Avx1>(&lanes, rec, stop) },
         _ => by_key::<NP, NC, 1, R, f64>(&lanes, rec, stop),
     }?;
     Ok(m[0])
@@ -786,10 +831,9 @@ fn small_batch_lanes<const NP: usize, const NC: usize>(
 ) -> Result<[Metrics; SMALL_LANES]> {
     debug_assert!(isa.available());
     match isa {
-        // SAFETY: called only with `isa` checked (`Isa::check`).
-        Isa::Avx512 => unsafe { on_avx512::<NP, NC, SMALL_LANES, (), x86::Avx2x4>(lanes, &mut (), stop) },
-        // SAFETY: as above.
-        Isa::Avx2 => unsafe { on_avx2::<NP, NC, SMALL_LANES, (), x86::Avx2x4>(lanes, &mut (), stop) },
+        // SAFETY: called only with `isa` checked (`Isa::check`); AVX-512 includes AVX2 and FMA. One AVX2 register
+        // holds the four lanes on either level (one compiled copy).
+        Isa::Avx512 | Isa::Avx2 => unsafe { on_avx2::<NP, NC, SMALL_LANES, (), x86::Avx2x4>(lanes, &mut (), stop) },
         Isa::Baseline => by_key::<NP, NC, SMALL_LANES, (), x86::Sse2x4>(lanes, &mut (), stop),
     }
 }

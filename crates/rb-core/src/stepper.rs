@@ -608,6 +608,7 @@ mod tests {
             shaping: None,
             observer: Some(Arc::new(observer)),
             band_signal: Signal::Zero,
+            early_stop: crate::early_stop::EarlyStop::default(),
         }
     }
 

@@ -32,6 +32,7 @@ fn mass(window: usize) -> Scenario {
         shaping: None,
         observer: None,
         band_signal: Signal::Zero,
+        early_stop: rb_core::early_stop::EarlyStop::default(),
     }
 }
 

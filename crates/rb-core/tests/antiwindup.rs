@@ -41,6 +41,7 @@ fn mass(law: Option<AntiWindupLaw>, amplitude: f64) -> Scenario {
         shaping: None,
         observer: None,
         band_signal: Signal::Zero,
+        early_stop: rb_core::early_stop::EarlyStop::default(),
     }
 }
 

@@ -128,6 +128,7 @@ fn base(model: &Arc<DiscreteLoop>, omega: f64) -> Scenario {
         shaping: None,
         observer: None,
         band_signal: Signal::Zero,
+        early_stop: rb_core::early_stop::EarlyStop::default(),
     }
 }
 

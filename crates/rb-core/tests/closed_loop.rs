@@ -46,6 +46,7 @@ fn scenario(model: Arc<DiscreteLoop>, law: Law, omega: f64, q: Option<f64>, n_st
         shaping: None,
         observer: None,
         band_signal: Signal::Zero,
+        early_stop: rb_core::early_stop::EarlyStop::default(),
     }
 }
 

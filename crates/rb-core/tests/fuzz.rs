@@ -151,6 +151,7 @@ proptest! {
             shaping: None,
             observer: None,
             band_signal: Signal::Zero,
+            early_stop: rb_core::early_stop::EarlyStop::default(),
         };
         let single = simulate(&s, true, &AtomicBool::new(false));
         count(if single.is_ok() { 1 } else { 2 });

@@ -61,6 +61,7 @@ fn scenario(plant: &ContinuousSs, seed: u64) -> Scenario {
         shaping: None,
         observer: None,
         band_signal: Signal::Zero,
+        early_stop: rb_core::early_stop::EarlyStop::default(),
     }
 }
 

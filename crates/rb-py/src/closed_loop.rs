@@ -9,6 +9,7 @@ use pyo3::types::PyDict;
 use rb_core::Error;
 use rb_core::antiwindup::AntiWindupLaw;
 use rb_core::closed_loop::{DiscreteLoop, Metrics, Scenario, simulate as core_simulate};
+use rb_core::early_stop::{EarlyStop, Steady};
 use rb_core::lti::ContinuousSs;
 use rb_core::reset::{Law, Schedule, Source, Trigger};
 use rb_core::signal::{Signal, Sine};
@@ -39,10 +40,34 @@ pub(crate) type SegmentArgs<'py> = (
     Option<PyReadonlyArray1<'py, f64>>,
 );
 
+/// The divergence bounds on |y| and |u| (`inf`: u must only stay finite), optionally with an early stop:
+/// `(bound, u_bound)` or `(bound, u_bound, resets, steady)`, `resets` `None | budget` and `steady`
+/// `None | (period in samples, periods, rtol)` ([`rb_core::early_stop`]).
+#[derive(FromPyObject)]
+enum BoundsArgs {
+    Plain((f64, f64)),
+    Early((f64, f64, Option<u64>, Option<SteadyArgs>)),
+}
+
+/// `(period in samples, periods, rtol)` of a steady-state test.
+type SteadyArgs = (f64, usize, f64);
+
+impl BoundsArgs {
+    fn split(self) -> (f64, f64, EarlyStop) {
+        match self {
+            BoundsArgs::Plain((bound, u_bound)) => (bound, u_bound, EarlyStop::default()),
+            BoundsArgs::Early((bound, u_bound, resets, steady)) => (
+                bound,
+                u_bound,
+                EarlyStop { resets, steady: steady.map(|(period, periods, rtol)| Steady { period, periods, rtol }) },
+            ),
+        }
+    }
+}
+
 /// `(loop index, quantizer, noise_std, seed, schedule, reference index, disturbance index, n_steps, window_start,
-/// (bound, u_bound), (delay, u_limit))` with quantizer `None | (q, mode, saturation)`, schedule `[segment]` (see
-/// [`SegmentArgs`]), the divergence bounds on |y| and |u| (`inf`: u must only stay finite) and u_limit
-/// `None | (lo, hi)`.
+/// bounds, (delay, u_limit))` with quantizer `None | (q, mode, saturation)`, schedule `[segment]` (see
+/// [`SegmentArgs`]), bounds as [`BoundsArgs`] and u_limit `None | (lo, hi)`.
 type ScenarioArgs<'py> = (
     usize,
     Option<(f64, String, Option<(f64, f64)>)>,
@@ -53,7 +78,7 @@ type ScenarioArgs<'py> = (
     usize,
     usize,
     usize,
-    (f64, f64),
+    BoundsArgs,
     (usize, Option<(f64, f64)>),
 );
 
@@ -224,9 +249,10 @@ fn scenario(args: ScenarioArgs<'_>, loops: &[Arc<DiscreteLoop>], signals: &[Sign
         disturbance,
         n_steps,
         window_start,
-        (bound, u_bound),
+        bounds,
         plant_side,
     ) = args;
+    let (bound, u_bound, early_stop) = bounds.split();
     let pick = |what: &str, i: usize| {
         signals.get(i).cloned().ok_or_else(|| Error::invalid(what, i, "signal index out of range"))
     };
@@ -249,6 +275,7 @@ fn scenario(args: ScenarioArgs<'_>, loops: &[Arc<DiscreteLoop>], signals: &[Sign
         shaping: t.shaping,
         observer: t.observer,
         band_signal: t.band,
+        early_stop,
     })
 }
 
@@ -296,6 +323,10 @@ fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict
     d.set_item("saturation_window", m.saturation_window)?;
     d.set_item("saturation_total", m.saturation_total)?;
     d.set_item("u_peak", m.u_peak)?;
+    // Only where an early stop ended the run (the Python layer's single runs have none).
+    if let Some(n) = m.stopped_after {
+        d.set_item("stopped_after", n)?;
+    }
     Ok(d)
 }
 
@@ -350,8 +381,9 @@ pub fn simulate<'py>(
 /// Returns:
 ///     dict of arrays: max_abs_e, rms_e, max_abs_e_q, rms_e_q, resets_window, resets_total, saturation_window,
 ///     saturation_total, u_peak (float64), diverged_at (time in s, NaN where the run did not diverge),
-///     diverged_value (the value that left its bound, NaN where none) and diverged_on_u (1 where u left its
-///     bound, 0 where y did, NaN where none).
+///     diverged_value (the value that left its bound, NaN where none), diverged_on_u (1 where u left its
+///     bound, 0 where y did, NaN where none) and stopped_after (the samples a run ran where its early stop ended
+///     it, NaN where it ran to the end).
 #[pyfunction]
 #[pyo3(name = "sweep")]
 pub fn sweep<'py>(
@@ -378,6 +410,7 @@ pub fn sweep<'py>(
         d.set_item("saturation_window", column(&|m| m.saturation_window))?;
         d.set_item("saturation_total", column(&|m| m.saturation_total))?;
         d.set_item("u_peak", column(&|m| m.u_peak))?;
+        d.set_item("stopped_after", column(&|m| m.stopped_after.map_or(f64::NAN, |n| n as f64)))?;
         d.set_item("diverged_at", column(&|m| m.divergence.map_or(f64::NAN, |v| v.time)))?;
         d.set_item("diverged_value", column(&|m| m.divergence.map_or(f64::NAN, |v| v.value)))?;
         d.set_item(
