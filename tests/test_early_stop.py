@@ -111,3 +111,22 @@ def test_early_stop_must_be_a_flag() -> None:
     with pytest.raises(rb.InvalidParameterError, match="early_stop"):
         search.tune_delta(MASS.loop(), MASS_REF, early_stop="yes")  # type: ignore[arg-type]
 
+
+
+def test_a_config_passes_its_early_stop_to_tune_delta(monkeypatch: pytest.MonkeyPatch) -> None:
+    from resetband.config import ConfigError, load_config, parse_config
+
+    cfg = load_config(Path(__file__).parents[1] / "examples" / "mass.toml")
+    assert cfg.early_stop is False
+    spec = cfg.to_dict()
+    spec["tuning"]["early_stop"] = True
+    fast = parse_config(spec, ".")
+    assert fast.early_stop is True
+    assert parse_config(fast.to_dict(), ".").early_stop is True
+    seen: dict[str, Any] = {}
+    monkeypatch.setattr(search, "tune_delta", lambda loop, ref, **kw: seen.update(kw))
+    fast.tune()
+    assert seen["early_stop"] is True
+    spec["tuning"]["early_stop"] = "yes"
+    with pytest.raises(ConfigError, match="early_stop"):
+        parse_config(spec, ".")

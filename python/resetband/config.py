@@ -74,6 +74,7 @@ Schema (SI units; frequencies in rad/s unless the key ends in ``_hz``; [plant], 
     safety_factor = 1.0              # k >= 1
     omega_s = 40.2                   # rad/s, Lemma 2 (default: the sine reference's omega)
     resets_per_period = 0            # budget of steady-state resets of the simulated search
+    early_stop = false               # end search runs once their answer is known (tune_delta's early_stop)
 
 Every error is a :class:`ConfigError` naming the file, the section and the key, e.g.
 ``examples/bad.toml: [encoder] bits = -3: must be an integer in [0, 62]``. Files are read only if they are
@@ -186,6 +187,9 @@ class TuneConfig:
         The Lemma 2 frequency (rad/s) of a sine reference (default its omega); None for the other references.
     resets_per_period
         The budget of steady-state resets per period of the simulated search.
+    early_stop
+        :func:`~resetband.search.tune_delta`'s ``early_stop`` for :meth:`tune` (runs end once their answer is
+        known: several times faster for slow references).
     spec
         The config in canonical form (SI units, rad/s, defaults filled): ``parse_config(cfg.to_dict(), ".")``
         builds the same config.
@@ -207,6 +211,7 @@ class TuneConfig:
     noise_sigmas: float = 3.0
     omega_s: float | None = None
     resets_per_period: float = 0.0
+    early_stop: bool = False
     name: str = ""
     description: str = ""
     source: str | None = None
@@ -296,6 +301,7 @@ class TuneConfig:
         arguments go to ``tune_delta``. The safety factor is not applied: ``safety_factor * result.delta`` is the
         robust band."""
         kwargs.setdefault("resets_per_period", self.resets_per_period)
+        kwargs.setdefault("early_stop", self.early_stop)
         ref = self.reference
         if isinstance(ref, Sampled):
             kwargs.setdefault("period", self.period)
@@ -467,7 +473,7 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
         )
 
     tune = _Table(reader, "tuning", doc.get("tuning", {}))
-    tune.check_keys(("safety_factor", "omega_s", "resets_per_period"))
+    tune.check_keys(("safety_factor", "omega_s", "resets_per_period", "early_stop"))
     k = float(tune.number("safety_factor", 1.0, lo=1.0))
     omega_s = tune.positive("omega_s", None, unit="rad/s")
     if omega_s is not None and not isinstance(reference, Sine):
@@ -477,8 +483,11 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
     if isinstance(reference, Sine):
         omega_s = reference.omega if omega_s is None else float(omega_s)
     budget = float(tune.number("resets_per_period", 0.0, lo=0.0))
-    spec["tuning"] = {"safety_factor": k, "resets_per_period": budget} | (
-        {} if omega_s is None else {"omega_s": omega_s}
+    early_stop = tune.boolean("early_stop", False)
+    spec["tuning"] = (
+        {"safety_factor": k, "resets_per_period": budget}
+        | ({} if omega_s is None else {"omega_s": omega_s})
+        | ({"early_stop": True} if early_stop else {})
     )
 
     try:
@@ -511,6 +520,7 @@ def _parse(reader: _Reader, doc: dict[str, Any]) -> TuneConfig:
         noise_sigmas=sigmas,
         omega_s=omega_s,
         resets_per_period=budget,
+        early_stop=early_stop,
         name=name,
         description=description,
         source=source,
