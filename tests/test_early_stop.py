@@ -130,3 +130,11 @@ def test_a_config_passes_its_early_stop_to_tune_delta(monkeypatch: pytest.Monkey
     spec["tuning"]["early_stop"] = "yes"
     with pytest.raises(ConfigError, match="early_stop"):
         parse_config(spec, ".")
+
+
+def test_tune_laws_band_family_with_early_stop_is_tune_delta_with_early_stop() -> None:
+    a = search.tune_delta(MASS.loop(), MASS_REF, starts=("cold",), periods=20, early_stop=True)
+    b = rb.tune_law(MASS.loop(), MASS_REF, "band", objective="no_resets", starts=("cold",), periods=20,
+                    early_stop=True)  # fmt: skip
+    assert b.value == a.delta
+    np.testing.assert_array_equal(b.trials["cold"][1], a.trials["cold"][1])
