@@ -517,8 +517,15 @@ def sweep(
     sides = [(_delay(dl), _u_limit(ul)) for dl in values("delay", lp.delay) for ul in values("u_limit", lp.u_limit)]
     laws = [max(axes["delta"][1])] if law_name == "delta" else axes[law_name][1] if law_name in axes else [lp.reset]
     _check_grid_units(windows, quants, noises, laws)
+    # each side with its bound on |u| (computed once per side, not per scenario)
+    sides_u = [(side, divergence_bounds(lp, 0.0, side[1])[1]) for side in sides]
     middle = [
-        (qw, nz, sd, sc, side) for sc in schedules for qw in quants for nz in noises for sd in seeds for side in sides
+        (qw, nz, sd, sc, side, ub)
+        for sc in schedules
+        for qw in quants
+        for nz in noises
+        for sd in seeds
+        for side, ub in sides_u
     ]
     codes = np.array([[_structure(qw, nz) for nz in noises] for qw in quants])  # the kernel variant of each middle
     codes = np.broadcast_to(codes[None, :, :, None, None], (len(schedules), *codes.shape, len(seeds), len(sides)))
@@ -532,9 +539,9 @@ def sweep(
     ]
     dist = plan.disturbance(lp)
     plan.scenarios = [
-        (li, qw, nz, sd, sc, ri, dist, n, k0, (bd, divergence_bounds(lp, 0.0, side[1])[1]), side)
+        (li, qw, nz, sd, sc, ri, dist, n, k0, (bd, ub), side)
         for (ri, n, k0, bd, _, _) in windows
-        for (qw, nz, sd, sc, side) in middle
+        for (qw, nz, sd, sc, side, ub) in middle
         for li in inner
     ]
     reps = len(middle) * len(inner)
