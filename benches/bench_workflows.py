@@ -9,12 +9,15 @@ from ``cli.main`` being called to its return, without the interpreter's start an
 - ``resetband tune examples/stage_frd.toml --quick``
 
 The core's share is the time spent inside ``resetband._core.simulate`` and ``resetband._core.sweep`` (timers
-wrapped around them in the child process) over the wall time; ``savefig`` is timed the same way. The process's
-CPU time (user + system, all threads; the core runs on every core) is printed too: on a loaded machine the wall
-time mostly measures the wait for a CPU, the CPU time much less so. The machine's load average
-(``os.getloadavg``) is printed beside each number: on a shared machine a number means little without it.
+wrapped around them in the child process) over the wall time. "figures s" is the main process's time spent on
+figures: drawing them (``resetband._figure_writer.render``) and waiting for the figure workers at the end
+(``FigureWriter.wait``). The process's CPU time (user + system, all threads; the core runs on every core) is
+printed too, and the figure workers' CPU time apart: on a loaded machine the wall time mostly measures the wait
+for a CPU, the CPU time much less so. The machine's load average (``os.getloadavg``) is printed beside each
+number: on a shared machine a number means little without it.
 
-Run: ``python benches/bench_workflows.py [--only NAME ...] [--repeat N] [--json FILE]``.
+Run: ``python benches/bench_workflows.py [--only NAME ...] [--repeat N] [--workers N] [--json FILE]``
+(``--workers``: figure worker processes, ``RESETBAND_FIGURE_WORKERS``; 0 draws in the main process).
 """
 
 from __future__ import annotations
@@ -44,20 +47,28 @@ matplotlib.use("Agg")
 import matplotlib.figure
 from resetband import cli
 
-spent = {"core": 0.0, "savefig": 0.0}
+from resetband import _figure_writer
 
-def timed(kind, fn):
+spent = {"core": 0.0, "figures": 0.0}
+waiting = [False]
+
+def timed(kind, fn, wait=False):
     def wrapper(*args, **kwargs):
+        if waiting[0] and not wait:  # a figure drawn while waiting: counted in the wait
+            return fn(*args, **kwargs)
         t = time.perf_counter()
+        waiting[0] = waiting[0] or wait
         try:
             return fn(*args, **kwargs)
         finally:
+            waiting[0] = waiting[0] and not wait
             spent[kind] += time.perf_counter() - t
     return wrapper
 
 core.simulate = timed("core", core.simulate)
 core.sweep = timed("core", core.sweep)
-matplotlib.figure.Figure.savefig = timed("savefig", matplotlib.figure.Figure.savefig)
+_figure_writer.render = timed("figures", _figure_writer.render)
+_figure_writer.FigureWriter.wait = timed("figures", _figure_writer.FigureWriter.wait, wait=True)
 argv = json.loads(sys.argv[1])
 import resource
 _ru = resource.getrusage(resource.RUSAGE_SELF)
@@ -68,13 +79,15 @@ with contextlib.redirect_stdout(io.StringIO()):
 wall = time.perf_counter() - t0
 import resource
 ru = resource.getrusage(resource.RUSAGE_SELF)
+rc = resource.getrusage(resource.RUSAGE_CHILDREN)
 print(json.dumps({"status": status, "wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime - cpu0,
-                  **{k + "_s": v for k, v in spent.items()}}))
+                  "worker_cpu_s": rc.ru_utime + rc.ru_stime, **{k + "_s": v for k, v in spent.items()}}))
 """
 
 
-def run_one(argv: list[str]) -> dict[str, float]:
-    """Runs one workflow in a child process; returns its wall time, core and savefig time (seconds)."""
+def run_one(argv: list[str], workers: int | None = None) -> dict[str, float]:
+    """Runs one workflow in a child process (with ``workers`` figure workers, None: the default); returns its wall
+    time, CPU time, core and figure time (seconds)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = str(Path(tmp) / "out")
         load_before = os.getloadavg()[0]
@@ -83,7 +96,8 @@ def run_one(argv: list[str]) -> dict[str, float]:
             capture_output=True,
             text=True,
             check=False,
-            env={**os.environ, "PYTHONPATH": str(ROOT / "python")},
+            env={**os.environ, "PYTHONPATH": str(ROOT / "python"),
+                 **({} if workers is None else {"RESETBAND_FIGURE_WORKERS": str(workers)})},
         )
         if proc.returncode != 0:
             raise RuntimeError(f"{argv} failed:\n{proc.stderr}")
@@ -97,19 +111,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--only", nargs="*", choices=list(WORKFLOWS), help="workflows to run (default: all)")
     parser.add_argument("--repeat", type=int, default=1, help="runs per workflow; the fastest is reported")
+    parser.add_argument("--workers", type=int, help="figure worker processes (default: resetband's default)")
     parser.add_argument("--json", help="also write the rows to this file")
     args = parser.parse_args()
     names = args.only or list(WORKFLOWS)
-    print(f"{'workflow':16s} {'wall s':>8s} {'cpu s':>8s} {'core s':>8s} {'core %':>7s} {'savefig s':>9s} "
-          f"{'load 1m':>8s}")  # fmt: skip
+    print(f"{'workflow':16s} {'wall s':>8s} {'cpu s':>8s} {'worker cpu s':>12s} {'core s':>8s} {'core %':>7s} "
+          f"{'figures s':>9s} {'load 1m':>8s}")  # fmt: skip
     rows = {}
     for name in names:
-        runs = [run_one(WORKFLOWS[name]) for _ in range(args.repeat)]
+        runs = [run_one(WORKFLOWS[name], args.workers) for _ in range(args.repeat)]
         best = min(runs, key=lambda r: r["wall_s"])
         rows[name] = best
         share = 100 * best["core_s"] / best["wall_s"]
-        print(f"{name:16s} {best['wall_s']:8.2f} {best['cpu_s']:8.2f} {best['core_s']:8.2f} {share:7.1f} "
-              f"{best['savefig_s']:9.2f} "
+        print(f"{name:16s} {best['wall_s']:8.2f} {best['cpu_s']:8.2f} {best['worker_cpu_s']:12.2f} "
+              f"{best['core_s']:8.2f} {share:7.1f} {best['figures_s']:9.2f} "
               f"{best['load_1min']:8.2f}", flush=True)  # fmt: skip
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))

@@ -13,12 +13,14 @@ import argparse
 import math
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from . import bands, describing, plotting, pseudo, search, stability
+from ._figure_writer import FigureWriter, default_workers
 from ._files import prepare_out
 from .compare import compare_laws
 from .design import design_cglp_pid
@@ -118,7 +120,7 @@ def loop_section(st: Study) -> None:
     )
     st.figure(
         "open_loop",
-        plotting.open_loop_plot(ex.plant, ex.controller, w),
+        partial(plotting.open_loop_plot, ex.plant, ex.controller, w),
         "Open loop L = P C of the base linear system (BLS) and of the sinusoidal-input describing function (SIDF, "
         "eq. (G)), every crossing marked (circles: gain crossovers, squares: phase crossovers). Reset adds phase "
         "at the crossover without the gain cost of a linear lead.",
@@ -188,7 +190,7 @@ def s_sigma_section(st: Study, delta: float) -> None:
     st.table("s_sigma", cols)
     st.figure(
         "s_sigma",
-        plotting.s_sigma_plot(list(curves.values()), predicted=pred, resets=True),
+        partial(plotting.s_sigma_plot, list(curves.values()), predicted=pred, resets=True),
         "S_sigma = max|e|/|r| in steady state against frequency (paper Figs. 'Ssigmar0' and 'Sqr0rb'), and the "
         "resets per period. Quantization fires unmodelled resets well below the bandwidth (the bump); the tuned "
         "reset band removes them and brings S_sigma back to the linear loop's, up to the frequency where the "
@@ -249,14 +251,14 @@ def time_section(st: Study, good: float, bad: float, omega_band: float) -> None:
         st.table(name, {k: list(v)[:n] for k, v in cols.items()})
     st.figure(
         "last_periods",
-        plotting.time_responses_plot(runs, ncols=2),
+        partial(plotting.time_responses_plot, runs, ncols=2),
         "Steady-state error over the last two periods at three frequencies, without (left) and with (right) "
         "quantization (paper Fig. 'lastper'); dots mark reset instants. Near standstill the quantized error "
         "chatters across zero and fires many resets.",
     )
     st.figure(
         "band_time_response",
-        plotting.time_responses_plot(band_runs, ncols=1),
+        partial(plotting.time_responses_plot, band_runs, ncols=1),
         f"Steady state at {omega_band:.3g} rad/s with zero-crossing resets, a well-tuned and a badly tuned band "
         "(paper Figs. 'rb_improvement' and 'rb_deter').",
     )
@@ -323,8 +325,10 @@ def tuning_section(st: Study) -> dict[str, Any]:
     )
     st.figure(
         "s_sigma_vs_delta",
-        plotting.delta_sensitivity_plot(
-            sens, marks={"Lemma 2": out[first]["lemma2_delta_m"], "verified": out[first]["verified_delta_m"]}
+        partial(
+            plotting.delta_sensitivity_plot,
+            sens,
+            marks={"Lemma 2": out[first]["lemma2_delta_m"], "verified": out[first]["verified_delta_m"]},
         ),
         f"S_sigma against the band delta at {first} (paper Fig. 'Sqdelta'): a hard edge where the steady-state "
         "error stops touching the band.",
@@ -364,7 +368,7 @@ def double_sine_section(st: Study) -> None:
     )
     st.figure(
         "double_sine",
-        plotting.error_estimate_plot(res, estimate, ideal=ideal),
+        partial(plotting.error_estimate_plot, res, estimate, ideal=ideal),
         "Error for the double-sine reference (paper Fig. 'doublesine') with the simulation-verified band, beside "
         "the error without quantization and the linear estimate sum_i S_BLS(j w_i) R_i.",
     )
@@ -432,7 +436,7 @@ def stage_section(st: Study) -> None:
     st.results["stage_experiment"] = out
     st.figure(
         "stage_band_switch",
-        plotting.time_responses_plot(runs, ncols=2, unit="nm"),
+        partial(plotting.time_responses_plot, runs, ncols=2, unit="nm"),
         "Precision stage at 7.9 Hz: zero-crossing resets, then the reset band switched on mid-run as in the "
         "paper's experiment (Figs. 'r0_good_bad_f7_9' and 'Q3_r0_good_bad_f7_9').",
     )
@@ -540,10 +544,9 @@ def mitigations_section(st: Study) -> dict[str, Any]:
         if cmp.flagged[:, i].any():
             cols[f"{key}_flag"] = cmp.flags[:, i]
     st.table("mitigations", cols)
-    cp = cmp.plot()
     st.figure(
         "mitigations",
-        cp,
+        cmp.plot,
         "S_sigma (top) and steady-state resets per period (bottom) against frequency for every mitigation law "
         "tuned for the paper's references, on the quantized loop; dashed: the linear loop (black, no reset) and "
         "the ideal reset loop (grey, zero crossing without quantization).",
@@ -799,7 +802,7 @@ def experiment_section(st: Study) -> None:
             for k in range(4):
                 cols[f"number_{k + 1}_db"].append(float(sim[a, b, k]))
     st.table("experiment_fit", cols)
-    st.figure("experiment_fit", _experiment_plot(sim, noises, dists, (i, j)),
+    st.figure("experiment_fit", partial(_experiment_plot, sim, noises, dists, (i, j)),
               "The four measured numbers of the stage experiment (dashed) against the measurement noise, one curve per "
               "floor-vibration level; the best fit circled.")  # fmt: skip
     rows = ["| number | measured | best fit | residual |", "|---|---|---|---|"]
@@ -845,7 +848,7 @@ def experiment_section(st: Study) -> None:
 def _experiment_plot(sim: np.ndarray, noises: list[float], dists: list[float], best: tuple[int, int]) -> Any:
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True)
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True, layout="constrained")
     x = np.array(noises) * 1e9
     for k, (ax, (name, value)) in enumerate(zip(axes.ravel(), EXPERIMENT.items(), strict=True)):
         for a, d in enumerate(dists):
@@ -993,8 +996,6 @@ def run_study(
     ``out`` must be a new or empty folder, or one resetband wrote before (``force``: any folder); it is checked
     before the computation (:func:`resetband._files.prepare_out`) and ``Study.out`` is its real path. Files are
     replaced through a rename, never written through a symlink."""
-    from tqdm.auto import tqdm
-
     t0 = time.perf_counter()
     makers: dict[str, Callable[[], Example]] = {"mass": mass, "stage": stage}
     if example not in makers:
@@ -1005,11 +1006,26 @@ def run_study(
     import matplotlib
 
     matplotlib.use("Agg", force=False)
-    ex = makers[example]()
-    st = Study(ex, folder, quick)
+    with FigureWriter(default_workers()) as writer:  # its start overlaps the computation
+        st = Study(makers[example](), folder, quick, writer=writer)
+        _sections(st, progress)
+        st.wait_figures()
+        elapsed = time.perf_counter() - t0
+        st.results["wall_time_s"] = elapsed
+        st.results["timings_s"] = dict(st.timings)
+        st.text(f"The study took {elapsed:.1f} s{' (reduced grid)' if quick else ''}.")
+        st.finish()
+    return st
+
+
+def _sections(st: Study, progress: bool | None) -> None:
+    """The sections of :func:`run_study`, in reading order, each timed (:meth:`Study.lap`)."""
+    from tqdm.auto import tqdm
+
+    ex = st.example
     st.text(f"# resetband study: the {ex.name} example", "", ex.description + ".")
     steps = ["loop", "tuning", "S_sigma", "time responses", "mitigations"]
-    steps += ["stage experiment", "experiment explained"] if example == "stage" else []
+    steps += ["stage experiment", "experiment explained"] if ex.name == "stage" else []
     bar = tqdm(steps, desc="resetband study", disable=None if progress is None else not progress, leave=False)
     st.lap("setup")
     loop_section(st)
@@ -1030,7 +1046,7 @@ def run_study(
     mitigations_section(st)
     st.lap("mitigations")
     bar.update()
-    if example == "stage":
+    if ex.name == "stage":
         stage_section(st)
         st.lap("stage")
         bar.update()
@@ -1043,12 +1059,6 @@ def run_study(
     if "experiment_fit" in st.results:
         notes.append(st.results["experiment_fit"]["verdict"])
     st.text("## Where the simulation disagrees with the paper, and why", "", *[f"- {d}" for d in notes])
-    elapsed = time.perf_counter() - t0
-    st.results["wall_time_s"] = elapsed
-    st.results["timings_s"] = dict(st.timings)
-    st.text(f"The study took {elapsed:.1f} s{' (reduced grid)' if quick else ''}.")
-    st.finish()
-    return st
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -7,7 +7,7 @@ import csv
 import io
 import json
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from . import plotting
+from ._figure_writer import FigureWriter
 from ._files import write_atomic
 from .examples import Example
 
@@ -35,6 +36,8 @@ class Study:
     #: Wall time (s) of each part of the run, in the order run (``--timings``), measured by :meth:`lap`.
     timings: dict[str, float] = field(default_factory=dict)
     started: float = field(default_factory=time.perf_counter)
+    #: Writes the figures (the default draws each in this process as it comes).
+    writer: FigureWriter = field(default_factory=FigureWriter)
 
     def lap(self, name: str) -> None:
         """Adds the wall time since the previous lap (or since the study was created) to ``timings[name]``."""
@@ -52,13 +55,10 @@ class Study:
         self.sections += 1
         self.text(f"## {self.sections}. {title}", *(("", *lines) if lines else ()))
 
-    def figure(self, name: str, plot: plotting.ControlPlot, caption: str) -> None:
-        """Saves ``plot`` as ``name.png`` and adds it to the report with ``caption``."""
-        fig = plot.figure
-        write_atomic(self.out, f"{name}.png", lambda f: fig.savefig(f, format="png", dpi=100, bbox_inches="tight"))
-        import matplotlib.pyplot as plt
-
-        plt.close(plot.figure)
+    def figure(self, name: str, make: Callable[[], plotting.ControlPlot], caption: str) -> None:
+        """Writes the figure ``make()`` as ``name.png`` (through :attr:`writer`: in a worker process while the
+        run goes on, or here) and adds it to the report with ``caption``."""
+        self.writer.submit(self.out, name, make)
         self.files.append(f"{name}.png")
         self.report += [f"![{name}]({name}.png)", "", f"*{caption}* Data: `{name}.csv`.", ""]
 
@@ -79,8 +79,14 @@ class Study:
     def text(self, *lines: str) -> None:
         self.report += [*lines, ""]
 
+    def wait_figures(self) -> None:
+        """Waits for the figures still being drawn (re-raises a figure's error); the wait is the lap "figures"."""
+        self.writer.wait()
+        self.lap("figures")
+
     def finish(self) -> None:
-        """Writes ``results.json`` and ``report.md``."""
+        """Waits for the figures, then writes ``results.json`` and ``report.md``."""
+        self.writer.wait()
         data = json.dumps(self.results, indent=2, default=jsonable).encode()
         write_atomic(self.out, "results.json", lambda f: f.write(data))
         report = "\n".join(self.report).encode()

@@ -26,12 +26,14 @@ import argparse
 import math
 import sys
 import time
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from . import bands, describing, plotting, search
+from ._figure_writer import FigureWriter, default_workers
 from ._files import prepare_out
 from .config import TuneConfig, load_config
 from .delay import delay_split
@@ -44,7 +46,7 @@ from .loop import SSigmaResult, steady_state_window
 from .margins import Margins, default_omega_range, margins
 from .reset import NoReset, ResetBand, ZeroCrossing
 from .sampled import require_stable_bls, sampled_stability
-from .study import Study
+from .study_files import Study
 from .units import format_frequency, format_length, markdown_text
 
 __all__ = ["add_arguments", "run", "tune_config"]
@@ -125,7 +127,8 @@ def tune_config(
         raise UnstableLoopError(_unstable_advice(str(exc), cfg, lp)) from exc
     stage = _Stages(8 + (c_folder is not None) + (cfg.fit is not None), progress)
     try:
-        return _tune(cfg, path, folder, c_folder, quick, force, stage, t0)
+        with FigureWriter(default_workers()) as writer:  # its start overlaps the computation
+            return _tune(cfg, path, folder, c_folder, quick, force, stage, t0, writer)
     finally:
         stage.close()
 
@@ -139,6 +142,7 @@ def _tune(
     force: bool,
     stage: _Stages,
     t0: float,
+    writer: FigureWriter,
 ) -> Study:
     """The stages of :func:`tune_config`, after its checks."""
     lp = cfg.loop
@@ -148,7 +152,7 @@ def _tune(
     omega_c = loops["df"].crossover
     amp = cfg.amplitude
     ex = Example(cfg.name or Path(path).stem, lp.plant, ctrl, lp.fs, lp.quantizer, amp, omega_c, cfg.description)
-    st = Study(ex, folder, quick, started=t0)
+    st = Study(ex, folder, quick, started=t0, writer=writer)
     st.lap("config, margins")
     stage("the Lemma 2 band")
     rule = cfg.lemma2()
@@ -203,7 +207,7 @@ def _tune(
     stage("the open loop")
     top = max((float(m.crossovers.max()) for m in loops.values() if m.crossovers.size), default=1e3)
     w = np.geomspace(min(1.0, omega_c / 1e3), max(1e5, 100 * top), 300) if cfg.frd is None else cfg.frd.omega
-    st.figure("open_loop", plotting.open_loop_plot(plant, ctrl, w),
+    st.figure("open_loop", partial(plotting.open_loop_plot, plant, ctrl, w),
               "Open loop of the BLS and of the SIDF, every crossing marked (circles: gain crossovers, squares: "
               "phase crossovers).")  # fmt: skip
     l_bls, l_df = describing.loop_bls(plant, ctrl, w), describing.loop_df(plant, ctrl, w)
@@ -240,7 +244,7 @@ def _tune(
             f"{with_flag(f'{at_ref.s_db[0]:.1f} dB', at_ref.flags[0])} with "
             f"{at_ref.resets_per_period[0]:g} resets per period."
         )
-    st.figure("s_sigma", plotting.s_sigma_plot(curves, resets=True), "S_sigma and resets per period.")
+    st.figure("s_sigma", partial(plotting.s_sigma_plot, curves, resets=True), "S_sigma and resets per period.")
     if note := flag_note(curves):
         st.text(note)
     st.table("s_sigma", {"omega_rad_s": grid, **{c.label: c.s_db for c in curves}, **flag_columns(curves)})
@@ -249,7 +253,8 @@ def _tune(
     deltas = np.linspace(0.0, 2.5 * tuned.delta, 11 if quick else 31)
     stage(f"S_sigma at {deltas.size} bands")
     sens = search.delta_sensitivity(lp, cfg.simulation_reference(cfg.tune_duration()), deltas, period=cfg.period)
-    st.figure("s_sigma_vs_delta", plotting.delta_sensitivity_plot(sens, {"Lemma 2": rule.delta, "recommended": robust}),
+    marks = {"Lemma 2": rule.delta, "recommended": robust}
+    st.figure("s_sigma_vs_delta", partial(plotting.delta_sensitivity_plot, sens, marks),
               "S_sigma against the band at the configured reference.")  # fmt: skip
     st.table("s_sigma_vs_delta", {"delta_m": deltas, "s_db": sens.s_db, "resets_per_period": sens.resets_per_period})
     st.lap("S_sigma vs delta")
@@ -263,7 +268,7 @@ def _tune(
             ref, duration, window_start=start
         ),
     }
-    st.figure("band_time_response", plotting.time_responses_plot(runs, unit="um" if amp > 1e-6 else "nm"),
+    st.figure("band_time_response", partial(plotting.time_responses_plot, runs, unit="um" if amp > 1e-6 else "nm"),
               "Steady state with zero-crossing resets and with the recommended band.")  # fmt: skip
     st.results["time_responses"] = {k: r.metrics for k, r in runs.items()}
     st.lap("time responses")
@@ -287,10 +292,11 @@ def _tune(
         )
     if c_folder is not None:
         st.lap("export C")
+    stage("figures and report")
+    st.wait_figures()
     st.results["wall_time_s"] = time.perf_counter() - t0
     st.results["timings_s"] = dict(st.timings)
     st.text(f"The tuning took {st.results['wall_time_s']:.1f} s.")
-    stage("figures and report")
     st.finish()
     return st
 
@@ -350,7 +356,7 @@ def _measured(st: Study, cfg: TuneConfig, rule: bands.DeltaRule) -> None:
         "|---|---|---|",
         *(f"| {a} | {b} | {c} |" for a, b, c in rows),
     )
-    st.figure("fit", fit.plot(), "Measured frequency response and the fitted model, with the fit error.")
+    st.figure("fit", fit.plot, "Measured frequency response and the fitted model, with the fit error.")
     st.table("fit", {"omega_rad_s": fit.omega, "data_db": fit.data.magnitude_db, "data_deg": fit.data.phase_deg,
                      "error_db": fit.error_db, "error_deg": fit.error_deg})  # fmt: skip
 
