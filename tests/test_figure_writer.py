@@ -96,6 +96,16 @@ def test_a_figure_written_in_the_worker_is_the_bytes_savefig_writes_here(tmp_pat
     assert (tmp_path / "open_loop.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
 
 
+def test_the_worker_draws_with_the_callers_matplotlib_settings(tmp_path: Path) -> None:
+    import matplotlib
+
+    with matplotlib.rc_context({"lines.linewidth": 4.0, "axes.facecolor": "#eeeeff"}):
+        with _not_here(), fw.FigureWriter(1) as writer:
+            _ready(writer).submit(tmp_path, "styled", OPEN_LOOP)
+        assert (tmp_path / "styled.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
+    assert (tmp_path / "styled.png").read_bytes() != _savefig_bytes(OPEN_LOOP)
+
+
 def test_a_figure_is_drawn_once_and_its_outside_legend_stays_inside_the_png(tmp_path: Path) -> None:
     import matplotlib.figure
 

@@ -55,6 +55,9 @@ WORKERS_ENV = "RESETBAND_FIGURE_WORKERS"
 #: Longest wait (s) between two chances for the main thread to take a Ctrl-C while it waits for a figure.
 SLICE = 0.05
 
+#: Scheduling priority a worker lowers itself by (``os.nice``): it draws on a core the run leaves idle and yields
+#: to the core's threads on a busy machine, where :meth:`FigureWriter.wait` draws the queued figures itself.
+NICE = 10
 #: Seconds a worker stopped while drawing is given to remove its temporary file before it is killed.
 EXIT_GRACE = 2.0
 
@@ -234,10 +237,10 @@ class FigureWriter:
         self._jobs: list[_Job] = []  # every job since the last wait, in order
         self._queue: deque[_Job] = deque()  # jobs no worker has taken yet
         if workers > 0 and sys.executable:
-            import matplotlib
-
-            rc = dict(matplotlib.rcParams.copy())
-            rc.pop("backend", None)  # workers draw with Agg whatever this process displays with
+            rc: dict[str, Any] = {}
+            if "matplotlib" in sys.modules:  # the caller's settings (style, fonts); none if it never imported it
+                rc = dict(sys.modules["matplotlib"].rcParams.copy())
+                rc.pop("backend", None)  # workers draw with Agg whatever this process displays with
             try:
                 for _ in range(workers):
                     self._workers.append(_Worker(self, rc))
@@ -393,6 +396,8 @@ def serve() -> None:
     """The worker's loop: reads the settings (matplotlib's rcParams), then jobs from stdin until it closes; answers
     each on stdout with the warnings raised or the error. Started by :class:`FigureWriter`."""
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # unwinds write_atomic: no temporary file left
+    if hasattr(os, "nice"):
+        os.nice(NICE)
     inp = sys.stdin.buffer
     out = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # whatever prints goes to stderr, not into the answers

@@ -115,22 +115,22 @@ def tune_config(
     controller with the recommended band (see :func:`~resetband.export.prepare_export_folder` for the folder
     rules); returns the study. ``progress``: a line per stage and a bar on stderr (None: on a terminal only)."""
     t0 = time.perf_counter()
-    cfg = load_config(path, csv=csv)
-    lp = cfg.loop
-    folder = prepare_out(out, force)
-    c_folder = None if export_dir is None else prepare_export_folder(export_dir, force=force)
-    try:
-        require_stable_bls(lp.plant, lp.controller, lp.fs, lp.delay, "resetband tune")
-    except UnstableLoopError as exc:
-        if cfg.design is not None:  # the design is what the user asked for: show it before the error
-            print(str(cfg.design))
-        raise UnstableLoopError(_unstable_advice(str(exc), cfg, lp)) from exc
-    stage = _Stages(8 + (c_folder is not None) + (cfg.fit is not None), progress)
-    try:
-        with FigureWriter(default_workers()) as writer:  # its start overlaps the computation
+    with FigureWriter(default_workers()) as writer:  # started first: its start overlaps the computation
+        cfg = load_config(path, csv=csv)
+        lp = cfg.loop
+        folder = prepare_out(out, force)
+        c_folder = None if export_dir is None else prepare_export_folder(export_dir, force=force)
+        try:
+            require_stable_bls(lp.plant, lp.controller, lp.fs, lp.delay, "resetband tune")
+        except UnstableLoopError as exc:
+            if cfg.design is not None:  # the design is what the user asked for: show it before the error
+                print(str(cfg.design))
+            raise UnstableLoopError(_unstable_advice(str(exc), cfg, lp)) from exc
+        stage = _Stages(8 + (c_folder is not None) + (cfg.fit is not None), progress)
+        try:
             return _tune(cfg, path, folder, c_folder, quick, force, stage, t0, writer)
-    finally:
-        stage.close()
+        finally:
+            stage.close()
 
 
 def _tune(
