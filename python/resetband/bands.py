@@ -220,15 +220,15 @@ def _components(signal: Signal | ArrayLike | None, fs: float | None, name: str) 
     if isinstance(sig, Sampled):
         if fs is None:
             raise invalid("fs", fs, f"a sampled {name} needs the sampling rate fs (Hz) for its Fourier decomposition")
-        ms, mean = _fourier(sig.values, positive("fs", fs), None, 1e-6, name)
-        return np.array([abs(c.amplitude) for c in ms.components]), np.array([c.omega for c in ms.components]), mean
+        return _sampled_components(sig.values, positive("fs", fs), None, name)
     comps = sig.components
     return np.array([abs(c.amplitude) for c in comps]), np.array([c.omega for c in comps]), 0.0
 
 
-def _fourier(
+def _spectrum(
     values: NDArray[np.float64], fs: float, period: float | None, tol: float, name: str
-) -> tuple[MultiSine, float]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
+    """``(amplitudes, omegas, phases, mean)`` of the components of :func:`fourier_components` (as arrays)."""
     x = values
     if period is not None:
         n_period = round(positive("period", period) * fs)
@@ -248,10 +248,27 @@ def _fourier(
     keep = amp > tol * (np.max(amp) if amp.size else 0.0)
     if not np.any(keep):
         raise invalid(name, "a constant signal", "has no oscillating component to decompose")
-    phase = np.angle(np.exp(1j * phase))
+    return amp[keep], omega[keep], np.angle(np.exp(1j * phase[keep])), mean
+
+
+def _fourier(
+    values: NDArray[np.float64], fs: float, period: float | None, tol: float, name: str
+) -> tuple[MultiSine, float]:
+    amp, omega, phase, mean = _spectrum(values, fs, period, tol, name)
     return MultiSine(
-        [Sine(float(a), float(w), float(p)) for a, w, p in zip(amp[keep], omega[keep], phase[keep], strict=True)]
+        [Sine(float(a), float(w), float(p)) for a, w, p in zip(amp, omega, phase, strict=True)]
     ), mean
+
+
+def _sampled_components(
+    values: NDArray[np.float64], fs: float, period: float | None, name: str
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    """``(amplitudes, omegas, mean)`` of sampled values, as :func:`_fourier`'s components would give them, without
+    building one :class:`Sine` per component (a long record has tens of thousands)."""
+    amp, omega, phase, mean = _spectrum(values, fs, period, 1e-6, name)
+    if not (np.all(np.isfinite(amp)) and np.all(np.isfinite(phase))):
+        _fourier(values, fs, period, 1e-6, name)  # raises the components' own error
+    return amp, omega, mean
 
 
 def fourier_components(samples: ArrayLike, fs: float, period: float | None = None, tol: float = 1e-6) -> MultiSine:
@@ -499,15 +516,13 @@ def delta_multisine(
     if isinstance(sig, Sampled):
         if fs is None:
             raise invalid("fs", fs, "a sampled reference needs the sampling rate fs (Hz)")
-        ms, mean = _fourier(sig.values, positive("fs", fs), period, 1e-6, "reference")
-        comps = ms.components
+        amps, omegas, mean = _sampled_components(sig.values, positive("fs", fs), period, "reference")
     else:
-        comps = sig.components
-    amps = np.array([abs(c.amplitude) for c in comps])
+        amps = np.array([abs(c.amplitude) for c in sig.components])
+        omegas = np.array([c.omega for c in sig.components])
     if not np.any(amps > 0):
         raise invalid("reference", reference, "needs a component with a non-zero amplitude")
-    omegas = np.array([c.omega for c in comps])
-    label = "Lemma 2, multi-sine" if len(comps) > 1 else "Lemma 2"
+    label = "Lemma 2, multi-sine" if amps.size > 1 else "Lemma 2"
     return _rule(
         plant,
         controller,
@@ -529,15 +544,15 @@ def _loop_rule(loop: Loop, reference: Signal, period: float, noise_sigmas: float
     """The closed-form rule for a loop's own quantizer, noise and disturbance (``q = 0`` for an ideal sensor)."""
     q = loop.quantizer.q if loop.quantizer is not None else 0.0
     if isinstance(reference, Sampled):
-        ms, mean = _fourier(reference.values, loop.fs, period, 1e-6, "reference")
-        comps: tuple[Sine, ...] = ms.components
+        amps, omegas, mean = _sampled_components(reference.values, loop.fs, period, "reference")
     else:
-        comps, mean = reference.components, 0.0
+        amps = np.array([abs(c.amplitude) for c in reference.components])
+        omegas, mean = np.array([c.omega for c in reference.components]), 0.0
     return _rule(
         loop.plant,
         loop.controller,
-        np.array([abs(c.amplitude) for c in comps]),
-        np.array([c.omega for c in comps]),
+        amps,
+        omegas,
         q,
         1.0,
         None,
