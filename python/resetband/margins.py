@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._lazy import scipy
+from ._memo import Memo, value_key
 from ._validate import OMEGA_LIMITS, finite, invalid
 from ._validate import omega_range as checked_omega_range
 from .describing import Method, band_pair, loop_bls, loop_df
@@ -34,7 +35,7 @@ from .errors import ResetbandWarning
 from .nyquist import Verdict, count_open_loop, nyquist_verdict, pole_verdict
 from .plant import Plant, as_plant
 from .robust import SetMargins, over_plants
-from .systems import as_reset_system
+from .systems import StateSpace, as_reset_system
 
 if TYPE_CHECKING:
     from .plotting import ControlPlot
@@ -343,6 +344,48 @@ def margins(
         ``gain_margin``, ``peak_sensitivity``, ``modulus_margin``, ``stable``, ``verdict``, ``.plot()``.
     """
     p = as_plant(plant)
+    args = (method, omega_range, delta, amplitude, open_loop_unstable)
+    try:  # computed once per distinct loop (keyed on the values); each caller gets its own arrays
+        key = value_key(_plant_key(p), _controller_key(controller), *args)
+        hash(key)
+    except TypeError:  # an argument with no value key (it is refused below, or cannot be cached)
+        return _margins(p, controller, *args)
+    m = _MEMO.get(key, lambda: _margins(p, controller, *args))
+    arrays = {k: getattr(m, k).copy() for k in ("crossovers", "phase_margins", "phase_crossovers", "gain_margins")}
+    verdict = None if m.stability is None else replace(m.stability, poles=m.stability.poles.copy())
+    return replace(m, plant=p.source, controller=controller, stability=verdict, **arrays)
+
+
+#: Margins of the loops met so far (:func:`margins`).
+_MEMO = Memo(size=64)
+
+
+def _plant_key(p: Plant) -> tuple[Any, ...]:
+    """What :func:`margins` reads of a plant: its model's matrices, its data and its delays."""
+    m, d = p.model, p.data
+    model = None if m is None else (m.A, m.B, m.C, m.D)
+    data = None if d is None else (d.omega, d.response, d.delay)
+    return (model, data, p.delay)
+
+
+def _controller_key(controller: Any) -> tuple[Any, ...]:
+    """What :func:`margins` reads of a controller: its matrices and reset matrix (TypeError for another value)."""
+    if not isinstance(controller, StateSpace):
+        raise TypeError("no value key")
+    c = as_reset_system(controller)
+    return (c.A, c.B, c.C, c.D, c.A_rho)
+
+
+def _margins(
+    p: Plant,
+    controller: Any,
+    method: Method,
+    omega_range: tuple[float, float] | None,
+    delta: float | None,
+    amplitude: float | None,
+    open_loop_unstable: int,
+) -> Margins:
+    """:func:`margins` of the plant ``p`` (a :class:`Plant`)."""
     measured = p.omega_range
     if isinstance(open_loop_unstable, bool) or not isinstance(open_loop_unstable, int | np.integer) or (
         open_loop_unstable < 0
