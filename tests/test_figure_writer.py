@@ -4,10 +4,12 @@ process or temporary file left after a run, an error or an interrupt."""
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import time
 import warnings
+from collections.abc import Iterator
 from functools import partial
 from pathlib import Path
 from unittest import mock
@@ -42,9 +44,13 @@ def _ready(writer: fw.FigureWriter) -> fw.FigureWriter:
     return writer
 
 
-def _not_here() -> mock._patch:  # type: ignore[type-arg]
-    """Drawing in this process fails: what is written was drawn by a worker."""
-    return mock.patch.object(fw, "render", side_effect=AssertionError("drawn in the main process"))
+@contextlib.contextmanager
+def _not_here() -> Iterator[None]:
+    """Drawing in this process fails, and wait() waits for the workers however long they take: what is written
+    was drawn by a worker."""
+    with mock.patch.object(fw, "render", side_effect=AssertionError("drawn in the main process")):
+        with mock.patch.object(fw, "GRACE", 600.0):
+            yield
 
 
 def _savefig_bytes(make) -> bytes:  # type: ignore[no-untyped-def]
@@ -195,6 +201,30 @@ def test_the_figures_of_a_worker_that_died_are_drawn_here(tmp_path: Path) -> Non
         assert time.monotonic() < deadline
     assert (tmp_path / "slow.png").exists()
     assert (tmp_path / "after.png").exists()
+
+
+def test_a_figure_a_starved_worker_has_not_finished_is_drawn_here_too(tmp_path: Path) -> None:
+    with fw.FigureWriter(1) as writer:
+        _ready(writer).submit(tmp_path, "slow", partial(_slow_elsewhere, os.getpid()))
+        while writer._workers[0].job is None:
+            time.sleep(0.02)
+        t = time.monotonic()
+        writer.wait()
+        assert time.monotonic() - t < 20  # not the worker's 30 s
+        pid = writer.pids()[0]
+    assert (tmp_path / "slow.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
+    assert _gone(pid)
+    assert [p.name for p in tmp_path.iterdir()] == ["slow.png"]
+
+
+def test_the_temporary_files_a_killed_writer_left_are_removed_and_nothing_else(tmp_path: Path) -> None:
+    from resetband._files import remove_partial
+
+    names = ["slow.png", ".slow.png.k2j4h1x0.tmp", ".slow.png.q9w8e7r6.tmp", ".other.png.a1b2.tmp", ".slow.csv.x.tmp"]
+    for name in names:
+        (tmp_path / name).write_bytes(b"x")
+    remove_partial(tmp_path, "slow.png")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".other.png.a1b2.tmp", ".slow.csv.x.tmp", "slow.png"]
 
 
 def test_a_worker_that_cannot_start_leaves_the_drawing_here(tmp_path: Path) -> None:

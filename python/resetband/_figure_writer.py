@@ -23,11 +23,11 @@ from __future__ import annotations
 import os
 import pickle
 import queue
-import signal
 import struct
 import subprocess
 import sys
 import threading
+import time
 import traceback
 import warnings
 from collections import deque
@@ -39,7 +39,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import IO, TYPE_CHECKING, Any
 
-from ._files import write_atomic
+from ._files import remove_partial, write_atomic
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -58,8 +58,9 @@ SLICE = 0.05
 #: Scheduling priority a worker lowers itself by (``os.nice``): it draws on a core the run leaves idle and yields
 #: to the core's threads on a busy machine, where :meth:`FigureWriter.wait` draws the queued figures itself.
 NICE = 10
-#: Seconds a worker stopped while drawing is given to remove its temporary file before it is killed.
-EXIT_GRACE = 2.0
+#: Seconds :meth:`FigureWriter.wait` gives a worker to finish the figure it is drawing before drawing it here as
+#: well (a worker starved by a busy machine); the first to finish writes it, the same bytes either way.
+GRACE = 1.0
 
 _HEADER = struct.Struct("<QQ")  # job id, length of the pickle that follows
 _BOOT = "import sys, json; sys.path[:] = json.loads(sys.argv[1]); from resetband._figure_writer import serve; serve()"
@@ -198,23 +199,20 @@ class _Worker:
         if job is not None:
             job.done.set_exception(_DrawHere(f"the figure worker (pid {self.proc.pid}) exited"))
 
-    def close(self, busy: bool) -> None:
-        """Ends the worker, then waits for it and for its threads: idle, it is killed (an orderly exit would cost
-        the interpreter's shutdown); ``busy``, terminated, which removes the temporary file of the figure it
-        is writing (killed if it has not exited after :data:`EXIT_GRACE` s)."""
+    def close(self) -> None:
+        """Kills the worker (an orderly exit would cost the interpreter's shutdown), waits for it and its threads,
+        and removes the temporary file of a figure it was writing."""
+        with self.owner.lock:
+            job = self.job
         self.outbox.put(None)
-        if busy:
-            self.proc.terminate()
-            try:
-                self.proc.wait(EXIT_GRACE)
-            except subprocess.TimeoutExpired:
-                pass
         self.proc.kill()
         self.proc.wait()
         for t in self.threads:
             t.join()
         assert self.proc.stdout is not None
         self.proc.stdout.close()
+        if job is not None:
+            remove_partial(job.folder, f"{job.name}.png")
 
 
 class FigureWriter:
@@ -293,9 +291,9 @@ class FigureWriter:
                     w.outbox.put((w.job.id, w.job.payload))
 
     def wait(self) -> None:
-        """Draws the queued figures here while the workers finish theirs (a figure whose worker died is drawn
-        here too), then re-emits the warnings the workers raised, in the order of the figures, and re-raises
-        the first error."""
+        """Draws the queued figures here while the workers finish theirs, gives those :data:`GRACE` seconds and
+        draws here the ones still unfinished (and any whose worker died), then re-emits the warnings the workers
+        raised, in the order of the figures, and re-raises the first error."""
         jobs, self._jobs = self._jobs, []
         while True:
             with self.lock:
@@ -303,6 +301,7 @@ class FigureWriter:
             if job is None:
                 break
             job.draw_here()
+        deadline = time.monotonic() + GRACE
         caught: _Answer = []
         for job in jobs:
             while True:
@@ -310,7 +309,10 @@ class FigureWriter:
                     caught += job.done.result(timeout=SLICE)
                     break
                 except FutureTimeout:
-                    continue
+                    if time.monotonic() < deadline:
+                        continue
+                    render(job.folder, job.name, job.make)  # the worker's answer, if it comes, is not read
+                    break
                 except _DrawHere:
                     render(job.folder, job.name, job.make)
                     break
@@ -322,9 +324,8 @@ class FigureWriter:
         with self.lock:
             workers, self._workers = self._workers, []
             self._queue.clear()
-            busy = [w.job is not None for w in workers]
-        for w, b in zip(workers, busy, strict=True):
-            w.close(busy=b)
+        for w in workers:
+            w.close()
         self._jobs = []
 
     def __enter__(self) -> FigureWriter:
@@ -392,12 +393,22 @@ def _warm_up() -> None:
     plt.close(fig)
 
 
+def _lower_priority() -> None:
+    """Lowers this process's priority by :data:`NICE`; with Linux's autogroup scheduling (a session of its own is
+    a group of its own, shared fairly with the others whatever the nice value) its group's too."""
+    if hasattr(os, "nice"):
+        os.nice(NICE)
+    try:
+        with open("/proc/self/autogroup", "w") as f:
+            f.write(str(NICE))
+    except OSError:  # no autogroup scheduling here
+        pass
+
+
 def serve() -> None:
     """The worker's loop: reads the settings (matplotlib's rcParams), then jobs from stdin until it closes; answers
     each on stdout with the warnings raised or the error. Started by :class:`FigureWriter`."""
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # unwinds write_atomic: no temporary file left
-    if hasattr(os, "nice"):
-        os.nice(NICE)
+    _lower_priority()
     inp = sys.stdin.buffer
     out = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # whatever prints goes to stderr, not into the answers

@@ -8,6 +8,7 @@ folder and a rename, so a symlink in the folder is replaced, never followed, and
 
 from __future__ import annotations
 
+import glob
 import json
 import os
 import stat
@@ -18,12 +19,22 @@ from typing import IO
 
 from ._validate import invalid
 
-__all__ = ["CONFIG_MAX_BYTES", "CSV_MAX_BYTES", "RefusedFileError", "prepare_out", "read_regular", "write_atomic"]
+__all__ = [
+    "CONFIG_MAX_BYTES",
+    "CSV_MAX_BYTES",
+    "RefusedFileError",
+    "prepare_out",
+    "read_regular",
+    "remove_partial",
+    "write_atomic",
+]
 
 #: Largest config file read (bytes).
 CONFIG_MAX_BYTES = 64 * 1024**2
 #: Largest CSV reference read (bytes): about 2e7 samples.
 CSV_MAX_BYTES = 256 * 1024**2
+#: The suffix of :func:`write_atomic`'s temporary files (``.NAME.<random>.tmp`` beside ``NAME``).
+_PARTIAL = ".tmp"
 #: The file that marks a folder written by resetband (``resetband study`` and ``resetband tune`` both write it).
 MARKER = "results.json"
 
@@ -127,7 +138,7 @@ def write_atomic(folder: Path, name: str, write: Callable[[IO[bytes]], object]) 
     """Writes ``folder / name`` through a temporary file in ``folder`` and a rename: ``write(f)`` fills the
     binary file ``f``. An existing ``name`` (a symlink too) is replaced, never written through."""
     target = folder / name
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=_PARTIAL)
     try:
         with os.fdopen(fd, "wb") as f:
             write(f)
@@ -137,3 +148,10 @@ def write_atomic(folder: Path, name: str, write: Callable[[IO[bytes]], object]) 
         Path(tmp).unlink(missing_ok=True)
         raise
     return target
+
+
+def remove_partial(folder: Path, name: str) -> None:
+    """Removes the temporary files :func:`write_atomic` left for ``folder / name`` in a process killed while it
+    wrote (the file itself is whole: the old one, or the new one)."""
+    for tmp in folder.glob(f".{glob.escape(name)}.*{_PARTIAL}"):
+        tmp.unlink(missing_ok=True)
