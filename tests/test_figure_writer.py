@@ -217,6 +217,18 @@ def test_a_figure_a_starved_worker_has_not_finished_is_drawn_here_too(tmp_path: 
     assert [p.name for p in tmp_path.iterdir()] == ["slow.png"]
 
 
+def test_once_the_main_process_drew_queued_figures_it_draws_the_workers_unfinished_one_at_once(tmp_path: Path) -> None:
+    with mock.patch.object(fw, "GRACE", 600.0), fw.FigureWriter(1) as writer:
+        _ready(writer).submit(tmp_path, "slow", partial(_slow_elsewhere, os.getpid()))
+        while writer._workers[0].job is None:
+            time.sleep(0.02)
+        writer.submit(tmp_path, "queued", OPEN_LOOP)  # the worker is busy: queued, drawn here by wait
+        t = time.monotonic()
+        writer.wait()
+        assert time.monotonic() - t < 20  # neither the grace (600 s) nor the worker's 30 s
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["queued.png", "slow.png"]
+
+
 def test_the_temporary_files_a_killed_writer_left_are_removed_and_nothing_else(tmp_path: Path) -> None:
     from resetband._files import remove_partial
 

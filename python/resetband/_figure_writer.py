@@ -291,17 +291,20 @@ class FigureWriter:
                     w.outbox.put((w.job.id, w.job.payload))
 
     def wait(self) -> None:
-        """Draws the queued figures here while the workers finish theirs, gives those :data:`GRACE` seconds and
-        draws here the ones still unfinished (and any whose worker died), then re-emits the warnings the workers
-        raised, in the order of the figures, and re-raises the first error."""
+        """Draws the queued figures here while the workers finish theirs, then draws here the ones still
+        unfinished: at once if this process drew queued ones meanwhile (the workers are slower than it), else
+        after :data:`GRACE` seconds (and any whose worker died); then re-emits the warnings the workers raised, in
+        the order of the figures, and re-raises the first error."""
         jobs, self._jobs = self._jobs, []
+        drew_here = False
         while True:
             with self.lock:
                 job = self._queue.popleft() if self._queue else None
             if job is None:
                 break
             job.draw_here()
-        deadline = time.monotonic() + GRACE
+            drew_here = True
+        deadline = time.monotonic() + (0.0 if drew_here else GRACE)
         caught: _Answer = []
         for job in jobs:
             while True:
