@@ -10,20 +10,18 @@ copied: each section is a few calls into :mod:`resetband`.
 from __future__ import annotations
 
 import argparse
-import csv
-import io
-import json
 import math
 import time
-from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from . import bands, describing, plotting, pseudo, search, stability
-from ._files import prepare_out, write_atomic
+from ._figure_writer import FigureWriter, default_workers
+from ._files import prepare_out
 from .compare import compare_laws
 from .design import design_cglp_pid
 from .examples import Example, mass, stage
@@ -36,6 +34,7 @@ from .reset import NoReset, ObserverTrigger, ResetBand, Schedule, ZeroCrossing
 from .search import TuneLawResult
 from .search_setup import _switched
 from .signals import MultiSine, Sine
+from .study_files import Study
 from .sweep import sweep_scenarios
 from .units import db as _db
 from .units import format_frequency as _freq
@@ -71,72 +70,6 @@ PAPER = {
         "pid": {"K": 16.41, "wi": 94.25, "wd": 529.2, "wt": 1679.0},
     },
 }
-
-
-@dataclass
-class Study:
-    """Collects the figures, data files, numbers and report text of a study run."""
-
-    example: Example
-    out: Path
-    quick: bool = False
-    results: dict[str, Any] = field(default_factory=dict)
-    report: list[str] = field(default_factory=list)
-    files: list[str] = field(default_factory=list)
-    sections: int = 0
-    #: Wall time (s) of each part of the run, in the order run (``--timings``), measured by :meth:`lap`.
-    timings: dict[str, float] = field(default_factory=dict)
-    started: float = field(default_factory=time.perf_counter)
-
-    def lap(self, name: str) -> None:
-        """Adds the wall time since the previous lap (or since the study was created) to ``timings[name]``."""
-        now = time.perf_counter()
-        self.timings[name] = self.timings.get(name, 0.0) + now - self.started
-        self.started = now
-
-    def timings_text(self) -> str:
-        """One line per timed part: its wall time and share of the total."""
-        total = sum(self.timings.values()) or 1.0
-        return "\n".join(f"  {k:<28} {v:7.2f} s {100 * v / total:5.1f} %" for k, v in self.timings.items())
-
-    def heading(self, title: str, *lines: str) -> None:
-        """Adds the next numbered section heading ``## N. title`` (sections are numbered as they are read)."""
-        self.sections += 1
-        self.text(f"## {self.sections}. {title}", *(("", *lines) if lines else ()))
-
-    def figure(self, name: str, plot: plotting.ControlPlot, caption: str) -> None:
-        """Saves ``plot`` as ``name.png`` and adds it to the report with ``caption``."""
-        fig = plot.figure
-        write_atomic(self.out, f"{name}.png", lambda f: fig.savefig(f, format="png", dpi=100, bbox_inches="tight"))
-        import matplotlib.pyplot as plt
-
-        plt.close(plot.figure)
-        self.files.append(f"{name}.png")
-        self.report += [f"![{name}]({name}.png)", "", f"*{caption}* Data: `{name}.csv`.", ""]
-
-    def table(self, name: str, columns: dict[str, Iterable[Any]]) -> None:
-        """Writes the columns (equal lengths) as ``name.csv``."""
-        keys = list(columns)
-        rows = zip(*(list(columns[k]) for k in keys), strict=True)
-
-        text = io.StringIO(newline="")
-        w = csv.writer(text)
-        w.writerow(keys)
-        for row in rows:
-            w.writerow([f"{v:.10g}" if isinstance(v, float | np.floating) else v for v in row])
-        data = text.getvalue().encode()
-        write_atomic(self.out, f"{name}.csv", lambda f: f.write(data))
-        self.files.append(f"{name}.csv")
-
-    def text(self, *lines: str) -> None:
-        self.report += [*lines, ""]
-
-    def finish(self) -> None:
-        """Writes ``results.json`` and ``report.md``."""
-        data = json.dumps(self.results, indent=2, default=jsonable).encode()
-        write_atomic(self.out, "results.json", lambda f: f.write(data))
-        report = "\n".join(self.report).encode()
-        write_atomic(self.out, "report.md", lambda f: f.write(report))
 
 
 def _cases(ex: Example) -> dict[str, float]:
@@ -187,7 +120,7 @@ def loop_section(st: Study) -> None:
     )
     st.figure(
         "open_loop",
-        plotting.open_loop_plot(ex.plant, ex.controller, w),
+        partial(plotting.open_loop_plot, ex.plant, ex.controller, w),
         "Open loop L = P C of the base linear system (BLS) and of the sinusoidal-input describing function (SIDF, "
         "eq. (G)), every crossing marked (circles: gain crossovers, squares: phase crossovers). Reset adds phase "
         "at the crossover without the gain cost of a linear lead.",
@@ -257,7 +190,7 @@ def s_sigma_section(st: Study, delta: float) -> None:
     st.table("s_sigma", cols)
     st.figure(
         "s_sigma",
-        plotting.s_sigma_plot(list(curves.values()), predicted=pred, resets=True),
+        partial(plotting.s_sigma_plot, list(curves.values()), predicted=pred, resets=True),
         "S_sigma = max|e|/|r| in steady state against frequency (paper Figs. 'Ssigmar0' and 'Sqr0rb'), and the "
         "resets per period. Quantization fires unmodelled resets well below the bandwidth (the bump); the tuned "
         "reset band removes them and brings S_sigma back to the linear loop's, up to the frequency where the "
@@ -318,14 +251,14 @@ def time_section(st: Study, good: float, bad: float, omega_band: float) -> None:
         st.table(name, {k: list(v)[:n] for k, v in cols.items()})
     st.figure(
         "last_periods",
-        plotting.time_responses_plot(runs, ncols=2),
+        partial(plotting.time_responses_plot, runs, ncols=2),
         "Steady-state error over the last two periods at three frequencies, without (left) and with (right) "
         "quantization (paper Fig. 'lastper'); dots mark reset instants. Near standstill the quantized error "
         "chatters across zero and fires many resets.",
     )
     st.figure(
         "band_time_response",
-        plotting.time_responses_plot(band_runs, ncols=1),
+        partial(plotting.time_responses_plot, band_runs, ncols=1),
         f"Steady state at {omega_band:.3g} rad/s with zero-crossing resets, a well-tuned and a badly tuned band "
         "(paper Figs. 'rb_improvement' and 'rb_deter').",
     )
@@ -392,8 +325,10 @@ def tuning_section(st: Study) -> dict[str, Any]:
     )
     st.figure(
         "s_sigma_vs_delta",
-        plotting.delta_sensitivity_plot(
-            sens, marks={"Lemma 2": out[first]["lemma2_delta_m"], "verified": out[first]["verified_delta_m"]}
+        partial(
+            plotting.delta_sensitivity_plot,
+            sens,
+            marks={"Lemma 2": out[first]["lemma2_delta_m"], "verified": out[first]["verified_delta_m"]},
         ),
         f"S_sigma against the band delta at {first} (paper Fig. 'Sqdelta'): a hard edge where the steady-state "
         "error stops touching the band.",
@@ -433,7 +368,7 @@ def double_sine_section(st: Study) -> None:
     )
     st.figure(
         "double_sine",
-        plotting.error_estimate_plot(res, estimate, ideal=ideal),
+        partial(plotting.error_estimate_plot, res, estimate, ideal=ideal),
         "Error for the double-sine reference (paper Fig. 'doublesine') with the simulation-verified band, beside "
         "the error without quantization and the linear estimate sum_i S_BLS(j w_i) R_i.",
     )
@@ -501,7 +436,7 @@ def stage_section(st: Study) -> None:
     st.results["stage_experiment"] = out
     st.figure(
         "stage_band_switch",
-        plotting.time_responses_plot(runs, ncols=2, unit="nm"),
+        partial(plotting.time_responses_plot, runs, ncols=2, unit="nm"),
         "Precision stage at 7.9 Hz: zero-crossing resets, then the reset band switched on mid-run as in the "
         "paper's experiment (Figs. 'r0_good_bad_f7_9' and 'Q3_r0_good_bad_f7_9').",
     )
@@ -609,10 +544,9 @@ def mitigations_section(st: Study) -> dict[str, Any]:
         if cmp.flagged[:, i].any():
             cols[f"{key}_flag"] = cmp.flags[:, i]
     st.table("mitigations", cols)
-    cp = cmp.plot()
     st.figure(
         "mitigations",
-        cp,
+        cmp.plot,
         "S_sigma (top) and steady-state resets per period (bottom) against frequency for every mitigation law "
         "tuned for the paper's references, on the quantized loop; dashed: the linear loop (black, no reset) and "
         "the ideal reset loop (grey, zero crossing without quantization).",
@@ -868,7 +802,7 @@ def experiment_section(st: Study) -> None:
             for k in range(4):
                 cols[f"number_{k + 1}_db"].append(float(sim[a, b, k]))
     st.table("experiment_fit", cols)
-    st.figure("experiment_fit", _experiment_plot(sim, noises, dists, (i, j)),
+    st.figure("experiment_fit", partial(_experiment_plot, sim, noises, dists, (i, j)),
               "The four measured numbers of the stage experiment (dashed) against the measurement noise, one curve per "
               "floor-vibration level; the best fit circled.")  # fmt: skip
     rows = ["| number | measured | best fit | residual |", "|---|---|---|---|"]
@@ -914,7 +848,7 @@ def experiment_section(st: Study) -> None:
 def _experiment_plot(sim: np.ndarray, noises: list[float], dists: list[float], best: tuple[int, int]) -> Any:
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True)
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True, layout="constrained")
     x = np.array(noises) * 1e9
     for k, (ax, (name, value)) in enumerate(zip(axes.ravel(), EXPERIMENT.items(), strict=True)):
         for a, d in enumerate(dists):
@@ -1062,8 +996,6 @@ def run_study(
     ``out`` must be a new or empty folder, or one resetband wrote before (``force``: any folder); it is checked
     before the computation (:func:`resetband._files.prepare_out`) and ``Study.out`` is its real path. Files are
     replaced through a rename, never written through a symlink."""
-    from tqdm.auto import tqdm
-
     t0 = time.perf_counter()
     makers: dict[str, Callable[[], Example]] = {"mass": mass, "stage": stage}
     if example not in makers:
@@ -1074,11 +1006,26 @@ def run_study(
     import matplotlib
 
     matplotlib.use("Agg", force=False)
-    ex = makers[example]()
-    st = Study(ex, folder, quick)
+    with FigureWriter(default_workers()) as writer:  # its start overlaps the computation
+        st = Study(makers[example](), folder, quick, writer=writer)
+        _sections(st, progress)
+        st.wait_figures()
+        elapsed = time.perf_counter() - t0
+        st.results["wall_time_s"] = elapsed
+        st.results["timings_s"] = dict(st.timings)
+        st.text(f"The study took {elapsed:.1f} s{' (reduced grid)' if quick else ''}.")
+        st.finish()
+    return st
+
+
+def _sections(st: Study, progress: bool | None) -> None:
+    """The sections of :func:`run_study`, in reading order, each timed (:meth:`Study.lap`)."""
+    from tqdm.auto import tqdm
+
+    ex = st.example
     st.text(f"# resetband study: the {ex.name} example", "", ex.description + ".")
     steps = ["loop", "tuning", "S_sigma", "time responses", "mitigations"]
-    steps += ["stage experiment", "experiment explained"] if example == "stage" else []
+    steps += ["stage experiment", "experiment explained"] if ex.name == "stage" else []
     bar = tqdm(steps, desc="resetband study", disable=None if progress is None else not progress, leave=False)
     st.lap("setup")
     loop_section(st)
@@ -1099,7 +1046,7 @@ def run_study(
     mitigations_section(st)
     st.lap("mitigations")
     bar.update()
-    if example == "stage":
+    if ex.name == "stage":
         stage_section(st)
         st.lap("stage")
         bar.update()
@@ -1112,21 +1059,6 @@ def run_study(
     if "experiment_fit" in st.results:
         notes.append(st.results["experiment_fit"]["verdict"])
     st.text("## Where the simulation disagrees with the paper, and why", "", *[f"- {d}" for d in notes])
-    elapsed = time.perf_counter() - t0
-    st.results["wall_time_s"] = elapsed
-    st.results["timings_s"] = dict(st.timings)
-    st.text(f"The study took {elapsed:.1f} s{' (reduced grid)' if quick else ''}.")
-    st.finish()
-    return st
-
-
-def jsonable(x: Any) -> Any:
-    """``json.dumps`` fallback for numpy values."""
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    return str(x)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
