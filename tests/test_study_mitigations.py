@@ -16,7 +16,8 @@ import scipy.signal
 
 import resetband as rb
 from resetband.cli import main
-from resetband.study import EXPERIMENT, FLOOR_BAND_HZ, MITIGATIONS, floor_vibration
+from resetband.study_experiment import EXPERIMENT, FLOOR_BAND_HZ, floor_vibration
+from resetband.study_mitigations import MITIGATIONS
 
 
 def _run(tmp: Path, *args: str) -> tuple[dict[str, Any], str]:

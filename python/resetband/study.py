@@ -10,7 +10,6 @@ copied: each section is a few calls into :mod:`resetband`.
 from __future__ import annotations
 
 import argparse
-import math
 import time
 from collections.abc import Callable
 from functools import partial
@@ -22,27 +21,23 @@ import numpy as np
 from . import bands, describing, plotting, pseudo, search, stability
 from ._figure_writer import FigureWriter, default_workers
 from ._files import prepare_out
-from .compare import compare_laws
 from .design import design_cglp_pid
 from .examples import Example, mass, stage
-from .families import Family
-from .flags import flag_note, with_flag
+from .flags import flag_note
 from .loop import Loop, SimulationResult, SSigmaResult, steady_state_window
 from .margins import margins
-from .observer import kalman_observer
-from .reset import NoReset, ObserverTrigger, ResetBand, Schedule, ZeroCrossing
-from .search import TuneLawResult
-from .search_setup import _switched
+from .reset import NoReset, ResetBand, Schedule, ZeroCrossing
 from .signals import MultiSine, Sine
+from .study_common import TWO_PI, omega_grid, reference_cases, switch_duration
+from .study_experiment import experiment_section
 from .study_files import Study
-from .sweep import sweep_scenarios
+from .study_mitigations import mitigations_section
 from .units import db as _db
 from .units import format_frequency as _freq
 from .units import format_length as _len
 
 __all__ = ["Study", "main", "run_study"]
 
-TWO_PI = 2 * math.pi
 
 #: The paper's published numbers, quoted beside ours in the report.
 PAPER = {
@@ -70,16 +65,6 @@ PAPER = {
         "pid": {"K": 16.41, "wi": 94.25, "wd": 529.2, "wt": 1679.0},
     },
 }
-
-
-def _cases(ex: Example) -> dict[str, float]:
-    """The paper's reference frequencies (rad/s) of the example: 6.4 Hz and 50 rad/s (mass), 7.9 Hz (stage)."""
-    return {"6.4 Hz": TWO_PI * 6.4, "50 rad/s": 50.0} if ex.name == "mass" else {"7.9 Hz": TWO_PI * 7.9}
-
-
-def _omega_grid(ex: Example, quick: bool) -> np.ndarray:
-    lo, hi = (10.0, 3000.0) if ex.name == "mass" else (TWO_PI * 1.0, TWO_PI * 300.0)
-    return np.geomspace(lo, hi, 8 if quick else 40)
 
 
 # --- sections ------------------------------------------------------------------------------------------------------
@@ -160,7 +145,7 @@ def _design_rule(st: Study) -> None:
 
 def _ssigma_curves(st: Study, delta: float) -> dict[str, SSigmaResult]:
     ex = st.example
-    w = _omega_grid(ex, st.quick)
+    w = omega_grid(ex, st.quick)
     amp = ex.amplitude
     curves = {
         "ideal, zero crossing": ex.loop(quantized=False).s_sigma(w, amp, label="no quantization, zero crossing"),
@@ -283,7 +268,7 @@ def tuning_section(st: Study) -> dict[str, Any]:
     )
     amp = ex.amplitude
     q = ex.quantizer.q
-    cases = _cases(ex)
+    cases = reference_cases(ex)
     out: dict[str, Any] = {}
     lines = [
         "| reference | Lemma 2 delta | verified delta (cold / after zero crossing / after linear) | recommended | "
@@ -397,17 +382,12 @@ def double_sine_section(st: Study) -> None:
     )
 
 
-def _switch_duration(quick: bool) -> float:
-    """Length (s) of the stage's band-switch runs."""
-    return 4.5 if quick else 6.0
-
-
 def stage_section(st: Study) -> None:
     """The precision stage at 7.9 Hz, q = 10 nm and 80 nm, band switched on mid-run, with and without noise."""
     st.heading("The stage experiment in simulation")
     w = TWO_PI * 7.9
     setups = {"10 nm": (10e-9, 80e-9, 60e-9, 2.75), "80 nm": (80e-9, 150e-9, 100e-9, 3.5)}
-    duration = _switch_duration(st.quick)
+    duration = switch_duration(st.quick)
     runs: dict[str, SimulationResult] = {}
     out: dict[str, Any] = {}
     for name, (q, good, bad, t_on) in setups.items():
@@ -454,452 +434,6 @@ def stage_section(st: Study) -> None:
                 f"{v['improvement_db']:+.1f} |"
             )
     st.text(*lines)
-
-
-# --- beyond the paper ----------------------------------------------------------------------------------------------
-#: Frequencies (rad/s) of the comparison table: the mass example's, and the stage's at 1 to 100 Hz.
-TABLE_OMEGA = {
-    "mass": [10.0, 30.0, 50.0, 63.0, 100.0, 300.0, 1000.0],
-    "stage": [TWO_PI * f for f in (1.0, 3.0, 5.0, 7.9, 10.0, 30.0, 100.0)],
-}
-#: The one-parameter families of the comparison: (registry name or None for the observer, label).
-MITIGATIONS = (
-    ("band", "reset band"),
-    ("hysteresis", "hysteresis band"),
-    ("tau", "time regularization"),
-    ("lowpass", "low-pass shaped trigger"),
-    (None, "observer trigger"),
-    ("adaptive", "adaptive band"),
-)
-
-
-def _observer_family(ex: Example, references: list[Sine]) -> Family:
-    """``ObserverTrigger(ZeroCrossing(), kalman_observer(plant, fs, p))`` over the process noise ``p``, searched on
-    a log grid from 1e-3 to 1e3 times the plant input the references need (``max |R| / |P(j w)|``)."""
-    u = max(r.amplitude / abs(ex.plant.frequency_response([r.omega])[0]) for r in references)
-    return Family(
-        "observer",
-        lambda p: ObserverTrigger(ZeroCrossing(), kalman_observer(ex.plant, ex.fs, p)),
-        "process_std (plant input units)",
-        scale="log",
-        default_bounds=(1e-3 * u, 1e3 * u),
-    )
-
-
-def _tune_options(quick: bool) -> dict[str, Any]:
-    """tune_law's options in the study (the quick run: short windows, coarse grids, the cold start only)."""
-    if quick:
-        return {"periods": 6, "n_grid": 4, "n_refine": 2, "rtol": 0.2, "max_iter": 2, "starts": ("cold",)}
-    return {"periods": 20, "n_grid": 13, "n_refine": 4, "rtol": 0.02, "max_iter": 8}
-
-
-def _tune_mitigations(st: Study, loop: Loop, references: list[Sine], **options: Any) -> dict[str, TuneLawResult]:
-    """Every family of :data:`MITIGATIONS` tuned by :func:`~resetband.tune_law` (worst S_sigma over the references
-    and the three start conditions)."""
-    opts = {**_tune_options(st.quick), **options}
-    out = {}
-    for name, label in MITIGATIONS:
-        family = name if name is not None else _observer_family(st.example, references)
-        out[label] = search.tune_law(loop, references, family, **opts)
-    return out
-
-
-def mitigations_section(st: Study) -> dict[str, Any]:
-    """Beyond the paper: every mitigation law tuned by tune_law for the paper's references, S_sigma and resets per
-    period against frequency beside the linear and the ideal reset loop, the high-frequency cost, the double sine."""
-    ex = st.example
-    amp = ex.amplitude
-    cases = _cases(ex)
-    refs = [Sine(amp, w) for w in cases.values()]
-    starts = _tune_options(st.quick).get("starts", search.STARTS)
-    tuned = _tune_mitigations(st, ex.loop(), refs)
-    st.heading(
-        "Beyond the paper: other mitigations",
-        "Each mitigation law is a one-parameter family; `tune_law` picks the parameter that minimizes the worst "
-        f"S_sigma over the paper's references ({', '.join(f'{_len(amp, 3)} at {c}' for c in cases)}) and the start "
-        f"conditions ({', '.join(starts)}; windows of "
-        f"{_tune_options(st.quick)['periods']} periods, then checked on twice as many). The families: the reset band "
-        "delta; the hysteresis band delta_on (re-armed at 2 delta_on); time regularization tau (zero crossing with a "
-        "minimum dwell); a zero-crossing trigger on the error low-passed at a cutoff p rad/s (shaped reset); an "
-        "observer trigger (zero crossing of r - y_hat, steady-state Kalman observer with the q^2/12 encoder model) "
-        "over its process noise; an adaptive band kappa times the error peak of the last period (at least one "
-        "encoder step).",
-    )
-    laws: dict[str, Any] = {"zero crossing": ZeroCrossing(), **{k: r.law for k, r in tuned.items()}}
-    table_w = TABLE_OMEGA[ex.name]
-    grid = _omega_grid(ex, st.quick)
-    apart = np.min(np.abs(grid[:, None] / np.array(table_w)[None, :] - 1), axis=1) > 0.01
-    w = np.unique(np.concatenate([grid[apart], table_w]))
-    cmp = compare_laws(ex.loop(), w, amp, laws)
-    excess = cmp.excess_db()
-    near = (w >= ex.omega_c / 3) & (w <= ex.omega_c)
-    cost = {law: float(np.max(excess[near, i])) for i, law in enumerate(cmp.laws)}
-    above = (w > max(cases.values())) & (w <= ex.omega_c)
-    cost_above = {law: float(np.max(excess[above, i])) for i, law in enumerate(cmp.laws)}
-    cols: dict[str, Any] = {"omega_rad_s": w}
-    for i, law in enumerate(cmp.laws):
-        key = law.replace(" ", "_").replace("-", "_")
-        cols[f"{key}_db"] = cmp.s_db[:, i]
-        cols[f"{key}_resets_per_period"] = cmp.resets_per_period[:, i]
-        if cmp.flagged[:, i].any():
-            cols[f"{key}_flag"] = cmp.flags[:, i]
-    st.table("mitigations", cols)
-    st.figure(
-        "mitigations",
-        cmp.plot,
-        "S_sigma (top) and steady-state resets per period (bottom) against frequency for every mitigation law "
-        "tuned for the paper's references, on the quantized loop; dashed: the linear loop (black, no reset) and "
-        "the ideal reset loop (grey, zero crossing without quantization).",
-    )
-    if note := flag_note(cmp.s_sigma_curves()):
-        st.text(note, f"Best law: {cmp.best()[1]}.")
-    # the tuning table
-    names = list(cases)
-    head = " | ".join(f"S_sigma at {c}" for c in names)
-    lines = [
-        f"| law | parameter | tuned value | {head} | resets per period ({' / '.join(names)}) | "
-        "cost near the bandwidth | largest excess above the references |",
-        "|---|---|---|" + "---|" * len(names) + "---|---|---|",
-    ]
-    first = next(iter(tuned.values()))
-    zc_db, zc_rpp = first.s_db_zero_crossing, first.resets_per_period_zero_crossing
-    lines.append(
-        "| zero crossing | - | - | " + " | ".join(f"{v:.1f} dB" for v in zc_db) + " | "
-        + " / ".join(f"{v:.3g}" for v in zc_rpp)
-        + f" | {cost['zero crossing']:+.1f} dB | {cost_above['zero crossing']:+.1f} dB |"
-    )  # fmt: skip
-    out: dict[str, Any] = {"references": list(cases), "laws": {}}
-    for label, r in tuned.items():
-        worst = np.max(r.s_db, axis=0)
-        rpp = np.max(r.resets_per_period, axis=0)
-        out["laws"][label] = {
-            "family": r.family,
-            "parameter": r.parameter,
-            "value": r.value,
-            "s_db_worst_start": dict(zip(names, worst.tolist(), strict=True)),
-            "resets_per_period_worst_start": dict(zip(names, rpp.tolist(), strict=True)),
-            "high_frequency_cost_db": cost[label],
-            "largest_excess_above_references_db": cost_above[label],
-            "at_bound": r.at_bound,
-        }
-        lines.append(
-            f"| {label} | {r.parameter} | {r.value:.4g}{' (at a bound)' if r.at_bound else ''} | "
-            + " | ".join(f"{v:.1f} dB" for v in worst) + " | " + " / ".join(f"{v:.3g}" for v in rpp)
-            + f" | {cost[label]:+.1f} dB | {cost_above[label]:+.1f} dB |"
-        )  # fmt: skip
-    lin_db = tuned["reset band"].s_db_linear
-    lines.append(
-        "| linear (no reset) | - | - | " + " | ".join(f"{v:.1f} dB" for v in lin_db) + " | 0 | "
-        f"{cost['linear']:+.1f} dB | {cost_above['linear']:+.1f} dB |"
-    )
-    freq = ["| law | " + " | ".join(_freq(x, 3) for x in table_w) + " |", "|---|" + "---|" * len(table_w)]
-    at = [int(np.argmin(np.abs(w - x))) for x in table_w]
-    for i, law in enumerate(cmp.laws):
-        freq.append(f"| {law} | " + " | ".join(with_flag(f"{cmp.s_db[k, i]:.1f}", cmp.flags[k, i]) for k in at) + " |")
-    out["s_sigma_db_at"] = {law: dict(zip([f"{x:.4g}" for x in table_w], [float(cmp.s_db[k, i]) for k in at],
-                                          strict=True)) for i, law in enumerate(cmp.laws)}  # fmt: skip
-    out["high_frequency_cost_db"] = cost
-    out["cost_band_rad_s"] = [ex.omega_c / 3, ex.omega_c]
-    best = min(tuned, key=lambda k: float(np.max(tuned[k].s_db)))
-    close = [k for k in tuned if float(np.max(tuned[k].s_db)) <= float(np.max(tuned[best].s_db)) + 1.0]
-    cheapest = min(close, key=lambda k: cost[k])
-    out["best_at_references"], out["best_within_1_db_cheapest"] = best, cheapest
-    costly = [k for k in tuned if cost[k] > 1.0]
-    st.text(
-        "Tuned laws, S_sigma worst over the start conditions (verification window) and resets per period there "
-        "(zero crossing and linear: after the switching time); the cost near the bandwidth is the largest excess "
-        "of S_sigma over the ideal reset loop between "
-        f"omega_c/3 and omega_c ({ex.omega_c / 3:.0f} to {ex.omega_c:.0f} rad/s, cold start, 2-period window), and "
-        "the last column the same excess over every frequency between the fastest reference and omega_c (where a "
-        "band's error starts to cross it):",
-        "",
-        *lines,
-        "",
-        "S_sigma (dB, cold start, the standard 2-period window) at the table's frequencies:",
-        "",
-        *freq,
-    )
-    st.text(
-        f"At the references the smallest worst-case S_sigma is the {best}'s ({np.max(tuned[best].s_db):.1f} dB); "
-        f"of the laws within 1 dB of it the {cheapest} costs least near the bandwidth ({cost[cheapest]:+.1f} dB "
-        f"against the ideal reset loop; the linear loop costs {cost['linear']:+.1f} dB, which is the reset's phase "
-        "advantage). "
-        + (
-            f"Costing more than 1 dB there, so giving part of that advantage back: {', '.join(costly)}."
-            if costly
-            else "No tuned law costs more than 1 dB there."
-        ),
-    )
-    st.results["mitigations"] = out
-    if ex.name == "mass":
-        _double_sine_mitigations(st, laws)
-    return out
-
-
-def _double_sine_mitigations(st: Study, laws: dict[str, Any]) -> None:
-    """The tuned laws, unchanged, on the paper's double sine from each start condition, beside the fixed bands."""
-    ex = st.example
-    ds = st.results["double_sine"]
-    ref = MultiSine([Sine(5e-3, TWO_PI * 5), Sine(5e-3 / 3, TWO_PI * 25)])
-    bands_ = {
-        f"band {_len(ds['multisine_rule_delta_m'], 3)} (multi-sine rule)": ResetBand(ds["multisine_rule_delta_m"]),
-        f"band {_len(ds['verified_delta_m'], 3)} (verified for the double sine)": ResetBand(ds["verified_delta_m"]),
-    }
-    cands = {"linear (no reset)": NoReset(), **bands_, **laws}
-    duration, switch = (1.6, 0.8) if st.quick else (3.0, 1.0)
-    window = duration - 0.4  # the last two periods of the 5 Hz component
-    scen = [
-        {"reset": _switched(start, law, switch), "duration": duration, "settle": window}
-        for law in cands.values()
-        for start in search.STARTS
-    ]
-    res = sweep_scenarios(ex.loop(), scen, reference=ref)
-    e = res.max_abs_e.reshape(len(cands), len(search.STARTS))
-    rpp = res.resets_per_period.reshape(len(cands), len(search.STARTS))
-    estimate = ds["max_abs_estimate_m"]
-    lines = ["| law | max \\|e\\| (cold / after zero crossing / after linear) | resets per period | worst / linear "
-             "estimate |", "|---|---|---|---|"]  # fmt: skip
-    out = {}
-    for i, label in enumerate(cands):
-        ratio = float(np.max(e[i]) / estimate)
-        out[label] = {"max_abs_e_m": dict(zip(search.STARTS, e[i].tolist(), strict=True)),
-                      "resets_per_period": dict(zip(search.STARTS, rpp[i].tolist(), strict=True)),
-                      "worst_over_linear_estimate": ratio}  # fmt: skip
-        lines.append(
-            f"| {label} | {' / '.join(_len(x, 3) for x in e[i])} | {' / '.join(f'{x:.3g}' for x in rpp[i])} | "
-            f"{ratio:.2f} |"
-        )
-    handles = [k for k in laws if out[k]["worst_over_linear_estimate"] <= 1.2]
-    hf = st.results["mitigations"]["high_frequency_cost_db"]
-    linear_like = [k for k in handles if abs(hf[k] - hf["linear"]) <= 0.5]
-    st.results["mitigations"]["double_sine"] = out
-    st.results["mitigations"]["double_sine_handled_by"] = handles
-    st.text(
-        "The double sine (5 mm at 5 Hz + 5/3 mm at 25 Hz) with each law tuned above for the single sines, "
-        f"unchanged, from each start condition (the law from t = 0, or after {switch:g} s of zero crossing or of "
-        f"the linear loop; max |e| over the last 0.4 s of {duration:g} s), beside the linear loop and the two fixed "
-        f"bands of the tuning section, against the linear estimate sum_i |S_BLS(j w_i)| R_i = {_len(estimate, 3)}:",
-        "",
-        *lines,
-        "",
-        "Within 20 % of the linear estimate from every start, without retuning: "
-        + (", ".join(handles) if handles else "none of the tuned laws")
-        + (
-            f" ({' and '.join(linear_like)} cost{'s' if len(linear_like) == 1 else ''} as much as the linear loop "
-            f"near the bandwidth: {', '.join(f'{hf[k]:+.1f} dB' for k in linear_like)} against "
-            f"{hf['linear']:+.1f} dB)"
-            if linear_like
-            else ""
-        )
-        + f". The multi-sine rule's band ({_len(ds['multisine_rule_delta_m'], 3)}) keeps resetting; the band tuned "
-        "for the single sines is far too narrow for the double sine's error.",
-    )
-
-
-# --- the stage experiment explained ---------------------------------------------------------------------------------
-#: The paper's four measured numbers at 7.9 Hz (dB): the 10 nm encoder's S_sigma with zero crossing and with the
-#: 80 nm band, and the 80 nm encoder's improvement (before / after, dB) with the 150 nm and the mistuned 100 nm band.
-EXPERIMENT = {
-    "10 nm, zero crossing (dB)": -43.5,
-    "10 nm, band 80 nm (dB)": -52.6,
-    "80 nm, improvement with the 150 nm band (dB)": 6.0,
-    "80 nm, improvement with the 100 nm band (dB)": -2.0,
-}
-#: The floor-vibration model's band (Hz): white Gaussian force through a 2nd-order Butterworth band-pass.
-FLOOR_BAND_HZ = (5.0, 50.0)
-
-
-def floor_vibration(ex: Example, n: int, seed: int) -> np.ndarray:
-    """A floor-vibration force at the plant input, ``n`` samples at ``ex.fs``: white Gaussian noise (numpy
-    ``default_rng(seed)``) through a 2nd-order Butterworth band-pass over :data:`FLOOR_BAND_HZ` (scipy
-    ``sosfilt``, 2 s of start-up discarded), scaled so that it causes an RMS true error of 1 m in the
-    ideal-sensor linear loop (the error scales linearly with it: multiply by the level in m)."""
-    import scipy.signal
-
-    sos = scipy.signal.butter(2, FLOOR_BAND_HZ, btype="bandpass", fs=ex.fs, output="sos")
-    lead = int(2 * ex.fs)
-    force = scipy.signal.sosfilt(sos, np.random.default_rng(seed).standard_normal(n + lead))[lead:]
-    lin = ex.loop(quantized=False, reset=NoReset(), disturbance=force)
-    rms = lin.simulate(Sine(0.0, 1.0), n / ex.fs, record=False, window_start=1.0).metrics["rms_e"]
-    return force / rms
-
-
-def _experiment_grid(quick: bool) -> tuple[list[float], list[float], list[int]]:
-    """Noise levels (m rms), floor-vibration levels (m rms error) and seeds of the fit."""
-    if quick:
-        return [0.0, 10e-9, 30e-9], [0.0, 10e-9, 40e-9], [0, 1]
-    noise = [0.0, 1e-9, 2e-9, 3e-9, 5e-9, 7.5e-9, 10e-9, 15e-9, 20e-9, 30e-9]
-    return noise, [0.0, 2e-9, 5e-9, 10e-9, 20e-9, 40e-9, 80e-9], [0, 1, 2, 3]
-
-
-def experiment_section(st: Study) -> None:
-    """The stage experiment explained: measurement noise and floor vibration fitted to the four measured numbers,
-    and the mitigation that would have done best on the noisy stage."""
-    ex = st.example
-    w = TWO_PI * 7.9
-    period = TWO_PI / w
-    duration = _switch_duration(st.quick)
-    noises, dists, seeds = _experiment_grid(st.quick)
-    setups = {"10 nm": (10e-9, [80e-9], 2.75), "80 nm": (80e-9, [150e-9, 100e-9], 3.5)}
-    shapes = {s: floor_vibration(ex, int(duration * ex.fs) + 1, 1000 + s) for s in seeds}
-    scen, keys = [], []
-    for name, (q, deltas, t_on) in setups.items():
-        base = stage(q)
-        for d in dists:
-            for s in seeds:
-                lp = base.loop(disturbance=shapes[s] * d if d else None)
-                for nz in noises:
-                    common = {"loop": lp, "noise_std": nz, "seed": s}
-                    scen.append({**common, "reset": ZeroCrossing(), "duration": t_on, "settle": t_on - 2 * period})
-                    keys.append((name, d, nz, "before"))
-                    for delta in deltas:
-                        sched = Schedule([(0.0, ZeroCrossing()), (t_on, ResetBand(delta))])
-                        scen.append({**common, "reset": sched, "duration": duration, "settle": duration - 2 * period})
-                        keys.append((name, d, nz, delta))
-    res = sweep_scenarios(ex.loop(), scen, reference=Sine(ex.amplitude, w))
-    db = 20 * np.log10(res.max_abs_e / ex.amplitude)
-    runs: dict[tuple[str, float, float, Any], list[float]] = {}
-    for k, v in zip(keys, db, strict=True):
-        runs.setdefault(k, []).append(float(v))
-    m = {k: float(np.mean(v)) for k, v in runs.items()}  # the mean over seeds, in dB
-    sim = np.array(
-        [
-            [
-                [
-                    m[("10 nm", d, nz, "before")],
-                    m[("10 nm", d, nz, 80e-9)],
-                    m[("80 nm", d, nz, "before")] - m[("80 nm", d, nz, 150e-9)],
-                    m[("80 nm", d, nz, "before")] - m[("80 nm", d, nz, 100e-9)],
-                ]
-                for nz in noises
-            ]
-            for d in dists
-        ]
-    )  # (disturbance, noise, number)
-    target = np.array(list(EXPERIMENT.values()))
-    resid = sim - target
-    cost = np.sqrt(np.mean(resid**2, axis=-1))
-    i, j = np.unravel_index(int(np.argmin(cost)), cost.shape)
-    fits = np.all(np.abs(resid) <= 1.0, axis=-1)
-    t1 = np.abs(resid[..., 0]) <= 1.0
-    st.heading(
-        "The stage experiment explained",
-        "The paper names measurement noise and floor vibrations for the gap between its measured and simulated "
-        "stage. Both are swept here on the switched experiment of the previous section: white Gaussian measurement "
-        f"noise of 0 to {max(noises) * 1e9:g} nm rms, and a floor-vibration force at the plant input (white "
-        f"Gaussian noise through a 2nd-order Butterworth band-pass {FLOOR_BAND_HZ[0]:g}-{FLOOR_BAND_HZ[1]:g} Hz, one "
-        "realization per seed; its level is the rms error it causes in the ideal-sensor linear loop, 0 to "
-        f"{max(dists) * 1e9:g} nm), {len(seeds)} seeds per level (the figures are the mean in dB).",
-    )
-    cols: dict[str, Any] = {"noise_m": [], "floor_vibration_m": [], "rms_residual_db": []}
-    for k in range(4):
-        cols[f"number_{k + 1}_db"] = []
-    for a, d in enumerate(dists):
-        for b, nz in enumerate(noises):
-            cols["noise_m"].append(nz)
-            cols["floor_vibration_m"].append(d)
-            cols["rms_residual_db"].append(float(cost[a, b]))
-            for k in range(4):
-                cols[f"number_{k + 1}_db"].append(float(sim[a, b, k]))
-    st.table("experiment_fit", cols)
-    st.figure("experiment_fit", partial(_experiment_plot, sim, noises, dists, (i, j)),
-              "The four measured numbers of the stage experiment (dashed) against the measurement noise, one curve per "
-              "floor-vibration level; the best fit circled.")  # fmt: skip
-    rows = ["| number | measured | best fit | residual |", "|---|---|---|---|"]
-    rows += [f"| {name} | {target[k]:+.1f} | {sim[i, j, k]:+.1f} | {resid[i, j, k]:+.1f} |"
-             for k, name in enumerate(EXPERIMENT)]  # fmt: skip
-    if t1.any():
-        t2 = sim[..., 1][t1]
-        conflict = (
-            f"The levels that give the measured zero-crossing error within 1 dB ({int(t1.sum())} of {t1.size}) give "
-            f"the 80 nm band {t2.max():.1f} dB at best, not -52.6 dB: whatever raises the zero-crossing error lets "
-            "the error cross the 80 nm band as well."
-        )
-    else:
-        conflict = f"No level gives the measured zero-crossing error: the largest is {sim[..., 0].max():.1f} dB."
-    verdict = (
-        f"{int(fits.sum())} grid level(s) reproduce all four numbers within 1 dB."
-        if fits.any()
-        else "No single level reproduces all four numbers (within 1 dB each). " + conflict
-    )
-    fit = {
-        "noise_m": noises[j], "floor_vibration_m": dists[i], "rms_residual_db": float(cost[i, j]),
-        "simulated_db": dict(zip(EXPERIMENT, sim[i, j].tolist(), strict=True)),
-        "residual_db": dict(zip(EXPERIMENT, resid[i, j].tolist(), strict=True)),
-        "reproduced": bool(fits.any()), "floor_band_hz": FLOOR_BAND_HZ,
-        "verdict": f"The stage experiment explained (measurement noise and floor vibration fitted): {verdict}",
-    }  # fmt: skip
-    st.text(
-        f"Best fit (smallest rms residual over the four numbers, {cost[i, j]:.1f} dB): noise "
-        f"{noises[j] * 1e9:g} nm rms, floor vibration {dists[i] * 1e9:g} nm rms.",
-        "",
-        *rows,
-        "",
-        verdict,
-    )
-    # the noisy stage: the measured zero-crossing error, the best of the rest
-    pick = np.where(t1, cost, np.inf) if t1.any() else np.abs(resid[..., 0])
-    a, b = np.unravel_index(int(np.argmin(pick)), pick.shape)
-    fit["noisy_stage"] = {"noise_m": noises[b], "floor_vibration_m": dists[a]}
-    st.results["experiment_fit"] = fit
-    _noisy_stage_mitigations(st, noises[b], dists[a], seeds)
-
-
-def _experiment_plot(sim: np.ndarray, noises: list[float], dists: list[float], best: tuple[int, int]) -> Any:
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True, layout="constrained")
-    x = np.array(noises) * 1e9
-    for k, (ax, (name, value)) in enumerate(zip(axes.ravel(), EXPERIMENT.items(), strict=True)):
-        for a, d in enumerate(dists):
-            ax.plot(x, sim[a, :, k], marker="o", markersize=3, label=f"floor {d * 1e9:g} nm")
-        ax.axhline(value, color="k", ls="--", label="measured")
-        ax.plot(x[best[1]], sim[best[0], best[1], k], "o", mfc="none", mec="r", ms=10)
-        ax.set_title(name, fontsize=9)
-        ax.grid(True, alpha=0.3)
-    for ax in axes[1]:
-        ax.set_xlabel("measurement noise (nm rms)")
-    axes[0, 0].legend(fontsize=7)
-    return plotting.ControlPlot(fig, axes.ravel())
-
-
-def _noisy_stage_mitigations(st: Study, noise: float, floor: float, seeds: list[int]) -> None:
-    """Every mitigation tuned by tune_law on the 10 nm stage with the fitted noise and floor vibration."""
-    ex = st.example
-    w = TWO_PI * 7.9
-    ref = Sine(ex.amplitude, w)
-    opts = _tune_options(st.quick)
-    settle = max(1.0, 20 * TWO_PI / w)
-    n = int((2 * settle + 2 * opts["periods"] * TWO_PI / w + 0.5) * ex.fs)
-    dist = floor_vibration(ex, n, 1000 + seeds[0]) * floor if floor else None
-    loop = ex.loop(noise_std=noise, disturbance=dist)
-    # the experiment's start: zero crossing, then the law switched on
-    tuned = _tune_mitigations(st, loop, [ref], seeds=seeds[:2] if noise else None, starts=("after_zero_crossing",))
-    first = next(iter(tuned.values()))
-    lines = ["| law | tuned value | S_sigma (worst start and seed) | resets per period |", "|---|---|---|---|",
-             f"| zero crossing | - | {first.s_db_zero_crossing[0]:.1f} dB | - |",
-             f"| linear (no reset) | - | {first.s_db_linear[0]:.1f} dB | 0 |"]  # fmt: skip
-    out = {"zero crossing": first.s_db_zero_crossing[0], "linear": first.s_db_linear[0]}
-    for label, r in tuned.items():
-        out[label] = float(np.max(r.s_db))
-        lines.append(f"| {label} | {r.parameter} = {r.value:.4g} | {np.max(r.s_db):.1f} dB | "
-                     f"{np.max(r.resets_per_period):.3g} |")  # fmt: skip
-    best = min(tuned, key=lambda k: out[k])
-    ties = [k for k in tuned if k != best and out[k] <= out[best] + 0.5]
-    st.results["experiment_fit"]["mitigations_db"] = out
-    st.results["experiment_fit"]["best_mitigation"] = best
-    st.text(
-        f"On the stage as noisy as the measured zero-crossing error says (noise {noise * 1e9:g} nm rms, floor "
-        f"vibration {floor * 1e9:g} nm rms, 10 nm encoder, 30 um at 7.9 Hz), every mitigation tuned by tune_law "
-        "(switched on after a zero-crossing phase, as in the experiment; worst over "
-        f"{min(len(seeds), 2) if noise else 1} noise seed(s), floor vibration of seed {seeds[0]}):",
-        "",
-        *lines,
-        "",
-        f"The {best} would have done best there ({out[best]:.1f} dB against {out['zero crossing']:.1f} dB with "
-        f"zero crossing and {out['linear']:.1f} dB without reset)"
-        + (f"; within 0.5 dB of it (as good, given the seeds' spread): {', '.join(ties)}." if ties else "."),
-    )
 
 
 def _cell(text: str) -> str:
