@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the release artifacts into dist/: the source distribution and the abi3 wheel (one wheel for CPython
 # >= 3.11), stripped, in the `dist` profile (fat LTO, one codegen unit: what the release wheels use), or with
-# `--profile release` in the profile `pip install .` uses (thin LTO over 16 codegen units: about a third of the
+# `--profile release` in the profile `pip install .` uses (no LTO, 16 codegen units: a fraction of the
 # CPU time, see docs/performance.md). dist/SOURCE-STAMP records the tree the wheel was built from, so that
 # scripts/test.sh reuses the wheel instead of compiling the core again.
 #
@@ -44,7 +44,9 @@ if "$python" -m ziglang version > /dev/null 2>&1; then
 elif [[ -n "${RESETBAND_MANYLINUX:-}" ]]; then
     compat=(--compatibility "$RESETBAND_MANYLINUX")
 fi
-maturin build --profile "$profile" --strip --sdist --locked --out dist "${compat[@]}"
+# every-isa: the wheel runs on any x86-64 CPU, so it carries every batched kernel (crates/rb-core/build.rs), not
+# only those of the machine that builds it.
+maturin build --profile "$profile" --strip --sdist --locked --features pyo3/abi3-py311,every-isa --out dist "${compat[@]}"
 shopt -s nullglob
 wheels=(dist/resetband-*.whl)
 sdists=(dist/resetband-*.tar.gz)

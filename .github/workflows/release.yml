@@ -29,7 +29,7 @@ jobs:
         with:
           target: ${{ matrix.target }}
           manylinux: "2_28"
-          args: --profile dist --strip --locked --out dist
+          args: --profile dist --strip --locked --features pyo3/abi3-py311,every-isa --out dist
       - uses: actions/upload-artifact@v4
         with:
           name: wheels-linux-${{ matrix.target }}
@@ -52,7 +52,7 @@ jobs:
       - uses: PyO3/maturin-action@v1
         with:
           target: ${{ matrix.target }}
-          args: --profile dist --strip --locked --out dist
+          args: --profile dist --strip --locked --features pyo3/abi3-py311,every-isa --out dist
       - uses: actions/upload-artifact@v4
         with:
           name: wheels-macos-${{ matrix.target }}
@@ -69,7 +69,7 @@ jobs:
       - uses: PyO3/maturin-action@v1
         with:
           target: x64
-          args: --profile dist --strip --locked --out dist
+          args: --profile dist --strip --locked --features pyo3/abi3-py311,every-isa --out dist
       - uses: actions/upload-artifact@v4
         with:
           name: wheels-windows-x86_64

@@ -720,7 +720,7 @@ fn by_key<const NP: usize, const NC: usize, const L: usize, R: Recorder, F: Lane
 }
 
 /// [`by_key`] compiled for AVX-512 (F, DQ, VL, BW) with AVX2 and FMA.
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", rb_avx512_batches))]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx2,fma")]
 fn on_avx512<const NP: usize, const NC: usize, const L: usize, R: Recorder, F: Lanes<L>>(
     lanes: &[&Scenario; L],
@@ -789,6 +789,21 @@ pub fn simulate_on(isa: Isa, s: &Scenario, record: bool, stop: &AtomicBool) -> R
 /// Lane width of the batched kernel.
 pub const LANES: usize = 8;
 
+/// A batch run one lane after the other on the single-run kernel of `isa`: the same numbers as a batched kernel
+/// (every kernel gives the same bits), for the levels a build compiles no batches for (crates/rb-core/build.rs).
+#[cfg(all(target_arch = "x86_64", not(rb_sse2_batches)))]
+fn lane_by_lane<const NP: usize, const NC: usize, const L: usize>(
+    isa: Isa,
+    lanes: &[&Scenario; L],
+    stop: &AtomicBool,
+) -> Result<[Metrics; L]> {
+    let mut out = [Metrics::default(); L];
+    for (m, s) in out.iter_mut().zip(lanes) {
+        *m = single::<NP, NC, ()>(isa, s, &mut (), stop)?;
+    }
+    Ok(out)
+}
+
 /// One batch on the lane type of `isa` (which the CPU must have): AVX-512, AVX2 or SSE2 registers on x86-64,
 /// plain arrays elsewhere.
 fn batch_lanes<const NP: usize, const NC: usize>(
@@ -800,13 +815,18 @@ fn batch_lanes<const NP: usize, const NC: usize>(
     match isa {
         // SAFETY: every caller passes a level the CPU has (`Isa::check`ed); the AVX-512 lanes are built only in
         // there.
-        #[cfg(target_arch = "x86_64")]
+        #[cfg(all(target_arch = "x86_64", rb_avx512_batches))]
         Isa::Avx512 => unsafe { on_avx512::<NP, NC, LANES, (), x86::Avx512>(lanes, &mut (), stop) },
+        // SAFETY: as above, for AVX2 (which AVX-512 includes: a build without the AVX-512 batches, build.rs).
+        #[cfg(all(target_arch = "x86_64", not(rb_avx512_batches)))]
+        Isa::Avx512 | Isa::Avx2 => unsafe { on_avx2::<NP, NC, LANES, (), x86::Avx2>(lanes, &mut (), stop) },
         // SAFETY: as above, for AVX2.
-        #[cfg(target_arch = "x86_64")]
+        #[cfg(all(target_arch = "x86_64", rb_avx512_batches))]
         Isa::Avx2 => unsafe { on_avx2::<NP, NC, LANES, (), x86::Avx2>(lanes, &mut (), stop) },
-        #[cfg(target_arch = "x86_64")]
+        #[cfg(all(target_arch = "x86_64", rb_sse2_batches))]
         _ => by_key::<NP, NC, LANES, (), x86::Sse2>(lanes, &mut (), stop),
+        #[cfg(all(target_arch = "x86_64", not(rb_sse2_batches)))]
+        _ => lane_by_lane::<NP, NC, LANES>(isa, lanes, stop),
         #[cfg(not(target_arch = "x86_64"))]
         _ => by_key::<NP, NC, LANES, (), V<LANES>>(lanes, &mut (), stop),
     }
@@ -834,7 +854,10 @@ fn small_batch_lanes<const NP: usize, const NC: usize>(
         // SAFETY: called only with `isa` checked (`Isa::check`); AVX-512 includes AVX2 and FMA. One AVX2 register
         // holds the four lanes on either level (one compiled copy).
         Isa::Avx512 | Isa::Avx2 => unsafe { on_avx2::<NP, NC, SMALL_LANES, (), x86::Avx2x4>(lanes, &mut (), stop) },
+        #[cfg(rb_sse2_batches)]
         Isa::Baseline => by_key::<NP, NC, SMALL_LANES, (), x86::Sse2x4>(lanes, &mut (), stop),
+        #[cfg(not(rb_sse2_batches))]
+        Isa::Baseline => lane_by_lane::<NP, NC, SMALL_LANES>(isa, lanes, stop),
     }
 }
 

@@ -5,6 +5,10 @@
 //! only the kernels compiled for it ([`crate::isa`], after [`crate::isa::Isa::check`]) build them; the types are
 //! private to the crate. That is what makes the intrinsic calls below sound. SSE2 is part of every x86-64 CPU.
 
+// A build for its own machine compiles only the batches that machine runs (crates/rb-core/build.rs): the lane
+// types of the others are then unused.
+#![cfg_attr(not(all(rb_sse2_batches, rb_avx512_batches)), allow(dead_code))]
+
 use super::{Lanes, Mask, affine_rows, dot_terms};
 use std::arch::x86_64::{
     __m128d, _mm_add_pd, _mm_and_pd, _mm_andnot_pd, _mm_castsi128_pd, _mm_cmpeq_pd, _mm_cmple_pd, _mm_cmplt_pd,

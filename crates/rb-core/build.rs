@@ -1,0 +1,43 @@
+//! Which batched kernels to compile. Every build has the single-run kernels of every instruction-set level and
+//! the AVX2 batches; the SSE2 batches (the x86-64 baseline: eight and four lanes in four and two `xmm` registers)
+//! and the AVX-512 batches are the largest part of the crate's compile time, so a build for the machine it runs
+//! on (host = target, e.g. `pip install .`) compiles them only where that CPU would run them: SSE2 batches on a
+//! CPU without AVX2 and FMA, AVX-512 batches on one with AVX-512 (F, DQ, VL, BW). Elsewhere a batch of that level
+//! runs lane by lane on the same level's single-run kernel, or on the AVX2 batch, with the same numbers (every
+//! kernel gives the same bits). The feature `every-isa` (the release wheels) and cross builds compile all.
+
+fn main() {
+    println!("cargo::rustc-check-cfg=cfg(rb_sse2_batches)");
+    println!("cargo::rustc-check-cfg=cfg(rb_avx512_batches)");
+    println!("cargo::rerun-if-changed=build.rs");
+    println!("cargo::rerun-if-env-changed=CARGO_FEATURE_EVERY_ISA");
+    let every = std::env::var_os("CARGO_FEATURE_EVERY_ISA").is_some()
+        || std::env::var("HOST").ok() != std::env::var("TARGET").ok()
+        || std::env::var("CARGO_CFG_TARGET_ARCH").as_deref() != Ok("x86_64");
+    let (sse2, avx512) = if every { (true, true) } else { host() };
+    if sse2 {
+        println!("cargo::rustc-cfg=rb_sse2_batches");
+    }
+    if avx512 {
+        println!("cargo::rustc-cfg=rb_avx512_batches");
+    }
+}
+
+/// `(SSE2 batches, AVX-512 batches)` for this x86-64 machine.
+#[cfg(target_arch = "x86_64")]
+fn host() -> (bool, bool) {
+    let avx2 = std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma");
+    let avx512 = ["avx512f", "avx512dq", "avx512vl", "avx512bw"].iter().all(|f| match *f {
+        "avx512f" => std::is_x86_feature_detected!("avx512f"),
+        "avx512dq" => std::is_x86_feature_detected!("avx512dq"),
+        "avx512vl" => std::is_x86_feature_detected!("avx512vl"),
+        _ => std::is_x86_feature_detected!("avx512bw"),
+    });
+    (!avx2, avx512 && avx2)
+}
+
+/// Not reached: a build script for a non-x86-64 host targets it only in cross builds, which compile every kernel.
+#[cfg(not(target_arch = "x86_64"))]
+fn host() -> (bool, bool) {
+    (true, true)
+}
