@@ -44,9 +44,12 @@ if "$python" -m ziglang version > /dev/null 2>&1; then
 elif [[ -n "${RESETBAND_MANYLINUX:-}" ]]; then
     compat=(--compatibility "$RESETBAND_MANYLINUX")
 fi
-# every-isa: the wheel runs on any x86-64 CPU, so it carries every batched kernel (crates/rb-core/build.rs), not
-# only those of the machine that builds it.
-maturin build --profile "$profile" --strip --sdist --locked --features pyo3/abi3-py311,every-isa --out dist "${compat[@]}"
+# The release wheels (dist) run on any x86-64 CPU at its best: every batched kernel (feature every-isa,
+# crates/rb-core/build.rs). A `--profile release` wheel carries those of the machine that builds it (on another CPU
+# the missing batches run lane by lane: the same numbers, slower).
+features=pyo3/abi3-py311
+[[ "$profile" == dist ]] && features+=,every-isa
+maturin build --profile "$profile" --strip --sdist --locked --features "$features" --out dist "${compat[@]}"
 shopt -s nullglob
 wheels=(dist/resetband-*.whl)
 sdists=(dist/resetband-*.tar.gz)
