@@ -25,22 +25,14 @@ pub fn mass_loop() -> Arc<DiscreteLoop> {
 /// 5 mm / 2^9 encoder.
 pub fn mass_scenario(model: &Arc<DiscreteLoop>, band: bool, quantized: bool, omega: f64, n_steps: usize) -> Scenario {
     Scenario {
-        model: Arc::clone(model),
         quantizer: quantized.then(|| Quantizer::new(5e-3 / 512.0, Mode::Round, None).expect("valid q")),
-        noise_std: 0.0,
-        seed: 0,
-        schedule: Schedule::constant(if band { Law::Band(20e-6) } else { Law::ZeroCrossing }).expect("valid law"),
-        reference: Signal::Sines(vec![Sine { amplitude: 5e-3, omega, phase: 0.0 }]),
-        disturbance: Signal::Zero,
-        n_steps,
-        window_start: n_steps / 2,
-        bound: 1e3,
-        u_bound: f64::INFINITY,
-        delay: 0,
-        u_limit: None,
-        shaping: None,
-        observer: None,
-        band_signal: Signal::Zero,
-        early_stop: rb_core::early_stop::EarlyStop::default(),
+        ..Scenario::new(
+            Arc::clone(model),
+            Schedule::constant(if band { Law::Band(20e-6) } else { Law::ZeroCrossing }).expect("valid law"),
+            Signal::Sines(vec![Sine { amplitude: 5e-3, omega, phase: 0.0 }]),
+            n_steps,
+            n_steps / 2,
+            1e3,
+        )
     }
 }

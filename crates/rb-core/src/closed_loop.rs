@@ -126,6 +126,39 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// The plain run of `model` under `schedule`: `n_steps` samples of `reference` with the metric window from
+    /// `window_start`, an ideal sensor (no quantizer, no noise, seed 0), no disturbance, no delay, no actuator
+    /// limit, `|y|` bounded by `bound` and `u` only required to stay finite, no early stop. Set the other fields
+    /// with struct update syntax (`Scenario { quantizer, ..Scenario::new(..) }`).
+    pub fn new(
+        model: Arc<DiscreteLoop>,
+        schedule: Schedule,
+        reference: Signal,
+        n_steps: usize,
+        window_start: usize,
+        bound: f64,
+    ) -> Self {
+        Scenario {
+            model,
+            quantizer: None,
+            noise_std: 0.0,
+            seed: 0,
+            schedule,
+            reference,
+            disturbance: Signal::Zero,
+            n_steps,
+            window_start,
+            bound,
+            u_bound: f64::INFINITY,
+            delay: 0,
+            u_limit: None,
+            shaping: None,
+            observer: None,
+            band_signal: Signal::Zero,
+            early_stop: EarlyStop::default(),
+        }
+    }
+
     /// Checks everything the kernel relies on.
     pub fn validate(&self) -> Result<()> {
         if self.n_steps == 0 {

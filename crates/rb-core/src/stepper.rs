@@ -592,23 +592,18 @@ mod tests {
         let model = Arc::new(DiscreteLoop::new(&plant, &ctrl, &[0.5, 1.0, 1.0, 1.0], 1e4).unwrap());
         let observer = Observer::new(plant.zoh(1e-4).unwrap(), vec![0.3, 0.02]).unwrap();
         Scenario {
-            model,
             quantizer: Some(Quantizer::new(5e-3 / 512.0, Mode::Round, None).unwrap()),
-            noise_std: 0.0,
-            seed: 0,
-            schedule,
-            reference: Signal::Sines(vec![Sine { amplitude: 5e-3, omega: 50.0, phase: 0.0 }]),
-            disturbance: Signal::Zero,
-            n_steps: 3000,
-            window_start: 1000,
-            bound: 1e3,
-            u_bound: f64::INFINITY,
             delay,
             u_limit,
-            shaping: None,
             observer: Some(Arc::new(observer)),
-            band_signal: Signal::Zero,
-            early_stop: crate::early_stop::EarlyStop::default(),
+            ..Scenario::new(
+                model,
+                schedule,
+                Signal::Sines(vec![Sine { amplitude: 5e-3, omega: 50.0, phase: 0.0 }]),
+                3000,
+                1000,
+                1e3,
+            )
         }
     }
 

@@ -16,23 +16,15 @@ fn mass(window: usize) -> Scenario {
     let pi = ContinuousSs::new(&[0.0], &[1.0], &[6.0954e5 * 94.0], 6.0954e5).unwrap();
     let ctrl = gfore.series(&lead(172.0, 9420.0)).series(&lead(530.0, 1680.0)).series(&pi);
     Scenario {
-        model: Arc::new(DiscreteLoop::new(&plant, &ctrl, &[0.5, 1.0, 1.0, 1.0], 1e4).unwrap()),
         quantizer: Some(Quantizer::new(5e-3 / 512.0, Mode::Round, None).unwrap()),
-        noise_std: 0.0,
-        seed: 0,
-        schedule: Schedule::constant(Law::Adaptive { kappa: 0.5, window, delta_min: 2e-6 }).unwrap(),
-        reference: Signal::Sines(vec![Sine { amplitude: 5e-3, omega: 50.0, phase: 0.0 }]),
-        disturbance: Signal::Zero,
-        n_steps: 3000,
-        window_start: 1000,
-        bound: 1e3,
-        u_bound: f64::INFINITY,
-        delay: 0,
-        u_limit: None,
-        shaping: None,
-        observer: None,
-        band_signal: Signal::Zero,
-        early_stop: rb_core::early_stop::EarlyStop::default(),
+        ..Scenario::new(
+            Arc::new(DiscreteLoop::new(&plant, &ctrl, &[0.5, 1.0, 1.0, 1.0], 1e4).unwrap()),
+            Schedule::constant(Law::Adaptive { kappa: 0.5, window, delta_min: 2e-6 }).unwrap(),
+            Signal::Sines(vec![Sine { amplitude: 5e-3, omega: 50.0, phase: 0.0 }]),
+            3000,
+            1000,
+            1e3,
+        )
     }
 }
 

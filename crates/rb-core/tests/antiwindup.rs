@@ -25,23 +25,17 @@ fn mass(law: Option<AntiWindupLaw>, amplitude: f64) -> Scenario {
         model.controller = model.controller.with_anti_windup(law, &[3], &a_rho).unwrap();
     }
     Scenario {
-        model: Arc::new(model),
         quantizer: Some(Quantizer::new(5e-3 / 512.0, Mode::Round, None).unwrap()),
-        noise_std: 0.0,
-        seed: 0,
-        schedule: Schedule::constant(Law::ZeroCrossing).unwrap(),
-        reference: Signal::Sines(vec![Sine { amplitude, omega: 50.0, phase: 0.0 }]),
-        disturbance: Signal::Zero,
-        n_steps: 3000,
-        window_start: 1000,
-        bound: 1e3,
-        u_bound: f64::INFINITY,
         delay: 2,
         u_limit: Some((-400.0, 400.0)),
-        shaping: None,
-        observer: None,
-        band_signal: Signal::Zero,
-        early_stop: rb_core::early_stop::EarlyStop::default(),
+        ..Scenario::new(
+            Arc::new(model),
+            Schedule::constant(Law::ZeroCrossing).unwrap(),
+            Signal::Sines(vec![Sine { amplitude, omega: 50.0, phase: 0.0 }]),
+            3000,
+            1000,
+            1e3,
+        )
     }
 }
 

@@ -112,23 +112,15 @@ const N: usize = 6_000;
 
 fn base(model: &Arc<DiscreteLoop>, omega: f64) -> Scenario {
     Scenario {
-        model: Arc::clone(model),
         quantizer: Some(Quantizer::new(5e-3 / 512.0, Mode::Round, None).unwrap()),
-        noise_std: 0.0,
-        seed: 0,
-        schedule: Schedule::constant(Law::ZeroCrossing).unwrap(),
-        reference: Signal::Sines(vec![Sine { amplitude: 5e-3, omega, phase: 0.0 }]),
-        disturbance: Signal::Zero,
-        n_steps: N,
-        window_start: N / 2,
-        bound: 1e3,
-        u_bound: f64::INFINITY,
-        delay: 0,
-        u_limit: None,
-        shaping: None,
-        observer: None,
-        band_signal: Signal::Zero,
-        early_stop: rb_core::early_stop::EarlyStop::default(),
+        ..Scenario::new(
+            Arc::clone(model),
+            Schedule::constant(Law::ZeroCrossing).unwrap(),
+            Signal::Sines(vec![Sine { amplitude: 5e-3, omega, phase: 0.0 }]),
+            N,
+            N / 2,
+            1e3,
+        )
     }
 }
 

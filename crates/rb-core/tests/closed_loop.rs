@@ -30,23 +30,16 @@ fn mass_loop(gamma: f64, fs: f64) -> Arc<DiscreteLoop> {
 
 fn scenario(model: Arc<DiscreteLoop>, law: Law, omega: f64, q: Option<f64>, n_steps: usize) -> Scenario {
     Scenario {
-        model,
         quantizer: q.map(|q| Quantizer::new(q, Mode::Round, None).unwrap()),
-        noise_std: 0.0,
         seed: 1,
-        schedule: Schedule::constant(law).unwrap(),
-        reference: Signal::Sines(vec![Sine { amplitude: 5e-3, omega, phase: 0.0 }]),
-        disturbance: Signal::Zero,
-        n_steps,
-        window_start: n_steps / 2,
-        bound: 1e3,
-        u_bound: f64::INFINITY,
-        delay: 0,
-        u_limit: None,
-        shaping: None,
-        observer: None,
-        band_signal: Signal::Zero,
-        early_stop: rb_core::early_stop::EarlyStop::default(),
+        ..Scenario::new(
+            model,
+            Schedule::constant(law).unwrap(),
+            Signal::Sines(vec![Sine { amplitude: 5e-3, omega, phase: 0.0 }]),
+            n_steps,
+            n_steps / 2,
+            1e3,
+        )
     }
 }
 

@@ -29,23 +29,16 @@ fn mass_loop() -> Arc<DiscreteLoop> {
 
 fn scenario(law: Law, q: Option<f64>, early_stop: EarlyStop) -> Scenario {
     Scenario {
-        model: mass_loop(),
         quantizer: q.map(|q| Quantizer::new(q, Mode::Round, None).unwrap()),
-        noise_std: 0.0,
-        seed: 0,
-        schedule: Schedule::constant(law).unwrap(),
-        reference: Signal::Sines(vec![Sine { amplitude: 5e-3, omega: OMEGA, phase: 0.0 }]),
-        disturbance: Signal::Zero,
-        n_steps: 40_000,
-        window_start: 10_000,
-        bound: 1e3,
-        u_bound: f64::INFINITY,
-        delay: 0,
-        u_limit: None,
-        shaping: None,
-        observer: None,
-        band_signal: Signal::Zero,
         early_stop,
+        ..Scenario::new(
+            mass_loop(),
+            Schedule::constant(law).unwrap(),
+            Signal::Sines(vec![Sine { amplitude: 5e-3, omega: OMEGA, phase: 0.0 }]),
+            40_000,
+            10_000,
+            1e3,
+        )
     }
 }
 

@@ -135,23 +135,11 @@ proptest! {
         let segments: Vec<(usize, Law)> = laws.iter().enumerate().map(|(i, l)| (i * 50, *l)).collect();
         let Ok(schedule) = Schedule::new(segments) else { count(0); return Ok(()) };
         let s = Scenario {
-            model: Arc::new(model),
             quantizer: Quantizer::new(q, m, None).ok(),
             noise_std: noise,
             seed,
-            schedule,
-            reference,
             disturbance,
-            n_steps,
-            window_start: window,
-            bound,
-            u_bound: f64::INFINITY,
-            delay: 0,
-            u_limit: None,
-            shaping: None,
-            observer: None,
-            band_signal: Signal::Zero,
-            early_stop: rb_core::early_stop::EarlyStop::default(),
+            ..Scenario::new(Arc::new(model), schedule, reference, n_steps, window, bound)
         };
         let single = simulate(&s, true, &AtomicBool::new(false));
         count(if single.is_ok() { 1 } else { 2 });

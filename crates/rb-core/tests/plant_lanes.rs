@@ -45,23 +45,17 @@ fn mass_with_lag(m: f64, w: f64) -> ContinuousSs {
 fn scenario(plant: &ContinuousSs, seed: u64) -> Scenario {
     let (c, rho) = controller();
     Scenario {
-        model: Arc::new(DiscreteLoop::new(plant, &c, &rho, 1e4).unwrap()),
         quantizer: Some(Quantizer::new(5e-3 / 512.0, Mode::Round, None).unwrap()),
         noise_std: 1e-6,
         seed,
-        schedule: Schedule::constant(Law::Band(20e-6)).unwrap(),
-        reference: Signal::Sines(vec![Sine { amplitude: 5e-3, omega: 50.0, phase: 0.0 }]),
-        disturbance: Signal::Zero,
-        n_steps: N,
-        window_start: N / 2,
-        bound: 1e3,
-        u_bound: f64::INFINITY,
-        delay: 0,
-        u_limit: None,
-        shaping: None,
-        observer: None,
-        band_signal: Signal::Zero,
-        early_stop: rb_core::early_stop::EarlyStop::default(),
+        ..Scenario::new(
+            Arc::new(DiscreteLoop::new(plant, &c, &rho, 1e4).unwrap()),
+            Schedule::constant(Law::Band(20e-6)).unwrap(),
+            Signal::Sines(vec![Sine { amplitude: 5e-3, omega: 50.0, phase: 0.0 }]),
+            N,
+            N / 2,
+            1e3,
+        )
     }
 }
 
