@@ -530,7 +530,7 @@ def test_fuzz_tune_delta_caps_its_mesh_before_simulating(guard, rtol, n_grid, pe
     class Reached(Exception):
         """The arguments passed the checks: the search's first simulation was asked for."""
 
-    def first_simulation(specs: object) -> None:
+    def first_simulation(specs: object, early: object = None) -> None:
         raise Reached
 
     kwargs = {"guard": guard, "rtol": rtol, "n_grid": n_grid, "periods": periods, "bounds": bounds}

@@ -28,8 +28,8 @@ def _diverging_below(limit: float, monkeypatch: pytest.MonkeyPatch) -> list[floa
     """Makes every run of a band below ``limit`` (m) diverge at t = 0.1 s; returns the bands so marked."""
     real, marked = search_setup.run_scenarios, []
 
-    def run(specs: list[Any]) -> dict[str, np.ndarray]:
-        m = {k: v.copy() for k, v in real(specs).items()}
+    def run(specs: list[Any], early: Any = None) -> dict[str, np.ndarray]:
+        m = {k: v.copy() for k, v in real(specs, early).items()}
         for i, (lp, *_rest) in enumerate(specs):
             d = _band(lp.reset)
             if d < limit:
@@ -87,9 +87,9 @@ def test_a_search_without_divergence_lists_nothing() -> None:
 def test_a_search_never_simulates_the_same_band_over_the_same_window_twice(monkeypatch: pytest.MonkeyPatch) -> None:
     real, seen = search_setup.run_scenarios, []
 
-    def run(specs: list[Any]) -> dict[str, np.ndarray]:
+    def run(specs: list[Any], early: Any = None) -> dict[str, np.ndarray]:
         seen.extend((_band(lp.reset), duration) for lp, _ref, duration, _start in specs)
-        return real(specs)
+        return real(specs, early)
 
     monkeypatch.setattr(search_setup, "run_scenarios", run)
     res = rb.tune_delta(MASS.loop(), REF, **FAST, verify_periods=5)  # verification on the search's own window

@@ -196,8 +196,8 @@ def _simulate(
                         stops.append((reset_allowance(stop[0], periods), steady))
     if not specs:
         return []
-    m = run_scenarios(specs) if stop is None else run_scenarios(specs, stops)
-    stopped = ~np.isnan(m["stopped_after"]) if "stopped_after" in m else np.zeros(len(specs), bool)
+    m = run_scenarios(specs, stops if stop is not None else None)
+    stopped = ~np.isnan(m["stopped_after"])
     if np.any(stopped):
         resets = m["resets_window"].copy()
         for i in np.flatnonzero(stopped):
