@@ -26,13 +26,9 @@ fn main() {
 /// `(SSE2 batches, AVX-512 batches)` for this x86-64 machine.
 #[cfg(target_arch = "x86_64")]
 fn host() -> (bool, bool) {
-    let avx2 = std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma");
-    let avx512 = ["avx512f", "avx512dq", "avx512vl", "avx512bw"].iter().all(|f| match *f {
-        "avx512f" => std::is_x86_feature_detected!("avx512f"),
-        "avx512dq" => std::is_x86_feature_detected!("avx512dq"),
-        "avx512vl" => std::is_x86_feature_detected!("avx512vl"),
-        _ => std::is_x86_feature_detected!("avx512bw"),
-    });
+    use std::is_x86_feature_detected as has;
+    let avx2 = has!("avx2") && has!("fma");
+    let avx512 = has!("avx512f") && has!("avx512dq") && has!("avx512vl") && has!("avx512bw");
     (!avx2, avx512 && avx2)
 }
 
