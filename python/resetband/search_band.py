@@ -236,8 +236,8 @@ def tune_delta(
     early_stop
         End runs once their answer is known (off by default: every run over its whole window): a run ends at its
         first window reset beyond the budget (the band fails; verification runs too), and a search run (not a
-        verification) once 10 consecutive periods of its window repeat (the same resets, peaks of ``|r - y|``
-        within 1 %: ``search_setup.STEADY_PERIODS``, ``STEADY_RTOL``). Several
+        verification) once its window's peak ``|r - y|`` grew by at most 1 % over 10 periods with the same
+        number of resets each (``search_setup.STEADY_PERIODS``, ``STEADY_RTOL``). Several
         times faster for slow references (``benches/bench_tune_low_freq.py``); the band found may differ from
         the full runs' by the search's resolution, and a failing band's resets per period in ``trials`` is then
         its rate up to the stop.

@@ -270,7 +270,7 @@ def tune_law(
         verification window (>= 1).
     early_stop
         ``"no_resets"`` only: as in :func:`tune_delta` (runs end at their first reset beyond the budget or at a
-        repeating steady state).
+        settled window peak).
 
     Returns
     -------

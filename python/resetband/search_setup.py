@@ -144,7 +144,8 @@ class _Variant:
 
 
 #: The steady-state test of :func:`tune_delta`'s ``early_stop`` (rb-core's ``early_stop``): a search run ends once
-#: this many consecutive periods of its window had the same resets and peaks of ``|r - y|`` within this tolerance.
+#: this many consecutive periods of its window had the same resets and the window's peak ``|r - y|`` grew over them
+#: by at most this tolerance (relative).
 STEADY_PERIODS, STEADY_RTOL = 10, 0.01
 
 
@@ -174,9 +175,9 @@ def _simulate(
     (``rpp_ref``); inf where a run diverged.
 
     ``stop = (budget, steady)``: each run ends at its first window reset beyond ``budget`` resets per period (a
-    run that fails is not continued) and, with ``steady``, once :data:`STEADY_PERIODS` periods repeat; its resets
-    then count as their rate over the periods it ran (``resets * periods / periods run``) and ``stopped`` is set
-    where a run ended early."""
+    run that fails is not continued) and, with ``steady``, once its window's peak has settled
+    (:data:`STEADY_PERIODS`); its resets then count as their rate over the periods it ran
+    (``resets * periods / periods run``) and ``stopped`` is set where a run ended early."""
     specs = []
     stops: list[Any] = []
     for start, p in points:
@@ -310,7 +311,7 @@ class _Search:
         self, points: Sequence[tuple[str, float]], periods: float, steady: bool | None = None
     ) -> list[dict[str, Any]]:
         """The points' runs; with the setup's ``early_stop`` and ``steady`` not None, stopped early (``steady``:
-        also at a repeating steady state)."""
+        also once the window's peak has settled)."""
         stop = (self.budget, steady) if self.setup.early_stop and steady is not None else None
         return self.setup.simulate(points, periods, self.family, stop)
 
