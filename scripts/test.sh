@@ -49,9 +49,11 @@ rm -f python/resetband/*.so       # never test a stale in-tree build: pytest imp
 step "Rust: fmt, clippy, test"
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
+# Every kernel (the feature every-isa, as in the release wheels): bit_identity.rs compares the baseline, AVX2 and
+# AVX-512 kernels, of which a build for this machine alone would leave some out (crates/rb-core/build.rs).
 # The test profile (no optimization) keeps the kernels' lane arrays on the stack unoptimized: the batched
 # bit-identity runs of 16-state plants need more than a test thread's default 2 MiB there (release builds do not).
-RUST_MIN_STACK=$((64 * 1024 * 1024)) cargo test --workspace --locked
+RUST_MIN_STACK=$((64 * 1024 * 1024)) cargo test --workspace --locked --features rb-core/every-isa
 step "docs: mkdocs build --strict (runs the tutorials, embeds their output)"
 site=$(mktemp -d)
 NO_MKDOCS_2_WARNING=1 mkdocs build --strict --quiet --site-dir "$site"

@@ -1,6 +1,6 @@
 """The kernels' instruction-set paths (``RESETBAND_ISA``, read once per process) give the pinned results bit for
 bit: each path runs the golden scenarios of release 0.1.0 in a fresh interpreter. A path this CPU lacks is
-skipped."""
+skipped (as is the baseline path in a source build for an AVX2 CPU, crates/rb-core/build.rs)."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ def run_with(isa: str) -> subprocess.CompletedProcess[str]:
 def test_every_kernel_path_gives_the_pinned_results(isa: str) -> None:
     out = run_with(isa)
     if out.returncode != 0 and "lacks the" in out.stderr:
-        pytest.skip(f"this CPU lacks the {isa} kernel path")
+        pytest.skip(f"this CPU or build lacks the {isa} kernel path")
     assert out.returncode == 0, out.stderr
     child = json.loads(out.stdout)
     assert child["isa"] == isa

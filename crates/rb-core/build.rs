@@ -1,29 +1,30 @@
-//! Which batched kernels to compile. Every build has the single-run kernels of every instruction-set level and
-//! the AVX2 batches; the SSE2 batches (the x86-64 baseline: eight and four lanes in four and two `xmm` registers)
-//! and the AVX-512 batches are the largest part of the crate's compile time, so a build for the machine it runs
-//! on (host = target, e.g. `pip install .`) compiles them only where that CPU would run them: SSE2 batches on a
-//! CPU without AVX2 and FMA, AVX-512 batches on one with AVX-512 (F, DQ, VL, BW). Elsewhere a batch of that level
-//! runs lane by lane on the same level's single-run kernel, or on the AVX2 batch, with the same numbers (every
-//! kernel gives the same bits). The feature `every-isa` (the release wheels) and cross builds compile all.
+//! Which kernels to compile. Every build has the AVX2 kernels (single runs and batches). The kernels of the
+//! x86-64 baseline (single runs in SSE2 scalars, batches of eight and four lanes in four and two `xmm` registers)
+//! and the AVX-512 batches are a large part of the crate's compile time, so a build for the machine it runs on
+//! (host = target, e.g. `pip install .`) compiles them only where that CPU would run them: the baseline kernels
+//! on a CPU without AVX2 and FMA, the AVX-512 batches on one with AVX-512 (F, DQ, VL, BW). Without them an
+//! AVX-512 batch runs on the AVX2 batch with the same numbers (every kernel gives the same bits), and the
+//! baseline level is not there to choose (`RESETBAND_ISA=baseline` falls back with a warning, `rb_core::isa::Isa::available`).
+//! The feature `every-isa` (the release wheels) and cross builds compile all.
 
 fn main() {
-    println!("cargo::rustc-check-cfg=cfg(rb_sse2_batches)");
+    println!("cargo::rustc-check-cfg=cfg(rb_baseline_kernels)");
     println!("cargo::rustc-check-cfg=cfg(rb_avx512_batches)");
     println!("cargo::rerun-if-changed=build.rs");
     println!("cargo::rerun-if-env-changed=CARGO_FEATURE_EVERY_ISA");
     let every = std::env::var_os("CARGO_FEATURE_EVERY_ISA").is_some()
         || std::env::var("HOST").ok() != std::env::var("TARGET").ok()
         || std::env::var("CARGO_CFG_TARGET_ARCH").as_deref() != Ok("x86_64");
-    let (sse2, avx512) = if every { (true, true) } else { host() };
-    if sse2 {
-        println!("cargo::rustc-cfg=rb_sse2_batches");
+    let (baseline, avx512) = if every { (true, true) } else { host() };
+    if baseline {
+        println!("cargo::rustc-cfg=rb_baseline_kernels");
     }
     if avx512 {
         println!("cargo::rustc-cfg=rb_avx512_batches");
     }
 }
 
-/// `(SSE2 batches, AVX-512 batches)` for this x86-64 machine.
+/// `(baseline kernels, AVX-512 batches)` for this x86-64 machine.
 #[cfg(target_arch = "x86_64")]
 fn host() -> (bool, bool) {
     use std::is_x86_feature_detected as has;

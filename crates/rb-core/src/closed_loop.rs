@@ -17,16 +17,16 @@
 //! stored only when asked. A run diverges where `|y|` exceeds its bound or `|u|` its bound (or is not finite).
 
 use crate::controller::DiscreteResetController;
+pub use crate::dispatch::{
+    LANES, SMALL_BATCHES, SMALL_LANES, simulate, simulate_batch, simulate_batch_on, simulate_on,
+};
 use crate::early_stop::{EarlyStop, SteadyLane};
 use crate::error::{Error, Result, positive};
-use crate::isa::Isa;
 use crate::lti::{ContinuousSs, DiscreteSs};
 use crate::noise::Gaussian;
 use crate::quantizer::{Quantizer, QuantizerLanes};
 use crate::reset::{Cursor, Law, Schedule, Source, TriggerLanes};
 use crate::signal::{RESYNC, Signal, SignalLanes};
-#[cfg(target_arch = "x86_64")]
-use crate::simd::x86;
 use crate::simd::{Lanes, Mask, Matrix, V, affine, dot, from_lanes};
 use crate::stepper::ControllerLanes;
 use crate::trigger::{Observer, Shaping};
@@ -340,8 +340,8 @@ impl ActuatorLanes<1> {
 #[allow(clippy::struct_excessive_bools)] // independent switches of the kernel, compared as a whole
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct KernelKey {
-    plant_order: usize,
-    controller_order: usize,
+    pub(crate) plant_order: usize,
+    pub(crate) controller_order: usize,
     quantizer: Option<(crate::quantizer::Mode, bool)>,
     noise: bool,
     sampled_reference: bool,
@@ -349,7 +349,7 @@ pub struct KernelKey {
     ts_bits: u64,
     delay: usize,
     saturate: bool,
-    extended: bool,
+    pub(crate) extended: bool,
     sampled_band: bool,
 }
 
@@ -451,7 +451,7 @@ impl Recorder for Trajectory {
 
 impl Trajectory {
     /// Room for `n` samples, or [`Error::OutOfMemory`] naming the trajectory and its total size.
-    fn try_with_capacity(n: usize) -> Result<Self> {
+    pub(crate) fn try_with_capacity(n: usize) -> Result<Self> {
         let bytes = n.saturating_mul(6 * std::mem::size_of::<f64>() + std::mem::size_of::<bool>());
         let what = || format!("a trajectory of {n} samples, {bytes} bytes in all");
         let f = || crate::error::try_vec(n, what());
@@ -494,7 +494,7 @@ impl<const NP: usize, const L: usize, F: Lanes<L>> PlantLanes<NP, L, F> {
 /// Runs `L` scenarios of one kernel key side by side on the lane type `F`. Lanes may differ in every number
 /// (matrices, q, delta, signals, lengths, windows); a lane that diverges is flagged and no longer counted.
 #[inline(always)]
-fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: Recorder, F: Lanes<L>>(
+pub(crate) fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: Recorder, F: Lanes<L>>(
     lanes: &[&Scenario; L],
     rec: &mut R,
     stop: &AtomicBool,
@@ -714,216 +714,4 @@ fn kernel<const NP: usize, const NC: usize, const L: usize, const EXT: bool, R: 
             stopped_after: stopped[l],
         }
     }))
-}
-
-/// The `(NP, NC)` size class of a key as a const-generic dispatch.
-macro_rules! by_size {
-    ($key:expr, $f:ident, [$($extra:ty),*], ($($arg:expr),*)) => {
-        match ($key.plant_order, $key.controller_order) {
-            (2, 4) => $f::<2, 4 $(, $extra)*>($($arg),*),
-            (2, 8) => $f::<2, 8 $(, $extra)*>($($arg),*),
-            (2, 16) => $f::<2, 16 $(, $extra)*>($($arg),*),
-            (4, 4) => $f::<4, 4 $(, $extra)*>($($arg),*),
-            (4, 8) => $f::<4, 8 $(, $extra)*>($($arg),*),
-            (4, 16) => $f::<4, 16 $(, $extra)*>($($arg),*),
-            (8, 4) => $f::<8, 4 $(, $extra)*>($($arg),*),
-            (8, 8) => $f::<8, 8 $(, $extra)*>($($arg),*),
-            (8, 16) => $f::<8, 16 $(, $extra)*>($($arg),*),
-            // Plants of 9-16 states (three or four modes) with the controllers that come with them.
-            (16, 4) => $f::<16, 4 $(, $extra)*>($($arg),*),
-            (16, 8) => $f::<16, 8 $(, $extra)*>($($arg),*),
-            (16, 16) => $f::<16, 16 $(, $extra)*>($($arg),*),
-            _ => unreachable!("DiscreteLoop::new bounds the orders"),
-        }
-    };
-}
-
-/// The kernel of the lanes' key (basic or extended triggers) on the lane type `F`.
-#[inline(always)]
-fn by_key<const NP: usize, const NC: usize, const L: usize, R: Recorder, F: Lanes<L>>(
-    lanes: &[&Scenario; L],
-    rec: &mut R,
-    stop: &AtomicBool,
-) -> Result<[Metrics; L]> {
-    if lanes[0].kernel_key().extended {
-        kernel::<NP, NC, L, true, R, F>(lanes, rec, stop)
-    } else {
-        kernel::<NP, NC, L, false, R, F>(lanes, rec, stop)
-    }
-}
-
-/// [`by_key`] compiled for AVX-512 (F, DQ, VL, BW) with AVX2 and FMA.
-#[cfg(all(target_arch = "x86_64", rb_avx512_batches))]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx2,fma")]
-fn on_avx512<const NP: usize, const NC: usize, const L: usize, R: Recorder, F: Lanes<L>>(
-    lanes: &[&Scenario; L],
-    rec: &mut R,
-    stop: &AtomicBool,
-) -> Result<[Metrics; L]> {
-    by_key::<NP, NC, L, R, F>(lanes, rec, stop)
-}
-
-/// [`by_key`] compiled for AVX2 and FMA.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn on_avx2<const NP: usize, const NC: usize, const L: usize, R: Recorder, F: Lanes<L>>(
-    lanes: &[&Scenario; L],
-    rec: &mut R,
-    stop: &AtomicBool,
-) -> Result<[Metrics; L]> {
-    by_key::<NP, NC, L, R, F>(lanes, rec, stop)
-}
-
-/// One run compiled for `isa` (which the CPU must have): scalars, with the matrix products four rows per AVX
-/// register where the CPU has AVX2 (on AVX-512 CPUs too: these kernels use 256-bit registers only, and one
-/// compiled copy fewer keeps the source build short).
-fn single<const NP: usize, const NC: usize, R: Recorder>(
-    isa: Isa,
-    s: &Scenario,
-    rec: &mut R,
-    stop: &AtomicBool,
-) -> Result<Metrics> {
-    debug_assert!(isa.available());
-    let lanes = [s];
-    let m = match isa {
-        // SAFETY: every caller passes a level the CPU has (`Isa::check`ed); AVX-512 includes AVX2 and FMA.
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 | Isa::Avx2 => unsafe { on_avx2::<NP, NC, 1, R, x86::Avx1>(&lanes, rec, stop) },
-        _ => by_key::<NP, NC, 1, R, f64>(&lanes, rec, stop),
-    }?;
-    Ok(m[0])
-}
-
-/// Simulates one scenario; stores the trajectory when `record` is set. A diverging loop is an
-/// [`Error::Divergence`]. `stop` is polled and ends the run with [`Error::Interrupted`].
-pub fn simulate(s: &Scenario, record: bool, stop: &AtomicBool) -> Result<(Metrics, Option<Trajectory>)> {
-    simulate_on(Isa::selected(), s, record, stop)
-}
-
-/// [`simulate`] on the kernel compiled for `isa` (an error if this CPU lacks it); the results are the same bits
-/// on every level.
-pub fn simulate_on(isa: Isa, s: &Scenario, record: bool, stop: &AtomicBool) -> Result<(Metrics, Option<Trajectory>)> {
-    let isa = isa.check()?;
-    s.validate()?;
-    let key = s.kernel_key();
-    let (metrics, traj) = if record {
-        let mut traj = Trajectory::try_with_capacity(s.n_steps)?;
-        let m = by_size!(key, single, [Trajectory], (isa, s, &mut traj, stop))?;
-        (m, Some(traj))
-    } else {
-        (by_size!(key, single, [()], (isa, s, &mut (), stop))?, None)
-    };
-    match metrics.divergence {
-        Some(d) => Err(d.error()),
-        None => Ok((metrics, traj)),
-    }
-}
-
-/// Lane width of the batched kernel.
-pub const LANES: usize = 8;
-
-/// A batch run one lane after the other on the single-run kernel of `isa`: the same numbers as a batched kernel
-/// (every kernel gives the same bits), for the levels a build compiles no batches for (crates/rb-core/build.rs).
-#[cfg(all(target_arch = "x86_64", not(rb_sse2_batches)))]
-fn lane_by_lane<const NP: usize, const NC: usize, const L: usize>(
-    isa: Isa,
-    lanes: &[&Scenario; L],
-    stop: &AtomicBool,
-) -> Result<[Metrics; L]> {
-    let mut out = [Metrics::default(); L];
-    for (m, s) in out.iter_mut().zip(lanes) {
-        *m = single::<NP, NC, ()>(isa, s, &mut (), stop)?;
-    }
-    Ok(out)
-}
-
-/// One batch on the lane type of `isa` (which the CPU must have): AVX-512, AVX2 or SSE2 registers on x86-64,
-/// plain arrays elsewhere.
-fn batch_lanes<const NP: usize, const NC: usize>(
-    isa: Isa,
-    lanes: &[&Scenario; LANES],
-    stop: &AtomicBool,
-) -> Result<[Metrics; LANES]> {
-    debug_assert!(isa.available());
-    match isa {
-        // SAFETY: every caller passes a level the CPU has (`Isa::check`ed); the AVX-512 lanes are built only in
-        // there.
-        #[cfg(all(target_arch = "x86_64", rb_avx512_batches))]
-        Isa::Avx512 => unsafe { on_avx512::<NP, NC, LANES, (), x86::Avx512>(lanes, &mut (), stop) },
-        // SAFETY: as above, for AVX2 (which AVX-512 includes: a build without the AVX-512 batches, build.rs).
-        #[cfg(all(target_arch = "x86_64", not(rb_avx512_batches)))]
-        Isa::Avx512 | Isa::Avx2 => unsafe { on_avx2::<NP, NC, LANES, (), x86::Avx2>(lanes, &mut (), stop) },
-        // SAFETY: as above, for AVX2.
-        #[cfg(all(target_arch = "x86_64", rb_avx512_batches))]
-        Isa::Avx2 => unsafe { on_avx2::<NP, NC, LANES, (), x86::Avx2>(lanes, &mut (), stop) },
-        #[cfg(all(target_arch = "x86_64", rb_sse2_batches))]
-        _ => by_key::<NP, NC, LANES, (), x86::Sse2>(lanes, &mut (), stop),
-        #[cfg(all(target_arch = "x86_64", not(rb_sse2_batches)))]
-        _ => lane_by_lane::<NP, NC, LANES>(isa, lanes, stop),
-        #[cfg(not(target_arch = "x86_64"))]
-        _ => by_key::<NP, NC, LANES, (), V<LANES>>(lanes, &mut (), stop),
-    }
-}
-
-/// Lane width of the small batches, where there are registers narrower than a batch ([`SMALL_BATCHES`]): a batch
-/// of at most this many scenarios runs in them, and a sweep with fewer batches than threads splits its batches
-/// to this width so that every core has work.
-pub const SMALL_LANES: usize = 4;
-
-/// Whether batches of [`SMALL_LANES`] run in registers of their own: on x86-64 at every level, one AVX2
-/// register (AVX-512, AVX2) or two SSE2 registers (baseline) instead of a batch's full width. On two cores two
-/// 4-lane batches beat one 8-lane batch on one (measured in `benches/targets.rs`).
-pub const SMALL_BATCHES: bool = cfg!(target_arch = "x86_64");
-
-/// One small batch compiled for `isa` (which the CPU must have).
-#[cfg(target_arch = "x86_64")]
-fn small_batch_lanes<const NP: usize, const NC: usize>(
-    isa: Isa,
-    lanes: &[&Scenario; SMALL_LANES],
-    stop: &AtomicBool,
-) -> Result<[Metrics; SMALL_LANES]> {
-    debug_assert!(isa.available());
-    match isa {
-        // SAFETY: called only with `isa` checked (`Isa::check`); AVX-512 includes AVX2 and FMA. One AVX2 register
-        // holds the four lanes on either level (one compiled copy).
-        Isa::Avx512 | Isa::Avx2 => unsafe { on_avx2::<NP, NC, SMALL_LANES, (), x86::Avx2x4>(lanes, &mut (), stop) },
-        #[cfg(rb_sse2_batches)]
-        Isa::Baseline => by_key::<NP, NC, SMALL_LANES, (), x86::Sse2x4>(lanes, &mut (), stop),
-        #[cfg(not(rb_sse2_batches))]
-        Isa::Baseline => lane_by_lane::<NP, NC, SMALL_LANES>(isa, lanes, stop),
-    }
-}
-
-/// Runs up to [`LANES`] scenarios of the same [`KernelKey`] side by side with the batched (SIMD) kernel (in
-/// [`SMALL_LANES`] where there are [`SMALL_BATCHES`] and the batch fits) and returns their metrics; results equal
-/// [`simulate`] run by run. Unused lanes repeat the first scenario.
-pub fn simulate_batch(batch: &[&Scenario], stop: &AtomicBool) -> Result<Vec<Metrics>> {
-    simulate_batch_on(Isa::selected(), batch, stop)
-}
-
-/// [`simulate_batch`] on the kernel compiled for `isa` (an error if this CPU lacks it); the results are the same
-/// bits on every level.
-pub fn simulate_batch_on(isa: Isa, batch: &[&Scenario], stop: &AtomicBool) -> Result<Vec<Metrics>> {
-    let isa = isa.check()?;
-    let first = *batch.first().ok_or_else(|| Error::invalid("batch", "empty", "needs at least one scenario"))?;
-    let key = first.kernel_key();
-    for s in batch {
-        s.validate()?;
-        if s.kernel_key() != key {
-            return Err(Error::invalid(
-                "batch",
-                "mixed kernel keys",
-                "all scenarios of a batch must share a kernel key",
-            ));
-        }
-    }
-    #[cfg(target_arch = "x86_64")]
-    if SMALL_BATCHES && batch.len() <= SMALL_LANES {
-        let lanes: [&Scenario; SMALL_LANES] = std::array::from_fn(|l| *batch.get(l).unwrap_or(&first));
-        let metrics = by_size!(key, small_batch_lanes, [], (isa, &lanes, stop))?;
-        return Ok(metrics[..batch.len()].to_vec());
-    }
-    let lanes: [&Scenario; LANES] = std::array::from_fn(|l| *batch.get(l).unwrap_or(&first));
-    let metrics = by_size!(key, batch_lanes, [], (isa, &lanes, stop))?;
-    Ok(metrics[..batch.len().min(LANES)].to_vec())
 }

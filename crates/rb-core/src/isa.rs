@@ -3,8 +3,9 @@
 //! Every kernel is one generic source compiled three times: for the baseline x86-64 target, for AVX2 + FMA and
 //! for AVX-512 (F, DQ, VL, BW). Rust never contracts `a * b + c` into an FMA, so the three give the same bits;
 //! they differ only in speed. The fastest path the CPU has runs, unless `RESETBAND_ISA` (`avx512`, `avx2` or
-//! `baseline`, read once per process) asks for another; a request the CPU cannot honour falls back to the best
-//! path below it, with a warning ([`warning`]).
+//! `baseline`, read once per process) asks for another; a request the CPU (or a source build without that path's
+//! kernels, crates/rb-core/build.rs) cannot honour falls back to the best path below it, with a warning
+//! ([`warning`]).
 
 use crate::error::{Error, Result};
 use std::sync::OnceLock;
@@ -40,15 +41,27 @@ impl Isa {
         })
     }
 
-    /// Whether this CPU runs the level.
+    /// Whether this build has the level's kernels: all but the baseline's always; the baseline's where the
+    /// feature `every-isa` asks for them, in cross builds, and where the build's CPU lacks AVX2 (build.rs).
+    pub fn compiled(self) -> bool {
+        self != Isa::Baseline || cfg!(rb_baseline_kernels)
+    }
+
+    /// Whether the kernels of the level run here: this build has them ([`Isa::compiled`]) and this CPU has the
+    /// instructions.
     pub fn available(self) -> bool {
+        self.compiled() && self.on_cpu()
+    }
+
+    /// Whether this CPU has the level's instructions.
+    fn on_cpu(self) -> bool {
         match self {
             Isa::Baseline => true,
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"),
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 => {
-                Isa::Avx2.available()
+                Isa::Avx2.on_cpu()
                     && std::arch::is_x86_feature_detected!("avx512f")
                     && std::arch::is_x86_feature_detected!("avx512dq")
                     && std::arch::is_x86_feature_detected!("avx512vl")
@@ -69,19 +82,25 @@ impl Isa {
         selection().0
     }
 
-    /// `Ok(self)` if this CPU runs the level, else an error naming it.
+    /// `Ok(self)` if the level's kernels run here, else an error naming it and why not.
     pub fn check(self) -> Result<Self> {
-        if self.available() {
-            Ok(self)
+        if self.available() { Ok(self) } else { Err(Error::invalid("isa", self.name(), self.missing())) }
+    }
+
+    /// Why the level's kernels do not run here.
+    fn missing(self) -> &'static str {
+        if self.compiled() {
+            "this CPU lacks the instructions of that kernel path"
         } else {
-            Err(Error::invalid("isa", self.name(), "this CPU lacks the instructions of that kernel path"))
+            "this build lacks the kernels of that path (a source build compiles those of its own CPU; the feature \
+             every-isa compiles all)"
         }
     }
 }
 
 /// The level for a requested name (`RESETBAND_ISA`'s text, None if unset) on a CPU whose best level is
 /// `detected` and where `available` says which levels run: the request if it runs, else the best level below it
-/// (or `detected` if the name is unknown), with a warning when the request was not honoured.
+/// (`detected` if none is, or if the name is unknown), with a warning when the request was not honoured.
 pub fn choose(requested: Option<&str>, detected: Isa, available: impl Fn(Isa) -> bool) -> (Isa, Option<String>) {
     let Some(text) = requested.map(str::trim).filter(|t| !t.is_empty()) else {
         return (detected, None);
@@ -89,9 +108,10 @@ pub fn choose(requested: Option<&str>, detected: Isa, available: impl Fn(Isa) ->
     match Isa::parse(&text.to_ascii_lowercase()) {
         Ok(isa) if available(isa) => (isa, None),
         Ok(isa) => {
-            let below = Isa::ALL.into_iter().rev().find(|&i| i < isa && available(i)).unwrap_or(Isa::Baseline);
+            let below = Isa::ALL.into_iter().rev().find(|&i| i < isa && available(i)).unwrap_or(detected);
+            let (lacks, what) = if isa.compiled() { ("this CPU", "instructions") } else { ("this build", "kernels") };
             let why = format!(
-                "RESETBAND_ISA = {text:?}: this CPU lacks the {} instructions; resetband's kernels use {}",
+                "RESETBAND_ISA = {text:?}: {lacks} lacks the {} {what}; resetband's kernels use {}",
                 isa.name(),
                 below.name()
             );
@@ -142,6 +162,19 @@ mod tests {
         let (isa, why) = choose(Some("sse9"), Isa::Avx2, up_to_avx2);
         assert_eq!(isa, Isa::Avx2);
         assert!(why.unwrap().contains("is not one of"));
+    }
+
+    #[test]
+    fn a_level_this_build_lacks_falls_back_with_a_warning_naming_the_build() {
+        if Isa::Baseline.compiled() {
+            eprintln!("skipped: this build has the baseline kernels");
+            return;
+        }
+        assert!(!Isa::Baseline.available());
+        let (isa, why) = choose(Some("baseline"), Isa::Avx2, Isa::available);
+        assert_eq!(isa, Isa::Avx2);
+        assert!(why.unwrap().contains("this build lacks the baseline kernels"));
+        assert!(Isa::Baseline.check().unwrap_err().to_string().contains("every-isa"));
     }
 
     #[test]

@@ -7,6 +7,7 @@
 pub mod antiwindup;
 pub mod closed_loop;
 pub mod controller;
+mod dispatch;
 pub mod early_stop;
 pub mod error;
 pub mod isa;

@@ -339,7 +339,7 @@ fn levels() -> Vec<Isa> {
         .filter(|i| {
             let ok = i.available();
             if !ok {
-                eprintln!("skipped: this CPU lacks the {} kernel path", i.name());
+                eprintln!("skipped: this CPU or build lacks the {} kernel path", i.name());
             }
             ok
         })
@@ -430,7 +430,7 @@ fn batched_on(isa: Isa, all: &[Scenario], want: &[Vec<u64>]) {
 #[test]
 fn batched_and_swept_metrics_equal_the_single_runs_on_every_isa() {
     let all: Vec<Scenario> = scenarios().into_iter().map(|(_, s)| s).collect();
-    let want: Vec<Vec<u64>> = all.iter().map(|s| alone(Isa::Baseline, s)).collect();
+    let want: Vec<Vec<u64>> = all.iter().map(|s| alone(Isa::detected(), s)).collect();
     for isa in levels() {
         batched_on(isa, &all, &want);
     }
@@ -465,5 +465,5 @@ fn a_level_the_cpu_lacks_is_an_error_not_a_crash() {
         assert!(err.to_string().contains(isa.name()), "{err}");
         assert!(simulate_batch_on(isa, &[s], &AtomicBool::new(false)).is_err());
     }
-    assert!(Isa::Baseline.available());
+    assert!(Isa::detected().available());
 }

@@ -43,12 +43,12 @@ fn scenario(law: Law, q: Option<f64>, early_stop: EarlyStop) -> Scenario {
 }
 
 fn full(s: &Scenario) -> (Metrics, Trajectory) {
-    let (m, t) = simulate_on(Isa::Baseline, s, true, &AtomicBool::new(false)).unwrap();
+    let (m, t) = simulate_on(Isa::detected(), s, true, &AtomicBool::new(false)).unwrap();
     (m, t.unwrap())
 }
 
 fn metrics(s: &Scenario) -> Metrics {
-    simulate_on(Isa::Baseline, s, false, &AtomicBool::new(false)).unwrap().0
+    simulate_on(Isa::detected(), s, false, &AtomicBool::new(false)).unwrap().0
 }
 
 /// The window metrics of the samples `[w, end)` of a trajectory, summed in the kernel's order.
@@ -197,6 +197,6 @@ fn bad_steady_numbers_are_refused_before_the_run() {
         None,
         EarlyStop { resets: None, steady: Some(Steady { period: 0.5, periods: 3, rtol: 0.0 }) },
     );
-    let err = simulate_on(Isa::Baseline, &s, false, &AtomicBool::new(false)).unwrap_err().to_string();
+    let err = simulate_on(Isa::detected(), &s, false, &AtomicBool::new(false)).unwrap_err().to_string();
     assert!(err.contains("steady period"), "{err}");
 }

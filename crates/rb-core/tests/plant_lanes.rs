@@ -96,8 +96,8 @@ fn a_batch_of_different_plants_equals_each_plant_alone_on_every_isa() {
 #[test]
 fn the_plants_really_differ() {
     let set = plant_set();
-    let first = alone(Isa::Baseline, &set[0]);
-    assert!(set[1..8].iter().all(|s| alone(Isa::Baseline, s) != first));
+    let first = alone(Isa::detected(), &set[0]);
+    assert!(set[1..8].iter().all(|s| alone(Isa::detected(), s) != first));
 }
 
 #[test]

@@ -7,7 +7,7 @@
 
 // A build for its own machine compiles only the batches that machine runs (crates/rb-core/build.rs): the lane
 // types of the others are then unused.
-#![cfg_attr(not(all(rb_sse2_batches, rb_avx512_batches)), allow(dead_code))]
+#![cfg_attr(not(all(rb_baseline_kernels, rb_avx512_batches)), allow(dead_code))]
 
 use super::{Lanes, Mask, affine_rows, dot_terms};
 use std::arch::x86_64::{
