@@ -95,6 +95,8 @@ def test_an_early_stopping_search_finds_the_full_searchs_band_within_its_bracket
     loop, ref, kwargs = CASES[name]
     got = search.tune_delta(loop, ref, early_stop=True, **kwargs)
     want = RECORDED[name]
+    assert got.early_stop
+    assert "stopped early" in str(got)
     assert got.verified == want["verified"]
     rtol = want["rtol"]
     for s, t in want["delta_by_start"].items():
@@ -137,4 +139,8 @@ def test_tune_laws_band_family_with_early_stop_is_tune_delta_with_early_stop() -
     b = rb.tune_law(MASS.loop(), MASS_REF, "band", objective="no_resets", starts=("cold",), periods=20,
                     early_stop=True)  # fmt: skip
     assert b.value == a.delta
+    assert a.early_stop
+    assert b.early_stop
+    assert "stopped early" in str(b)
+    assert not rb.tune_law(MASS.loop(), MASS_REF, "band", starts=("cold",), periods=20).early_stop
     np.testing.assert_array_equal(b.trials["cold"][1], a.trials["cold"][1])

@@ -63,9 +63,13 @@ def tune_delta_cases() -> Iterator[tuple[str, Callable[[], search.TuneResult]]]:
 
 
 def dump(result: search.TuneResult) -> dict[str, Any]:
-    """Every field of a TuneResult as JSON-ready values (the Lemma 2 rule by its delta)."""
+    """Every field of a TuneResult as JSON-ready values (the Lemma 2 rule by its delta), but ``early_stop``: the
+    recordings predate it, and these searches ran without it (asserted)."""
     out: dict[str, Any] = {}
+    assert result.early_stop is False
     for k, v in vars(result).items():
+        if k == "early_stop":
+            continue
         if k == "lemma2":
             v = {"delta": v.delta}
         elif k == "trials":

@@ -17,6 +17,7 @@ from .bands import DeltaRule, check_loop
 from .loop import Loop
 from .reset import ResetBand
 from .search_setup import (
+    EARLY_STOP_NOTE,
     MAX_BOUNDS_FACTOR,
     STARTS,
     TuningWarning,
@@ -51,7 +52,9 @@ class TuneResult:
     ``|r - y_q|`` of the linear (NoReset) loop over the verification window: the band that keeps its steady state
     inside. ``s_db_*`` are ``S_sigma`` in dB (true error ``r - y``, worst variant, verification window) at the
     recommended band, at the Lemma 2 band, with zero-crossing resets and without reset. ``window_start`` and
-    ``duration`` give each start's verification run (band switched on at ``switch_time``).
+    ``duration`` give each start's verification run (band switched on at ``switch_time``). ``early_stop``: the
+    search runs ended early (``tune_delta(..., early_stop=True)``), so a failing band's resets per period in
+    ``trials`` is its rate up to its stop, not over the whole window.
     """
 
     delta: float
@@ -78,6 +81,7 @@ class TuneResult:
     verify_periods: float
     rtol: float
     escalated: bool = False
+    early_stop: bool = False
 
     @property
     def margin(self) -> float:
@@ -123,6 +127,8 @@ class TuneResult:
             lines.append(
                 f"  bands that passed a shorter window reset later: searched again on {self.periods:g} periods"
             )
+        if self.early_stop:
+            lines.append(f"  {EARLY_STOP_NOTE}")
         return "\n".join(lines)
 
     def plot(self) -> Figure:
@@ -329,4 +335,5 @@ def tune_delta(
         verify_periods=setup.vperiods,
         rtol=setup.rtol,
         escalated=escalated,
+        early_stop=setup.early_stop,
     )

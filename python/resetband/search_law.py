@@ -18,6 +18,7 @@ from .families import Family
 from .loop import Loop
 from .reset import Law
 from .search_setup import (
+    EARLY_STOP_NOTE,
     MAX_BOUNDS_FACTOR,
     STARTS,
     TUNE_LIMITS,
@@ -61,7 +62,9 @@ class TuneLawResult:
     ``s_db``, ``s_q_db`` (S_sigma in dB of ``r - y`` and ``r - y_q``) and ``resets_per_period`` are arrays of shape
     ``(len(starts), len(references))``; ``s_db_linear`` and ``s_db_zero_crossing`` give per reference the linear
     (NoReset) and zero-crossing loops over the switched starts' verification window, and
-    ``resets_per_period_zero_crossing`` the zero-crossing loop's resets per period there.
+    ``resets_per_period_zero_crossing`` the zero-crossing loop's resets per period there. ``early_stop``: the
+    search runs ended early (``tune_law(..., early_stop=True)``), so a failing value's figure in ``trials`` covers
+    its run up to its stop.
     """
 
     value: float
@@ -88,6 +91,7 @@ class TuneLawResult:
     periods: float
     verify_periods: float
     escalated: bool = False
+    early_stop: bool = False
 
     @property
     def worst_db(self) -> float:
@@ -125,6 +129,8 @@ class TuneLawResult:
             "  linear: " + ", ".join(f"{v:.1f} dB" for v in self.s_db_linear)
             + "; zero crossing: " + ", ".join(f"{v:.1f} dB" for v in self.s_db_zero_crossing)
         )  # fmt: skip
+        if self.early_stop:
+            lines.append(f"  {EARLY_STOP_NOTE}")
         return "\n".join(lines)
 
     def plot(self) -> Figure:
@@ -421,4 +427,5 @@ def tune_law(
         periods=setup.vperiods if escalated else setup.periods,
         verify_periods=setup.vperiods,
         escalated=escalated,
+        early_stop=setup.early_stop,
     )

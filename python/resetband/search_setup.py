@@ -8,7 +8,7 @@ import math
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -21,10 +21,6 @@ from .reset import Law, NoReset, ResetBand, Schedule, ZeroCrossing
 from .signals import MultiSine, Sampled, Signal, Sine, as_signal, peak
 from .sweep import run_scenarios
 from .units import db as _db
-
-if TYPE_CHECKING:
-
-    pass
 
 __all__ = ["MAX_BOUNDS_FACTOR", "STARTS", "TUNE_LIMITS", "TuningWarning"]
 
@@ -147,6 +143,11 @@ class _Variant:
 #: this many consecutive periods of its window had the same resets and the window's peak ``|r - y|`` grew over them
 #: by at most this tolerance (relative).
 STEADY_PERIODS, STEADY_RTOL = 10, 0.01
+#: What a tuning result's text says when its search runs stopped early.
+EARLY_STOP_NOTE = (
+    f"search runs stopped early (early_stop: at a reset beyond the budget, or after {STEADY_PERIODS} settled "
+    "periods): a failing value's figure covers its run up to its stop"
+)
 
 
 def reset_allowance(budget: float, periods: float) -> int:
