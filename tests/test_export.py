@@ -24,7 +24,7 @@ from test_laws import CASES, MASS
 
 import resetband as rb
 from resetband.errors import InvalidParameterError
-from resetband.export import TOLERANCE
+from resetband.export_code import TOLERANCE
 
 CC = shutil.which("cc")
 if CC is None and os.environ.get("CI"):
