@@ -35,7 +35,9 @@ def test_a_valid_notch_is_its_closed_form_with_unit_dc_gain(w, zz, zp, skew, pro
     om = np.array([1e-9 * w, probe * w])
     got = n.frequency_response(om)
     want = [_notch_closed_form(1j * x, w, zz, zp, w * skew) for x in om]
-    np.testing.assert_allclose(got, want, rtol=1e-9)
+    # atol: at the notch frequency of an undamped notch (zz = 0) the closed form is 0 and the response a rounding
+    # error of the O(1) terms that cancel
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
     assert abs(got[0] - 1.0) < 1e-6
 
 
