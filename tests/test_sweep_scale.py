@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import resetband as rb
-from resetband.sweep import _band_wires, _unique, sweep, sweep_scenarios
+from resetband.sweep import _band_wires, _first_appearance, _unique, sweep, sweep_scenarios
 from resetband.sweep_list import columnar_plan
 
 MASS = rb.examples.mass()
@@ -60,6 +60,18 @@ def test_columns_and_scenario_by_scenario_give_bit_identical_results(rng: np.ran
     _same(sweep_scenarios(LOOP, laws, progress=False, duration=0.2), _slow(laws, duration=0.2))
 
 
+def test_first_appearance_equals_a_dict_of_the_python_numbers(rng: np.random.Generator) -> None:
+    pool = [0.0, -0.0, 1.0, 1, 2.5, None, 1e-6, -3]
+    for _ in range(50):
+        rows = [tuple(pool[i] for i in rng.integers(len(pool), size=3)) for _ in range(rng.integers(1, 30))]
+        first: dict[tuple[object, ...], int] = {}
+        expected = [first.setdefault(r, len(first)) for r in rows]
+        columns = [np.array([np.nan if r[j] is None else r[j] for r in rows], dtype=np.float64) for j in range(3)]
+        at, index = _first_appearance(*columns)
+        assert [rows[i] for i in at.tolist()] == list(first)
+        assert index.tolist() == expected
+
+
 @pytest.mark.parametrize(
     "bad",
     [
@@ -98,11 +110,11 @@ def test_band_wires_equal_one_reset_band_each() -> None:
 
 def test_unique_keeps_first_appearance_order_and_maps_every_value() -> None:
     values = [3.0, 1.0, 3.0, 2.0, 1.0, 0.0, -0.0]
-    distinct, index = _unique("delta", values, np.array(values))
+    distinct, index = _unique(values, np.array(values))
     assert distinct == [3.0, 1.0, 2.0, 0.0]
     assert index.tolist() == [0, 1, 0, 2, 1, 3, 3]
     a, b = rb.ZeroCrossing(), rb.ZeroCrossing()
-    distinct, index = _unique("reset", [a, b, a], np.array([a, b, a], dtype=object))
+    distinct, index = _unique([a, b, a], np.array([a, b, a], dtype=object))
     assert distinct[0] is a
     assert distinct[1] is b
     assert index.tolist() == [0, 1, 0]

@@ -16,7 +16,7 @@ import itertools
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
-from typing import TYPE_CHECKING, Any, ParamSpec, TypeVar
+from typing import Any, ParamSpec, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -39,10 +39,6 @@ from .signals import Sampled, Signal, Sine, as_signal, peak, wire
 from .sweep_result import FIELDS, REDUCTIONS, SweepResult
 from .sweep_run import _execute, _fields, run_scenarios, warn_diverged
 from .units import check_units, widest_band
-
-if TYPE_CHECKING:
-
-    pass
 
 __all__ = ["AXES", "FIELDS", "REDUCTIONS", "SweepResult", "run_scenarios", "sweep", "sweep_scenarios", "warn_diverged"]
 
@@ -137,24 +133,32 @@ def _numeric_axis(name: str, value: Any) -> NDArray[Any] | None:
     return coord if np.all(np.isfinite(coord)) else None
 
 
-def _unique(name: str, values: list[Any], coord: NDArray[Any]) -> tuple[list[Any], NDArray[np.intp]]:
+def _first_appearance(*columns: NDArray[Any]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """``(first, index)`` of the distinct rows of equal-length columns (numbers or labels): where each first
+    appears, in that order, and each row's number among them. Rows are the same when their values are equal (-0.0
+    and 0.0, NaN and NaN), as the keys of a dict of exact floats are; a constant column costs one comparison."""
+    varying = [c for c in columns if not (np.all(c == c[0]) or np.all(c != c))]
+    if not varying:
+        return np.zeros(1, dtype=np.intp), np.zeros(columns[0].size, dtype=np.intp)
+    key = varying[0]
+    for c in varying[1:]:  # the pair of ranks of two columns as one number (below n**2)
+        a, b = (np.unique(x, return_inverse=True)[1].reshape(-1) for x in (key, c))
+        key = a * (int(b.max()) + 1) + b
+    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    rank = np.empty(order.size, dtype=np.intp)
+    rank[order] = np.arange(order.size)
+    return first[order], rank[inverse.reshape(-1)]
+
+
+def _unique(values: list[Any], coord: NDArray[Any]) -> tuple[list[Any], NDArray[np.intp]]:
     """``(distinct values, index of each value among them)`` of an axis, in order of first appearance: numbers
     are the same when equal, objects (laws, systems) when identical; a repeated value is simulated once and its
     results copied."""
-    if coord.dtype != object:
-        _, first, inverse = np.unique(coord, return_index=True, return_inverse=True)
-        order = np.argsort(first)
-        rank = np.empty(order.size, dtype=np.intp)
-        rank[order] = np.arange(order.size)
-        return [values[i] for i in first[order].tolist()], rank[inverse.reshape(-1)]
-    keys = [id(v) if name in _OBJECT_AXES else v for v in values]
-    first: dict[Any, int] = {}
-    distinct: list[Any] = []
-    for k, v in zip(keys, values, strict=True):
-        if k not in first:
-            first[k] = len(distinct)
-            distinct.append(v)
-    return distinct, np.array([first[k] for k in keys], dtype=np.intp)
+    if coord.dtype == object:  # laws, systems, limits: by identity
+        coord = np.fromiter(map(id, values), dtype=np.uint64, count=len(values))
+    first, index = _first_appearance(coord)
+    return [values[i] for i in first.tolist()], index
 
 
 def _law_of(name: str, value: Any) -> Schedule:
@@ -168,10 +172,10 @@ def _band_wires(lp: Loop, deltas: list[Any]) -> list[Any]:
     bad = np.flatnonzero(~(d >= 0))
     if bad.size:
         ResetBand(deltas[int(bad[0])])  # raises the law's own message
-    template = _law_of("delta", float(d[0])).wire(lp)
-    (seg,) = template
-    head, tail = seg[:2], seg[3:]
-    return [[(*head, [x], *tail)] for x in d.tolist()]
+    (segment,) = _law_of("delta", float(d[0])).wire(lp)
+    head, tail = ([itertools.repeat(x, d.size) for x in part] for part in (segment[:2], segment[3:]))
+    segments = zip(*head, d.reshape(-1, 1).tolist(), *tail, strict=True)
+    return list(map(list, zip(segments, strict=True)))  # [[(*head, [x], *tail)] for x in d], built in C
 
 
 class _Plan:
@@ -487,7 +491,7 @@ def sweep(
         if is_dim and not values:
             raise invalid(name, values, "an axis needs at least one value")
 
-    repeats = {name: _unique(name, v, c) for name, (is_dim, v, c) in axes.items() if is_dim}
+    repeats = {name: _unique(v, c) for name, (is_dim, v, c) in axes.items() if is_dim}
     axes = {name: (d, repeats[name][0] if name in repeats else v, c) for name, (d, v, c) in axes.items()}
 
     def values(name: str, default: Any) -> list[Any]:
