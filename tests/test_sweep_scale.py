@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import resetband as rb
-from resetband.sweep import _band_wires, _first_appearance, _unique, sweep, sweep_scenarios
+from resetband.sweep import _band_wires, _first_appearance, _scenario_plan, _unique, sweep, sweep_scenarios
 from resetband.sweep_list import columnar_plan
 
 MASS = rb.examples.mass()
@@ -58,6 +58,70 @@ def test_columns_and_scenario_by_scenario_give_bit_identical_results(rng: np.ran
     _same(fast, _slow(scenarios, duration=0.25))
     laws = [{"omega": 50.0, "amplitude": 5e-3, "reset": law} for law in (band, rb.ZeroCrossing(), band, None)]
     _same(sweep_scenarios(LOOP, laws, progress=False, duration=0.2), _slow(laws, duration=0.2))
+
+
+def _mixed(rng: np.random.Generator, n: int) -> list[dict[str, object]]:
+    """Scenarios mixing ints and floats (and numpy scalars), -0.0 and 0.0, None and absent keys, repeats (no
+    explicit None for the window's keys: the mappings that are not plain dicts read it as no value, not as the
+    default)."""
+    pick = {
+        "omega": [50, 50.0, np.int64(50), 80.0, np.float32(30.0)],
+        "amplitude": [5e-3, np.float64(5e-3), 4e-3],
+        "delta": [-0.0, 0.0, 0, None, 1e-6, np.float32(2e-6), 3e-6],
+        "q": [None, 5e-3 / 2**10, 5e-3 / 2**8, np.float32(5e-3 / 2**9)],
+        "noise_std": [0, 0.0, 1e-7, None, np.float64(2e-7)],
+        "seed": [3, np.int64(3), None, np.uint64(7), 2**40],
+        "periods": [3, 3.0, 2.5],
+        "settle": [0, 0.0, -0.0, 0.1],
+        "duration": [0.25, 0.3],
+    }
+    scenarios = []
+    for _ in range(n):
+        sc = {"omega": pick["omega"][rng.integers(5)], "amplitude": pick["amplitude"][rng.integers(3)]}
+        for k in ("delta", "q", "noise_std", "seed", "periods", "settle", "duration"):
+            if rng.random() < 0.7:  # else absent
+                sc[k] = pick[k][rng.integers(len(pick[k]))]
+        scenarios.append(sc)
+    return scenarios
+
+
+def test_columns_build_the_plan_of_scenario_by_scenario_on_mixed_inputs(rng: np.random.Generator) -> None:
+    for trial in range(4):
+        scenarios = _mixed(rng, 5 + 40 * trial)
+        keys = dict.fromkeys(k for sc in scenarios for k in sc)
+        fast = columnar_plan(LOOP, scenarios, keys, (2, None, 0.2))
+        assert fast is not None
+        plan, arrays = fast
+        slow_plan, slow, slow_keys = _scenario_plan(LOOP, scenarios, None, 2, None, 0.2)
+        assert keys == slow_keys
+        assert plan.scenarios == slow_plan.scenarios
+        np.testing.assert_equal(plan.signals, slow_plan.signals)
+        for k in ("n_steps", "amp", "window_periods", "group", "structure", "bands"):
+            np.testing.assert_array_equal(arrays[k], slow[k], err_msg=k)
+        for k in ("q", "noise_std", "seed"):
+            np.testing.assert_array_equal(arrays["effective"][k], slow["effective"][k], err_msg=k)
+            assert arrays["effective"][k].dtype == slow["effective"][k].dtype
+        a, b = sweep_scenarios(LOOP, scenarios, duration=0.2, progress=False), _slow(scenarios, duration=0.2)
+        _same(a, b)
+        assert list(a.coords) == list(b.coords)
+        timing = ("build_time", "elapsed", "core_time")
+        assert {k: v for k, v in a.attrs.items() if k not in timing} == {
+            k: v for k, v in b.attrs.items() if k not in timing
+        }
+
+
+@pytest.mark.parametrize(
+    "odd",
+    [
+        {"omega": 50.0, "amplitude": 5e-3, "delta": np.longdouble(1e-6)},
+        {"omega": 50.0, "amplitude": 5e-3, "periods": 2**53 + 1},
+        {"omega": 50.0, "amplitude": 5e-3, "seed": 2**64 - 1, "noise_std": 1e-7},  # numpy makes [1, 2**64 - 1] floats
+    ],
+)
+def test_values_not_exactly_float64_go_scenario_by_scenario(odd: dict[str, object]) -> None:
+    scenarios = [{"omega": 50.0, "amplitude": 5e-3, "seed": 1}, odd]
+    assert columnar_plan(LOOP, scenarios, dict.fromkeys(k for sc in scenarios for k in sc), (2, None, 0.2)) is None
+    _same(sweep_scenarios(LOOP, scenarios, duration=0.2, progress=False), _slow(scenarios, duration=0.2))
 
 
 def test_first_appearance_equals_a_dict_of_the_python_numbers(rng: np.random.Generator) -> None:

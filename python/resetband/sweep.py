@@ -638,9 +638,10 @@ def sweep_scenarios(
         plan, arrays = columns
     amp, window_periods, effective = arrays["amp"], arrays["window_periods"], arrays["effective"]
     check_units(amp, effective["q"], effective["noise_std"], arrays["bands"], stacklevel=3)
+    known = {**arrays.get("columns", {}), **effective}
     coords: dict[str, NDArray[Any]] = {"scenario": np.arange(len(scenarios))}
     for k in keys:
-        coords[k] = effective[k] if k in effective else _column(k, [sc.get(k) for sc in scenarios])
+        coords[k] = known[k] if k in known else _column(k, [sc.get(k) for sc in scenarios])
     build_time = time.perf_counter() - t_start
     metrics, info = _execute(plan, arrays["n_steps"], arrays["structure"], arrays["group"], executor, chunk_size,
                              progress)  # fmt: skip

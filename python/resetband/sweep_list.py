@@ -7,8 +7,8 @@ out-of-range number) is left to that path, which names the scenario and the para
 from __future__ import annotations
 
 import itertools
-import math
-from collections.abc import Mapping, Sequence
+import operator
+from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -28,42 +28,49 @@ __all__ = ["COLUMN_KEYS", "columnar_plan"]
 COLUMN_KEYS = frozenset(
     ("omega", "amplitude", "delta", "reset", "q", "noise_std", "seed", "duration", "periods", "settle")
 )
-_ABSENT = object()
-_REAL = (int, float, np.integer, np.floating)
+_SINE = ("omega", "amplitude", "duration", "periods", "settle")
+_NONE = type(None)
+_INTS = (int, np.integer)
+#: The float types a float64 holds exactly (np.float64 is a float; a long double is not among them).
+_FLOATS = (float, np.float16, np.float32)
 
 
 def _reals(column: list[Any], allow_none: bool) -> NDArray[np.float64] | None:
-    """The column as floats (NaN for None), or None if any value is not a real number (bools are not) or is a NaN
-    (the scenario-by-scenario path names it)."""
+    """The column as floats (NaN for None), or None if a value is not a real number (bools are not), is a NaN or
+    is not exactly a float64 (an integer from 2**53 on, a long double): the scenario-by-scenario path decides.
+    Exact floats are equal where the values are, so factorizing them is factorizing the values."""
     types = set(map(type, column))
-    if not all((t is not bool and issubclass(t, _REAL)) or (allow_none and t is type(None)) for t in types):
+    if allow_none and types == {_NONE}:  # an absent key
+        return np.full(len(column), np.nan)
+    if not all((t is not bool and issubclass(t, _INTS + _FLOATS)) or (allow_none and t is _NONE) for t in types):
         return None
     try:
         out = np.array(column, dtype=np.float64)
-    except OverflowError:  # an integer beyond float range: the scenario-by-scenario path names it
+    except OverflowError:
+        return None
+    if any(issubclass(t, _INTS) for t in types) and np.any(np.abs(out) >= 2.0**53):
         return None
     return out if np.count_nonzero(np.isnan(out)) == column.count(None) else None
 
 
-def _seeds_ok(column: list[Any]) -> bool:
-    """Every value is None or an integer (not a bool) in [0, 2**64)."""
+def _seeds(column: list[Any], default: int) -> tuple[list[int], NDArray[np.uint64]] | None:
+    """``(seeds, as uint64)`` with None the loop's ``default``, or None unless every value is None or an integer
+    (not a bool) in [0, 2**64)."""
     types = set(map(type, column))
-    if not all((t is not bool and issubclass(t, int | np.integer)) or t is type(None) for t in types):
-        return False
-    given = [s for s in column if s is not None] if type(None) in types else column
-    if not given:
-        return True
-    arr = np.array(given)
-    return bool(arr.dtype.kind == "u" or (arr.dtype.kind == "i" and arr.min() >= 0))
+    if types == {_NONE}:
+        return [default] * len(column), np.full(len(column), default, dtype=np.uint64)
+    if not all((t is not bool and issubclass(t, _INTS)) or t is _NONE for t in types):
+        return None
+    seeds = column if types == {int} else [default if s is None else int(s) for s in column]
+    arr = np.array(seeds)  # object or float beyond the integer types' range
+    if not (arr.dtype.kind == "u" or (arr.dtype.kind == "i" and arr.min() >= 0)):
+        return None
+    return seeds, arr.astype(np.uint64)
 
 
-def _factorize(keys: list[Any]) -> tuple[list[Any], list[int]]:
-    """``(distinct keys in order of first appearance, index of each key among them)``."""
-    if len(keys) > 1 and keys.count(keys[0]) == len(keys):  # one value (an absent key): no dictionary
-        return [keys[0]], [0] * len(keys)
-    first: dict[Any, int] = {}
-    index = [first.setdefault(k, len(first)) for k in keys]
-    return list(first), index
+def _spread(values: Sequence[Any], index: NDArray[np.intp]) -> Iterable[Any]:
+    """``values[i]`` for each ``i`` in ``index``, lazily (one value: repeated)."""
+    return itertools.repeat(values[0], index.size) if len(values) == 1 else map(values.__getitem__, index.tolist())
 
 
 def columnar_plan(
@@ -87,55 +94,53 @@ def columnar_plan(
     -------
     tuple or None
         The plan and ``n_steps``, ``amp``, ``window_periods``, ``group``, ``structure``, ``effective`` (q,
-        noise_std, seed) and ``bands``.
+        noise_std, seed), ``bands`` and ``columns`` (the coordinates of the other keys).
     """
     if not set(keys) <= COLUMN_KEYS or ("delta" in keys and "reset" in keys):
         return None
     n = len(scenarios)
 
-    def column(k: str, absent: Any = None) -> list[Any]:
-        return [sc.get(k, absent) for sc in scenarios] if k in keys else [absent] * n
+    def column(k: str) -> list[Any]:
+        if k not in keys:
+            return [None] * n
+        try:
+            return list(map(operator.itemgetter(k), scenarios))
+        except KeyError:
+            return [sc.get(k) for sc in scenarios]
 
-    omega, amplitude = column("omega"), column("amplitude")
-    duration, periods, settle = column("duration"), column("periods"), column("settle")
-    numbers = [_reals(c, allow_none) for c, allow_none in ((omega, False), (amplitude, False), (duration, True),
-                                                          (periods, True), (settle, True))]  # fmt: skip
-    if any(x is None for x in numbers):
+    sine = {k: column(k) for k in _SINE}
+    numbers = {k: _reals(v, k not in ("omega", "amplitude")) for k, v in sine.items()}
+    if any(x is None for x in numbers.values()):
         return None
-    w, a, dur, per, sett = numbers  # type: ignore[misc]
-    if not (np.all(w > 0) and np.all(a > 0) and np.all(np.isfinite(w)) and np.all(np.isfinite(a))):
+    w, a, dur, per, sett = numbers.values()
+    if not (np.all(w > 0) and np.all(a > 0) and np.all(np.isfinite(w)) and np.all(np.isfinite(a))):  # type: ignore[operator]
         return None
-    given = [~np.isnan(x) for x in (dur, per, sett)]  # type: ignore[arg-type]
     with np.errstate(invalid="ignore"):
-        ok = [np.isfinite(x) & (x > 0) for x in (dur, per)] + [np.isfinite(sett) & (sett >= 0)]  # type: ignore[arg-type]
-    if not all(np.all(o | ~g) for o, g in zip(ok, given, strict=True)):
+        ok = [np.isfinite(x) & (x > 0) for x in (dur, per)] + [np.isfinite(sett) & (sett >= 0)]  # type: ignore[operator, arg-type]
+    if not all(np.all(o | np.isnan(x)) for o, x in zip(ok, (dur, per, sett), strict=True)):  # type: ignore[arg-type]
         return None
-    seeds_raw, noise_raw = column("seed"), column("noise_std")
-    if not _seeds_ok(seeds_raw):
+    seeds = _seeds(column("seed"), base.seed)
+    noise = _reals(column("noise_std"), True)
+    q = _reals(column("q"), True)
+    if seeds is None or noise is None or q is None:
         return None
-    noise = _reals(noise_raw, True)
-    if noise is None or not np.all(np.isnan(noise) | ((noise >= 0) & np.isfinite(noise))):
+    if not (np.all(np.isnan(noise) | ((noise >= 0) & np.isfinite(noise))) and
+            np.all(np.isnan(q) | ((q > 0) & np.isfinite(q)))):  # fmt: skip
         return None
-    q_raw = column("q", _ABSENT)
-    if not all(t in (type(None), object) or (t is not bool and issubclass(t, _REAL)) for t in set(map(type, q_raw))):
-        return None  # (object: the absent marker)
-    q_keys, q_index = _factorize(q_raw)
-    if not all(k is _ABSENT or k is None or (type(k) is not bool and isinstance(k, _REAL) and 0 < k < math.inf)
-               for k in q_keys):  # fmt: skip
-        return None
-    law_name = "delta" if "delta" in keys else "reset"
-    law_raw = column(law_name)
-    if law_name == "delta":
-        d = _reals(law_raw, True)
-        if d is None or not np.all(np.isnan(d) | ((d >= 0) & np.isfinite(d))):
-            return None
-        law_keys, law_index = _factorize(law_raw)
+    has_q = np.zeros(n, dtype=bool)
+    if "q" in keys:
+        has_q = np.fromiter(map(operator.contains, scenarios, itertools.repeat("q")), bool, n)
+    columns: dict[str, Any] = {k: x for k, x in numbers.items() if k in keys}
+    if "reset" in keys:
+        columns["reset"] = law = np.empty(n, dtype=object)
+        law[:] = column("reset")
     else:
-        law_keys, law_index = _factorize([None if v is None else id(v) for v in law_raw])
-
+        law = _reals(column("delta"), True)
+        if law is None or not np.all(np.isnan(law) | ((law >= 0) & np.isfinite(law))):
+            return None
+        columns["delta"] = law
     try:
-        return _wire(base, keys, defaults, n, law_name, law_raw, law_keys, law_index, q_keys, q_index, seeds_raw, noise,
-                     list(zip(omega, amplitude, duration, periods, settle, strict=True)))  # fmt: skip
+        return _wire(base, keys, defaults, sine, numbers, q, has_q, law, noise, seeds, columns)  # type: ignore[arg-type]
     except (InvalidParameterError, OverflowError):  # the scenario-by-scenario path names the value
         return None
 
@@ -144,79 +149,89 @@ def _wire(
     base: Loop,
     keys: dict[str, None],
     defaults: tuple[Any, ...],
-    n: int,
-    law_name: str,
-    law_raw: list[Any],
-    law_keys: list[Any],
-    law_index: list[int],
-    q_keys: list[Any],
-    q_index: list[int],
-    seeds_raw: list[Any],
+    sine: dict[str, list[Any]],
+    numbers: dict[str, NDArray[np.float64]],
+    q: NDArray[np.float64],
+    has_q: NDArray[np.bool_],
+    law: NDArray[Any],
     noise: NDArray[np.float64],
-    window_rows: list[tuple[Any, ...]],
+    seeds: tuple[list[int], NDArray[np.uint64]],
+    columns: dict[str, Any],
 ) -> tuple[_Plan, dict[str, Any]]:
     """The plan from the checked columns: each distinct sensor, law and window wired once."""
     from .loop import divergence_bounds
-    from .sweep import _band_wires, _law_of, _loop_quantizer, _options, _Plan, _quantizer_wire, _structure
+    from .sweep import (
+        _band_wires,
+        _first_appearance,
+        _law_of,
+        _loop_quantizer,
+        _options,
+        _Plan,
+        _quantizer_wire,
+        _structure,
+    )
 
+    n = q.size
     plan = _Plan()
     li, lp = plan.loop(base)
     dist = plan.disturbance(lp)
-    q_wires = [_loop_quantizer(lp) if k is _ABSENT else _quantizer_wire(lp, None if k is None else float(k))
-               for k in q_keys]  # fmt: skip
-    law_objects = {id(v): v for v in law_raw if v is not None} if law_name == "reset" else {}
-    numeric = [k for k in law_keys if k is not None] if law_name == "delta" else []
-    band_wires = dict(zip(numeric, _band_wires(lp, numeric), strict=True)) if numeric else {}
-    schedules = []
-    bands_distinct = []
-    for k in law_keys:
-        if k is None:
-            schedules.append(lp.reset.wire(lp))
-            bands_distinct.append(widest_band(lp.reset))
-        elif law_name == "delta":
-            schedules.append(band_wires[k])
-            bands_distinct.append(float(k))
-        else:
-            law = law_objects[k]
-            schedules.append(_law_of("reset", law).wire(lp))
-            plan._keep.append(law)
-            bands_distinct.append(widest_band(law))
-    win_keys, win_index = _factorize(window_rows)
-    windows = []
+    # Sensors: absent (the loop's), None (ideal) or a step.
+    q_first, q_index = _first_appearance(q, has_q)
+    q_wires = [_quantizer_wire(lp, None if np.isnan(q[i]) else float(q[i])) if has_q[i] else _loop_quantizer(lp)
+               for i in q_first.tolist()]  # fmt: skip
+    # Laws: bands (None: the loop's law) or law objects (by identity).
+    if law.dtype == object:
+        law_first, law_index = _first_appearance(np.fromiter(map(id, law), np.uint64, n))
+        laws = law[law_first].tolist()
+        schedules = [lp.reset.wire(lp) if x is None else _law_of("reset", x).wire(lp) for x in laws]
+        plan._keep.extend(x for x in laws if x is not None)
+        bands = np.array([widest_band(lp.reset if x is None else x) for x in laws], dtype=np.float64)
+    else:
+        law_first, law_index = _first_appearance(law)
+        bands = law[law_first]
+        schedules = _band_wires(lp, np.nan_to_num(bands))
+        for i in np.flatnonzero(np.isnan(bands)).tolist():  # None: one distinct value at most
+            schedules[i], bands[i] = lp.reset.wire(lp), widest_band(lp.reset)
+    # Windows and references.
+    win_first, win_index = _first_appearance(*numbers.values())
     p0, s0, d0 = defaults
-    for wk, ak, dk, pk, sk in win_keys:
+    windows = []
+    for i in win_first.tolist():
+        wk, ak, dk, pk, sk = (sine[k][i] for k in _SINE)
         periods_i, settle_i, duration_i = _options(p0 if pk is None else pk, s0 if sk is None else sk,
                                                    d0 if dk is None else dk)  # fmt: skip
         windows.append(plan.window(lp, Sine(ak, wk), duration_i, periods_i, settle_i, (wk, ak)))
     wins = np.array([x[1:] for x in windows], dtype=np.float64)[win_index]  # n_steps, k0, bound, A, periods
-    nz = np.where(np.isnan(noise), lp.noise_std, noise)
-    sd = [lp.seed if s is None else int(s) for s in seeds_raw]
     u_bound = divergence_bounds(lp, 0.0, lp.u_limit)[1]  # the loop's: u_limit is not a column
+    refs, steps, starts, bounds = zip(*((x[0], x[1], x[2], (x[3], u_bound)) for x in windows), strict=True)
+    nz = np.where(np.isnan(noise), lp.noise_std, noise)
+    sd, sd_array = seeds
     plan.scenarios = list(
         zip(
             itertools.repeat(li, n),
-            [q_wires[i] for i in q_index],
-            nz.tolist(),
+            _spread(q_wires, q_index),
+            nz.tolist() if "noise_std" in keys else itertools.repeat(float(lp.noise_std), n),
             sd,
-            [schedules[i] for i in law_index],
-            [windows[i][0] for i in win_index],
+            _spread(schedules, law_index),
+            _spread(refs, win_index),
             itertools.repeat(dist, n),
-            [windows[i][1] for i in win_index],
-            [windows[i][2] for i in win_index],
-            [(windows[i][3], u_bound) for i in win_index],
+            _spread(steps, win_index),
+            _spread(starts, win_index),
+            _spread(bounds, win_index),
             itertools.repeat((lp.delay, lp.u_limit), n),
-            strict=False,
+            strict=True,
         )
     )
-    q_step = np.array([math.nan if qw is None else qw[0] for qw in q_wires])[q_index]
+    q_step = np.array([np.nan if qw is None else qw[0] for qw in q_wires])[q_index]
     codes = np.array([[_structure(qw, 0.0), _structure(qw, 1.0)] for qw in q_wires])
-    structure = codes[np.asarray(q_index), (nz > 0).astype(np.intp)] * 4096 + li
+    structure = codes[q_index, (nz > 0).astype(np.intp)] * 4096 + li
     return plan, {
         "n_steps": wins[:, 0].astype(np.int64),
         "amp": wins[:, 3],
         "window_periods": wins[:, 4],
         "group": np.zeros(n, dtype=np.int64),
         "structure": structure.astype(np.int64),
-        "effective": {"q": q_step, "noise_std": nz, "seed": np.array(sd, dtype=np.uint64)},
-        "bands": np.array(bands_distinct, dtype=np.float64)[law_index],
+        "effective": {"q": q_step, "noise_std": nz, "seed": sd_array},
+        "bands": bands[law_index],
+        "columns": columns,
     }
