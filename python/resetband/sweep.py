@@ -630,7 +630,7 @@ def sweep_scenarios(
     if ref0 is None and all(type(sc) is dict for sc in scenarios):
         from .sweep_list import columnar_plan
 
-        keys = dict.fromkeys(itertools.chain.from_iterable(scenarios))
+        keys = _keys(scenarios)
         columns = columnar_plan(base, scenarios, keys, (periods0, settle0, duration0))
     if columns is None:
         plan, arrays, keys = _scenario_plan(base, scenarios, ref0, periods0, settle0, duration0)
@@ -650,6 +650,17 @@ def sweep_scenarios(
     res = SweepResult(("scenario",), coords, data, info)
     warn_diverged(res.data["diverged"], res.scenario_label, saturation=res.data["saturation"])
     return res
+
+
+def _keys(scenarios: Sequence[dict[str, Any]]) -> dict[str, None]:
+    """Every key the scenarios set, in order of first appearance (read up to the scenario that sets the last)."""
+    every = set().union(*scenarios)
+    keys: dict[str, None] = {}
+    for sc in scenarios:
+        keys.update(dict.fromkeys(sc))
+        if len(keys) == len(every):
+            break
+    return keys
 
 
 def _scenario_plan(

@@ -40,8 +40,6 @@ def _reals(column: list[Any], allow_none: bool) -> NDArray[np.float64] | None:
     is not exactly a float64 (an integer from 2**53 on, a long double): the scenario-by-scenario path decides.
     Exact floats are equal where the values are, so factorizing them is factorizing the values."""
     types = set(map(type, column))
-    if allow_none and types == {_NONE}:  # an absent key
-        return np.full(len(column), np.nan)
     if not all((t is not bool and issubclass(t, _INTS + _FLOATS)) or (allow_none and t is _NONE) for t in types):
         return None
     try:
@@ -50,7 +48,8 @@ def _reals(column: list[Any], allow_none: bool) -> NDArray[np.float64] | None:
         return None
     if any(issubclass(t, _INTS) for t in types) and np.any(np.abs(out) >= 2.0**53):
         return None
-    return out if np.count_nonzero(np.isnan(out)) == column.count(None) else None
+    nans = np.count_nonzero(np.isnan(out))
+    return out if nans == 0 or (_NONE in types and nans == column.count(None)) else None
 
 
 def _seeds(column: list[Any], default: int) -> tuple[list[int], NDArray[np.uint64]] | None:
@@ -108,8 +107,11 @@ def columnar_plan(
         except KeyError:
             return [sc.get(k) for sc in scenarios]
 
+    def reals(k: str, allow_none: bool = True) -> NDArray[np.float64] | None:
+        return np.full(n, np.nan) if allow_none and k not in keys else _reals(column(k), allow_none)
+
     sine = {k: column(k) for k in _SINE}
-    numbers = {k: _reals(v, k not in ("omega", "amplitude")) for k, v in sine.items()}
+    numbers = {k: reals(k, k not in ("omega", "amplitude")) for k in _SINE}
     if any(x is None for x in numbers.values()):
         return None
     w, a, dur, per, sett = numbers.values()
@@ -120,8 +122,7 @@ def columnar_plan(
     if not all(np.all(o | np.isnan(x)) for o, x in zip(ok, (dur, per, sett), strict=True)):  # type: ignore[arg-type]
         return None
     seeds = _seeds(column("seed"), base.seed)
-    noise = _reals(column("noise_std"), True)
-    q = _reals(column("q"), True)
+    noise, q = reals("noise_std"), reals("q")
     if seeds is None or noise is None or q is None:
         return None
     if not (np.all(np.isnan(noise) | ((noise >= 0) & np.isfinite(noise))) and
@@ -135,7 +136,7 @@ def columnar_plan(
         columns["reset"] = law = np.empty(n, dtype=object)
         law[:] = column("reset")
     else:
-        law = _reals(column("delta"), True)
+        law = reals("delta")
         if law is None or not np.all(np.isnan(law) | ((law >= 0) & np.isfinite(law))):
             return None
         columns["delta"] = law
