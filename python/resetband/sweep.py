@@ -36,6 +36,7 @@ from .quantizer import Quantizer
 from .reset import Law, ResetBand, Schedule, as_schedule
 from .robust import LoopSet
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
+from .sweep_list import columnar_plan
 from .sweep_result import FIELDS, REDUCTIONS, SweepResult
 from .sweep_run import _execute, _fields, run_scenarios, warn_diverged
 from .units import check_units, widest_band
@@ -628,8 +629,6 @@ def sweep_scenarios(
         raise invalid("scenarios", scenarios, "needs at least one scenario")
     columns = None
     if ref0 is None and all(type(sc) is dict for sc in scenarios):
-        from .sweep_list import columnar_plan
-
         keys = _keys(scenarios)
         columns = columnar_plan(base, scenarios, keys, (periods0, settle0, duration0))
     if columns is None:
