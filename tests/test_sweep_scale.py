@@ -86,8 +86,8 @@ def _mixed(rng: np.random.Generator, n: int) -> list[dict[str, object]]:
 
 
 def test_columns_build_the_plan_of_scenario_by_scenario_on_mixed_inputs(rng: np.random.Generator) -> None:
-    for trial in range(4):
-        scenarios = _mixed(rng, 5 + 40 * trial)
+    distinct = [{"omega": 50.0, "amplitude": 5e-3, "delta": 1e-7 * i, "seed": i} for i in range(30)]
+    for scenarios in [distinct, *(_mixed(rng, 5 + 40 * trial) for trial in range(4))]:
         keys = dict.fromkeys(k for sc in scenarios for k in sc)
         fast = columnar_plan(LOOP, scenarios, keys, (2, None, 0.2))
         assert fast is not None

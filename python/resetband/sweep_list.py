@@ -68,8 +68,11 @@ def _seeds(column: list[Any], default: int) -> tuple[list[int], NDArray[np.uint6
 
 
 def _spread(values: Sequence[Any], index: NDArray[np.intp]) -> Iterable[Any]:
-    """``values[i]`` for each ``i`` in ``index``, lazily (one value: repeated)."""
-    return itertools.repeat(values[0], index.size) if len(values) == 1 else map(values.__getitem__, index.tolist())
+    """``values[i]`` for each ``i`` in ``index``, lazily: one value repeated, or the values themselves when each
+    scenario has its own (in order of first appearance, ``index`` is then ``0, 1, ...``)."""
+    if len(values) == 1:
+        return itertools.repeat(values[0], index.size)
+    return values if len(values) == index.size else map(values.__getitem__, index.tolist())
 
 
 def columnar_plan(
