@@ -135,9 +135,9 @@ def columnar_plan(
     if "q" in keys:
         has_q = np.fromiter(map(operator.contains, scenarios, itertools.repeat("q")), bool, n)
     columns: dict[str, Any] = {k: x for k, x in numbers.items() if k in keys}
+    law: list[Any] | NDArray[np.float64] | None
     if "reset" in keys:
-        columns["reset"] = law = np.empty(n, dtype=object)
-        law[:] = column("reset")
+        law = column("reset")
     else:
         law = reals("delta")
         if law is None or not np.all(np.isnan(law) | ((law >= 0) & np.isfinite(law))):
@@ -157,7 +157,7 @@ def _wire(
     numbers: dict[str, NDArray[np.float64]],
     q: NDArray[np.float64],
     has_q: NDArray[np.bool_],
-    law: NDArray[Any],
+    law: list[Any] | NDArray[np.float64],
     noise: NDArray[np.float64],
     seeds: tuple[list[int], NDArray[np.uint64]],
     columns: dict[str, Any],
@@ -169,6 +169,7 @@ def _wire(
         _first_appearance,
         _law_of,
         _loop_quantizer,
+        _object_array,
         _options,
         _Plan,
         _quantizer_wire,
@@ -184,9 +185,10 @@ def _wire(
     q_wires = [_quantizer_wire(lp, None if np.isnan(q[i]) else float(q[i])) if has_q[i] else _loop_quantizer(lp)
                for i in q_first.tolist()]  # fmt: skip
     # Laws: bands (None: the loop's law) or law objects (by identity).
-    if law.dtype == object:
+    if isinstance(law, list):
+        columns["reset"] = _object_array(law)
         law_first, law_index = _first_appearance(np.fromiter(map(id, law), np.uint64, n))
-        laws = law[law_first].tolist()
+        laws = [law[i] for i in law_first.tolist()]
         schedules = [lp.reset.wire(lp) if x is None else _law_of("reset", x).wire(lp) for x in laws]
         plan._keep.extend(x for x in laws if x is not None)
         bands = np.array([widest_band(lp.reset if x is None else x) for x in laws], dtype=np.float64)
