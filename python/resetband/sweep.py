@@ -15,7 +15,7 @@ import gc
 import itertools
 import math
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any, ParamSpec, TypeVar
 
 import numpy as np
@@ -177,6 +177,27 @@ def _band_wires(lp: Loop, deltas: list[Any]) -> list[Any]:
     head, tail = ([itertools.repeat(x, d.size) for x in part] for part in (segment[:2], segment[3:]))
     segments = zip(*head, d.reshape(-1, 1).tolist(), *tail, strict=True)
     return list(map(list, zip(segments, strict=True)))  # [[(*head, [x], *tail)] for x in d], built in C
+
+
+def _spread(values: Sequence[Any], index: NDArray[np.intp]) -> Iterable[Any]:
+    """``values[i]`` for each ``i`` in ``index``, lazily: one value repeated, or the values themselves when there
+    are as many as scenarios (then ``index`` is ``0, 1, ...``: a list's values in order of first appearance, a
+    grid's only axis)."""
+    if len(values) == 1:
+        return itertools.repeat(values[0], index.size)
+    return values if len(values) == index.size else map(values.__getitem__, index.tolist())
+
+
+def _zip_scenarios(*fields: tuple[Sequence[Any], NDArray[np.intp]]) -> list[tuple[Any, ...]]:
+    """The scenario tuples from ``(values, index)`` per field: field ``j`` of scenario ``i`` is
+    ``values_j[index_j[i]]``, built in C (no tuple per scenario but the scenario's own)."""
+    return list(zip(*(_spread(v, ix) for v, ix in fields), strict=True))
+
+
+def _grid_index(shape: tuple[int, ...], axis: int) -> NDArray[np.intp]:
+    """Each scenario's position along ``axis`` of a grid of ``shape``, scenarios in C order."""
+    along = np.arange(shape[axis]).reshape([-1 if j == axis else 1 for j in range(len(shape))])
+    return np.broadcast_to(along, shape).reshape(-1)
 
 
 class _Plan:
@@ -524,16 +545,7 @@ def sweep(
     _check_grid_units(windows, quants, noises, laws)
     # each side with its bound on |u| (computed once per side, not per scenario)
     sides_u = [(side, divergence_bounds(lp, 0.0, side[1])[1]) for side in sides]
-    middle = [
-        (qw, nz, sd, sc, side, ub)
-        for sc in schedules
-        for qw in quants
-        for nz in noises
-        for sd in seeds
-        for side, ub in sides_u
-    ]
-    codes = np.array([[_structure(qw, nz) for nz in noises] for qw in quants])  # the kernel variant of each middle
-    codes = np.broadcast_to(codes[None, :, :, None, None], (len(schedules), *codes.shape, len(seeds), len(sides)))
+    codes = np.array([[_structure(qw, nz) for nz in noises] for qw in quants])  # the kernel variant of each pair
     # Plants and controllers.
     limit = next((ul for _, ul in sides if ul is not None), None)
     inner = [
@@ -543,18 +555,28 @@ def sweep(
         for c in values("controller", None)
     ]
     dist = plan.disturbance(lp)
-    plan.scenarios = [
-        (li, qw, nz, sd, sc, ri, dist, n, k0, (bd, ub), side)
-        for (ri, n, k0, bd, _, _) in windows
-        for (qw, nz, sd, sc, side, ub) in middle
-        for li in inner
-    ]
-    reps = len(middle) * len(inner)
-    amp = np.repeat(np.array([w[4] for w in windows]), reps)
-    window_periods = np.repeat(np.array([w[5] for w in windows]), reps)
-    n_steps = np.repeat(np.array([w[1] for w in windows], dtype=np.int64), reps)
-    structure = np.tile(np.repeat(codes.reshape(-1), len(inner)), len(windows))
-    structure = structure * (len(plan.loops) + 1) + np.tile(np.array(inner), len(windows) * len(middle))
+    # Scenarios in the order of the grid: windows, laws, sensors, noises, seeds, sides, loops.
+    grid = (len(windows), len(schedules), len(quants), len(noises), len(seeds), len(sides), len(inner))
+    at = [_grid_index(grid, axis) for axis in range(len(grid))]
+    refs, steps, starts = ([w[i] for w in windows] for i in range(3))
+    bounds = [(w[3], ub) for w in windows for _, ub in sides_u]  # over (window, side)
+    plan.scenarios = _zip_scenarios(
+        (inner, at[6]),
+        (quants, at[2]),
+        (noises, at[3]),
+        (seeds, at[4]),
+        (schedules, at[1]),
+        (refs, at[0]),
+        ([dist], at[0]),
+        (steps, at[0]),
+        (starts, at[0]),
+        (bounds, at[0] * len(sides) + at[5]),
+        (sides, at[5]),
+    )
+    amp = np.array([w[4] for w in windows])[at[0]]
+    window_periods = np.array([w[5] for w in windows])[at[0]]
+    n_steps = np.array(steps, dtype=np.int64)[at[0]]
+    structure = codes[at[2], at[3]] * (len(plan.loops) + 1) + np.array(inner)[at[6]]
 
     dims: list[str] = []
     coords: dict[str, NDArray[Any]] = {}

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import itertools
 import operator
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -65,14 +65,6 @@ def _seeds(column: list[Any], default: int) -> tuple[list[int], NDArray[np.uint6
     if not (arr.dtype.kind == "u" or (arr.dtype.kind == "i" and arr.min() >= 0)):
         return None
     return seeds, arr.astype(np.uint64)
-
-
-def _spread(values: Sequence[Any], index: NDArray[np.intp]) -> Iterable[Any]:
-    """``values[i]`` for each ``i`` in ``index``, lazily: one value repeated, or the values themselves when each
-    scenario has its own (in order of first appearance, ``index`` is then ``0, 1, ...``)."""
-    if len(values) == 1:
-        return itertools.repeat(values[0], index.size)
-    return values if len(values) == index.size else map(values.__getitem__, index.tolist())
 
 
 def columnar_plan(
@@ -174,6 +166,7 @@ def _wire(
         _Plan,
         _quantizer_wire,
         _structure,
+        _zip_scenarios,
     )
 
     n = q.size
@@ -212,21 +205,19 @@ def _wire(
     refs, steps, starts, bounds = zip(*((x[0], x[1], x[2], (x[3], u_bound)) for x in windows), strict=True)
     nz = np.where(np.isnan(noise), lp.noise_std, noise)
     sd, sd_array = seeds
-    plan.scenarios = list(
-        zip(
-            itertools.repeat(li, n),
-            _spread(q_wires, q_index),
-            nz.tolist() if "noise_std" in keys else itertools.repeat(float(lp.noise_std), n),
-            sd,
-            _spread(schedules, law_index),
-            _spread(refs, win_index),
-            itertools.repeat(dist, n),
-            _spread(steps, win_index),
-            _spread(starts, win_index),
-            _spread(bounds, win_index),
-            itertools.repeat((lp.delay, lp.u_limit), n),
-            strict=True,
-        )
+    one, own = np.zeros(n, dtype=np.intp), np.arange(n)  # every scenario the one value, or its own
+    plan.scenarios = _zip_scenarios(
+        ([li], one),
+        (q_wires, q_index),
+        (nz.tolist(), own) if "noise_std" in keys else ([float(lp.noise_std)], one),
+        (sd, own),
+        (schedules, law_index),
+        (refs, win_index),
+        ([dist], one),
+        (steps, win_index),
+        (starts, win_index),
+        (bounds, win_index),
+        ([(lp.delay, lp.u_limit)], one),
     )
     q_step = np.array([np.nan if qw is None else qw[0] for qw in q_wires])[q_index]
     codes = np.array([[_structure(qw, 0.0), _structure(qw, 1.0)] for qw in q_wires])
