@@ -15,8 +15,8 @@ import gc
 import itertools
 import math
 import time
-from collections.abc import Callable, Mapping, Sequence
-from typing import TYPE_CHECKING, Any, ParamSpec, TypeVar
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any, ParamSpec, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,13 +36,10 @@ from .quantizer import Quantizer
 from .reset import Law, ResetBand, Schedule, as_schedule
 from .robust import LoopSet
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
+from .sweep_list import columnar_plan
 from .sweep_result import FIELDS, REDUCTIONS, SweepResult
 from .sweep_run import _execute, _fields, run_scenarios, warn_diverged
 from .units import check_units, widest_band
-
-if TYPE_CHECKING:
-
-    pass
 
 __all__ = ["AXES", "FIELDS", "REDUCTIONS", "SweepResult", "run_scenarios", "sweep", "sweep_scenarios", "warn_diverged"]
 
@@ -137,24 +134,32 @@ def _numeric_axis(name: str, value: Any) -> NDArray[Any] | None:
     return coord if np.all(np.isfinite(coord)) else None
 
 
-def _unique(name: str, values: list[Any], coord: NDArray[Any]) -> tuple[list[Any], NDArray[np.intp]]:
+def _first_appearance(*columns: NDArray[Any]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """``(first, index)`` of the distinct rows of equal-length columns (numbers or labels): where each first
+    appears, in that order, and each row's number among them. Rows are the same when their values are equal (-0.0
+    and 0.0, NaN and NaN), as the keys of a dict of exact floats are; a constant column costs one comparison."""
+    varying = [c for c in columns if not (np.all(c == c[0]) or np.all(c != c))]
+    if not varying:
+        return np.zeros(1, dtype=np.intp), np.zeros(columns[0].size, dtype=np.intp)
+    key = varying[0]
+    for c in varying[1:]:  # the pair of ranks of two columns as one number (below n**2)
+        a, b = (np.unique(x, return_inverse=True)[1].reshape(-1) for x in (key, c))
+        key = a * (int(b.max()) + 1) + b
+    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    rank = np.empty(order.size, dtype=np.intp)
+    rank[order] = np.arange(order.size)
+    return first[order], rank[inverse.reshape(-1)]
+
+
+def _unique(values: list[Any], coord: NDArray[Any]) -> tuple[list[Any], NDArray[np.intp]]:
     """``(distinct values, index of each value among them)`` of an axis, in order of first appearance: numbers
     are the same when equal, objects (laws, systems) when identical; a repeated value is simulated once and its
     results copied."""
-    if coord.dtype != object:
-        _, first, inverse = np.unique(coord, return_index=True, return_inverse=True)
-        order = np.argsort(first)
-        rank = np.empty(order.size, dtype=np.intp)
-        rank[order] = np.arange(order.size)
-        return [values[i] for i in first[order].tolist()], rank[inverse.reshape(-1)]
-    keys = [id(v) if name in _OBJECT_AXES else v for v in values]
-    first: dict[Any, int] = {}
-    distinct: list[Any] = []
-    for k, v in zip(keys, values, strict=True):
-        if k not in first:
-            first[k] = len(distinct)
-            distinct.append(v)
-    return distinct, np.array([first[k] for k in keys], dtype=np.intp)
+    if coord.dtype == object:  # laws, systems, limits: by identity
+        coord = np.fromiter(map(id, values), dtype=np.uint64, count=len(values))
+    first, index = _first_appearance(coord)
+    return [values[i] for i in first.tolist()], index
 
 
 def _law_of(name: str, value: Any) -> Schedule:
@@ -168,10 +173,31 @@ def _band_wires(lp: Loop, deltas: list[Any]) -> list[Any]:
     bad = np.flatnonzero(~(d >= 0))
     if bad.size:
         ResetBand(deltas[int(bad[0])])  # raises the law's own message
-    template = _law_of("delta", float(d[0])).wire(lp)
-    (seg,) = template
-    head, tail = seg[:2], seg[3:]
-    return [[(*head, [x], *tail)] for x in d.tolist()]
+    (segment,) = _law_of("delta", float(d[0])).wire(lp)
+    head, tail = ([itertools.repeat(x, d.size) for x in part] for part in (segment[:2], segment[3:]))
+    segments = zip(*head, d.reshape(-1, 1).tolist(), *tail, strict=True)
+    return list(map(list, zip(segments, strict=True)))  # [[(*head, [x], *tail)] for x in d], built in C
+
+
+def _spread(values: Sequence[Any], index: NDArray[np.intp]) -> Iterable[Any]:
+    """``values[i]`` for each ``i`` in ``index``, lazily: one value repeated, or the values themselves when there
+    are as many as scenarios (then ``index`` is ``0, 1, ...``: a list's values in order of first appearance, a
+    grid's only axis)."""
+    if len(values) == 1:
+        return itertools.repeat(values[0], index.size)
+    return values if len(values) == index.size else map(values.__getitem__, index.tolist())
+
+
+def _zip_scenarios(*fields: tuple[Sequence[Any], NDArray[np.intp]]) -> list[tuple[Any, ...]]:
+    """The scenario tuples from ``(values, index)`` per field: field ``j`` of scenario ``i`` is
+    ``values_j[index_j[i]]``, built in C (no tuple per scenario but the scenario's own)."""
+    return list(zip(*(_spread(v, ix) for v, ix in fields), strict=True))
+
+
+def _grid_index(shape: tuple[int, ...], axis: int) -> NDArray[np.intp]:
+    """Each scenario's position along ``axis`` of a grid of ``shape``, scenarios in C order."""
+    along = np.arange(shape[axis]).reshape([-1 if j == axis else 1 for j in range(len(shape))])
+    return np.broadcast_to(along, shape).reshape(-1)
 
 
 class _Plan:
@@ -487,7 +513,7 @@ def sweep(
         if is_dim and not values:
             raise invalid(name, values, "an axis needs at least one value")
 
-    repeats = {name: _unique(name, v, c) for name, (is_dim, v, c) in axes.items() if is_dim}
+    repeats = {name: _unique(v, c) for name, (is_dim, v, c) in axes.items() if is_dim}
     axes = {name: (d, repeats[name][0] if name in repeats else v, c) for name, (d, v, c) in axes.items()}
 
     def values(name: str, default: Any) -> list[Any]:
@@ -519,16 +545,7 @@ def sweep(
     _check_grid_units(windows, quants, noises, laws)
     # each side with its bound on |u| (computed once per side, not per scenario)
     sides_u = [(side, divergence_bounds(lp, 0.0, side[1])[1]) for side in sides]
-    middle = [
-        (qw, nz, sd, sc, side, ub)
-        for sc in schedules
-        for qw in quants
-        for nz in noises
-        for sd in seeds
-        for side, ub in sides_u
-    ]
-    codes = np.array([[_structure(qw, nz) for nz in noises] for qw in quants])  # the kernel variant of each middle
-    codes = np.broadcast_to(codes[None, :, :, None, None], (len(schedules), *codes.shape, len(seeds), len(sides)))
+    codes = np.array([[_structure(qw, nz) for nz in noises] for qw in quants])  # the kernel variant of each pair
     # Plants and controllers.
     limit = next((ul for _, ul in sides if ul is not None), None)
     inner = [
@@ -538,18 +555,28 @@ def sweep(
         for c in values("controller", None)
     ]
     dist = plan.disturbance(lp)
-    plan.scenarios = [
-        (li, qw, nz, sd, sc, ri, dist, n, k0, (bd, ub), side)
-        for (ri, n, k0, bd, _, _) in windows
-        for (qw, nz, sd, sc, side, ub) in middle
-        for li in inner
-    ]
-    reps = len(middle) * len(inner)
-    amp = np.repeat(np.array([w[4] for w in windows]), reps)
-    window_periods = np.repeat(np.array([w[5] for w in windows]), reps)
-    n_steps = np.repeat(np.array([w[1] for w in windows], dtype=np.int64), reps)
-    structure = np.tile(np.repeat(codes.reshape(-1), len(inner)), len(windows))
-    structure = structure * (len(plan.loops) + 1) + np.tile(np.array(inner), len(windows) * len(middle))
+    # Scenarios in the order of the grid: windows, laws, sensors, noises, seeds, sides, loops.
+    grid = (len(windows), len(schedules), len(quants), len(noises), len(seeds), len(sides), len(inner))
+    at = [_grid_index(grid, axis) for axis in range(len(grid))]
+    refs, steps, starts = ([w[i] for w in windows] for i in range(3))
+    bounds = [(w[3], ub) for w in windows for _, ub in sides_u]  # over (window, side)
+    plan.scenarios = _zip_scenarios(
+        (inner, at[6]),
+        (quants, at[2]),
+        (noises, at[3]),
+        (seeds, at[4]),
+        (schedules, at[1]),
+        (refs, at[0]),
+        ([dist], at[0]),
+        (steps, at[0]),
+        (starts, at[0]),
+        (bounds, at[0] * len(sides) + at[5]),
+        (sides, at[5]),
+    )
+    amp = np.array([w[4] for w in windows])[at[0]]
+    window_periods = np.array([w[5] for w in windows])[at[0]]
+    n_steps = np.array(steps, dtype=np.int64)[at[0]]
+    structure = codes[at[2], at[3]] * (len(plan.loops) + 1) + np.array(inner)[at[6]]
 
     dims: list[str] = []
     coords: dict[str, NDArray[Any]] = {}
@@ -624,9 +651,7 @@ def sweep_scenarios(
         raise invalid("scenarios", scenarios, "needs at least one scenario")
     columns = None
     if ref0 is None and all(type(sc) is dict for sc in scenarios):
-        from .sweep_list import columnar_plan
-
-        keys = dict.fromkeys(itertools.chain.from_iterable(scenarios))
+        keys = _keys(scenarios)
         columns = columnar_plan(base, scenarios, keys, (periods0, settle0, duration0))
     if columns is None:
         plan, arrays, keys = _scenario_plan(base, scenarios, ref0, periods0, settle0, duration0)
@@ -634,9 +659,10 @@ def sweep_scenarios(
         plan, arrays = columns
     amp, window_periods, effective = arrays["amp"], arrays["window_periods"], arrays["effective"]
     check_units(amp, effective["q"], effective["noise_std"], arrays["bands"], stacklevel=3)
+    known = {**arrays.get("columns", {}), **effective}
     coords: dict[str, NDArray[Any]] = {"scenario": np.arange(len(scenarios))}
     for k in keys:
-        coords[k] = effective[k] if k in effective else _column(k, [sc.get(k) for sc in scenarios])
+        coords[k] = known[k] if k in known else _column(k, [sc.get(k) for sc in scenarios])
     build_time = time.perf_counter() - t_start
     metrics, info = _execute(plan, arrays["n_steps"], arrays["structure"], arrays["group"], executor, chunk_size,
                              progress)  # fmt: skip
@@ -645,6 +671,17 @@ def sweep_scenarios(
     res = SweepResult(("scenario",), coords, data, info)
     warn_diverged(res.data["diverged"], res.scenario_label, saturation=res.data["saturation"])
     return res
+
+
+def _keys(scenarios: Sequence[dict[str, Any]]) -> dict[str, None]:
+    """Every key the scenarios set, in order of first appearance (read up to the scenario that sets the last)."""
+    every = set().union(*scenarios)
+    keys: dict[str, None] = {}
+    for sc in scenarios:
+        keys.update(dict.fromkeys(sc))
+        if len(keys) == len(every):
+            break
+    return keys
 
 
 def _scenario_plan(
