@@ -129,7 +129,7 @@ def test_a_figure_is_drawn_once_and_its_outside_legend_stays_inside_the_png(tmp_
         assert y1 <= cp.figure.bbox.y1
 
 
-def test_a_figure_without_a_layout_engine_gets_constrained_layout(tmp_path: Path) -> None:
+def test_a_figure_without_a_layout_engine_gets_one_that_keeps_its_outside_legend_in_the_png(tmp_path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots()

@@ -74,7 +74,7 @@ def default_workers() -> int:
 
 def write_png(folder: Path, name: str, figure: Figure) -> None:
     """Writes ``figure`` as ``folder/name.png`` at :data:`DPI`, drawn once (a figure without a layout engine gets
-    constrained layout, which makes room for legends outside the axes).
+    :class:`~resetband._layout.GridLayout`, which makes room for legends outside the axes).
 
     Parameters
     ----------
@@ -85,8 +85,10 @@ def write_png(folder: Path, name: str, figure: Figure) -> None:
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
+    from ._layout import GridLayout
+
     if figure.get_layout_engine() is None:
-        figure.set_layout_engine("constrained")
+        figure.set_layout_engine(GridLayout())
     figure.set_dpi(DPI)
     write_atomic(folder, f"{name}.png", FigureCanvasAgg(figure).print_png)
 
@@ -378,14 +380,16 @@ def _portable(exc: BaseException, name: str) -> BaseException:
 
 
 def _warm_up() -> None:
-    """Imports and caches what the first figure needs (pyplot, the plotting module, fonts, math text)."""
+    """Imports and caches what the first figure needs (pyplot, the plotting module and its layout, fonts, math
+    text)."""
     import io
 
     import matplotlib.pyplot as plt
 
     from . import plotting  # noqa: F401  (the makers' module)
+    from ._layout import GridLayout
 
-    fig, ax = plt.subplots(layout="constrained")
+    fig, ax = plt.subplots(layout=GridLayout())
     ax.loglog([1.0, 1e3], [1.0, 1e3], label="warm-up")
     ax.set_xlabel("frequency ω (rad/s)")
     ax.legend()

@@ -89,8 +89,10 @@ class ControlPlot:
 def _axes(ax: Any, n: int, sharex: bool = True) -> tuple[Figure, np.ndarray]:
     import matplotlib.pyplot as plt
 
+    from ._layout import GridLayout
+
     if ax is None:
-        fig, axes = plt.subplots(n, 1, sharex=sharex, squeeze=False, figsize=(8.4, 2.6 + 2.0 * n), layout="constrained")
+        fig, axes = plt.subplots(n, 1, sharex=sharex, squeeze=False, figsize=(8.4, 2.6 + 2.0 * n), layout=GridLayout())
         return fig, axes[:, 0]
     axes = np.atleast_1d(np.asarray(ax, dtype=object)).reshape(-1)
     if axes.size != n:
@@ -241,7 +243,7 @@ def _legend(a: Axes, max_entries: int = MAX_LEGEND) -> None:
 
 
 def _outside(a: Axes, handles: list[Any] | None = None, labels: list[str] | None = None) -> None:
-    """The legend to the right of the axes, outside the data (the figure's constrained layout makes room)."""
+    """The legend to the right of the axes, outside the data (the figure's layout makes room)."""
     if handles is None or labels is None:
         handles, labels = a.get_legend_handles_labels()
     if handles:
@@ -625,11 +627,13 @@ def time_responses_plot(runs: dict[str, SimulationResult], ncols: int = 1, unit:
     """
     import matplotlib.pyplot as plt
 
+    from ._layout import GridLayout
+
     if not runs:
         raise invalid("runs", runs, "give at least one run")
     nrows = -(-len(runs) // ncols)
     size = (8.0 * ncols, 2.4 * nrows + 0.6)
-    fig, grid = plt.subplots(nrows, ncols, squeeze=False, figsize=size, layout="constrained")
+    fig, grid = plt.subplots(nrows, ncols, squeeze=False, figsize=size, layout=GridLayout())
     axes = grid.reshape(-1)
     lines: dict[str, list[Any]] = {}
     for a, (title, res) in zip(axes, runs.items(), strict=False):

@@ -169,7 +169,9 @@ def experiment_section(st: Study) -> None:
 def _experiment_plot(sim: np.ndarray, noises: list[float], dists: list[float], best: tuple[int, int]) -> Any:
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True, layout="constrained")
+    from ._layout import GridLayout
+
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True, layout=GridLayout())
     x = np.array(noises) * 1e9
     for k, (ax, (name, value)) in enumerate(zip(axes.ravel(), EXPERIMENT.items(), strict=True)):
         for a, d in enumerate(dists):
