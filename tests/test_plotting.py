@@ -176,6 +176,22 @@ def test_open_loop_plot_marks_every_crossing_of_both_loops() -> None:
     assert len(cp.lines["DF loop P G (SIDF): gain crossovers"][0].get_xdata()) == 3
 
 
+def test_open_loop_plot_with_the_callers_margins_marks_the_same_crossings_without_computing_them() -> None:
+    import importlib
+    from unittest import mock
+
+    margins_module = importlib.import_module("resetband.margins")  # the module: resetband.margins is the function
+    plant, ctrl = _two_mass_stage()
+    w = np.geomspace(1.0, 1e5, 300)
+    loops = {m: margins_module.margins(plant, ctrl, m) for m in ("bls", "df")}
+    computed = open_loop_plot(plant, ctrl, w)
+    with mock.patch.object(margins_module, "margins", side_effect=AssertionError("computed again")):
+        given = open_loop_plot(plant, ctrl, w, margins=loops)
+    for name, artists in computed.lines.items():
+        for a, b in zip(artists, given.lines[name], strict=True):
+            np.testing.assert_array_equal(a.get_xydata(), b.get_xydata())
+
+
 def test_margins_plot_marks_crossings_on_the_curve_in_hz() -> None:
     from resetband.margins import margins
 

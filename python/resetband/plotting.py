@@ -451,7 +451,9 @@ def time_response_plot(
     return ControlPlot(fig, axes, lines)
 
 
-def open_loop_plot(plant: Any, controller: Any, omega: ArrayLike, ax: Any = None, hz: bool = False) -> ControlPlot:
+def open_loop_plot(
+    plant: Any, controller: Any, omega: ArrayLike, ax: Any = None, hz: bool = False, margins: Any = None
+) -> ControlPlot:
     """Bode plot of the open loop ``L = P C`` from the base linear system and from the SIDF (eq. (G)), with the
     0 dB and -180 deg lines and every crossing of each marked: gain crossovers (circles at 0 dB) and phase
     crossovers (squares at -180 deg, mod 360) from :func:`resetband.margins.margins`. The phase is continuous and
@@ -468,12 +470,15 @@ def open_loop_plot(plant: Any, controller: Any, omega: ArrayLike, ax: Any = None
         Two axes (magnitude, phase), or None for a new figure.
     hz
         Frequency axis in Hz (``omega`` is still given in rad/s).
+    margins
+        ``{"bls": ..., "df": ...}``, the :func:`resetband.margins` of this plant and controller where the caller
+        has them (a figure drawn in another process then does not compute them again); None: computed here.
 
     Returns
     -------
     ControlPlot
     """
-    from .margins import margins
+    from .margins import margins as loop_margins
 
     w = finite_array("omega", omega, 1)
     plant = as_plant(plant)
@@ -485,7 +490,8 @@ def open_loop_plot(plant: Any, controller: Any, omega: ArrayLike, ax: Any = None
     phases = {name: loop_phase(plant, controller, w, g) for name, g, _ in curves}
     cp = _bode(fig, axes, w, curves, ("|L| (dB)", "arg L (deg)"), phases=phases, hz=hz)
     for (name, _, _), method in zip(curves, ("bls", "df"), strict=True):
-        marks = _mark_crossings(axes, margins(plant, controller, method), w, cp.lines[name][0].get_color(), hz)
+        m = loop_margins(plant, controller, method) if margins is None else margins[method]
+        marks = _mark_crossings(axes, m, w, cp.lines[name][0].get_color(), hz)
         cp.lines[f"{name}: gain crossovers"] = marks["gain"]
         cp.lines[f"{name}: phase crossovers"] = marks["phase"]
     axes[0].axhline(0.0, color="k", linewidth=0.6)

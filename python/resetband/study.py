@@ -105,7 +105,7 @@ def loop_section(st: Study) -> None:
     )
     st.figure(
         "open_loop",
-        partial(plotting.open_loop_plot, ex.plant, ex.controller, w),
+        partial(plotting.open_loop_plot, ex.plant, ex.controller, w, margins=loops),
         "Open loop L = P C of the base linear system (BLS) and of the sinusoidal-input describing function (SIDF, "
         "eq. (G)), every crossing marked (circles: gain crossovers, squares: phase crossovers). Reset adds phase "
         "at the crossover without the gain cost of a linear lead.",
