@@ -59,6 +59,11 @@ class Study:
         """Writes the figure ``make()`` as ``name.png`` (through :attr:`writer`: in a worker process while the
         run goes on, or here) and adds it to the report with ``caption``."""
         self.writer.submit(self.out, name, make)
+        self.place(name, caption)
+
+    def place(self, name: str, caption: str) -> None:
+        """Adds ``name.png`` to the files and to the report with ``caption``: a figure submitted to :attr:`writer`
+        earlier, as soon as its data were known, so that it is drawn while the run goes on."""
         self.files.append(f"{name}.png")
         self.report += [f"![{name}]({name}.png)", "", f"*{caption}* Data: `{name}.csv`.", ""]
 

@@ -147,9 +147,14 @@ def _tune(
     """The stages of :func:`tune_config`, after its checks."""
     lp = cfg.loop
     plant, ctrl = cfg.plant, lp.controller
+    if cfg.fit is not None:  # the figures are submitted as soon as their data are known, placed in their sections
+        writer.submit(folder, "fit", cfg.fit.plot)
     stage("margins of the BLS and describing-function loops")
     loops = {"bls": margins(plant, ctrl, "bls"), "df": margins(plant, ctrl, "df")}
     omega_c = loops["df"].crossover
+    top = max((float(m.crossovers.max()) for m in loops.values() if m.crossovers.size), default=1e3)
+    w = np.geomspace(min(1.0, omega_c / 1e3), max(1e5, 100 * top), 300) if cfg.frd is None else cfg.frd.omega
+    writer.submit(folder, "open_loop", partial(plotting.open_loop_plot, plant, ctrl, w, margins=loops))
     amp = cfg.amplitude
     ex = Example(cfg.name or Path(path).stem, lp.plant, ctrl, lp.fs, lp.quantizer, amp, omega_c, cfg.description)
     st = Study(ex, folder, quick, started=t0, writer=writer)
@@ -205,11 +210,8 @@ def _tune(
         _measured(st, cfg, rule)
         st.lap("measured plant")
     stage("the open loop")
-    top = max((float(m.crossovers.max()) for m in loops.values() if m.crossovers.size), default=1e3)
-    w = np.geomspace(min(1.0, omega_c / 1e3), max(1e5, 100 * top), 300) if cfg.frd is None else cfg.frd.omega
-    st.figure("open_loop", partial(plotting.open_loop_plot, plant, ctrl, w),
-              "Open loop of the BLS and of the SIDF, every crossing marked (circles: gain crossovers, squares: "
-              "phase crossovers).")  # fmt: skip
+    st.place("open_loop", "Open loop of the BLS and of the SIDF, every crossing marked (circles: gain crossovers, "
+             "squares: phase crossovers).")  # fmt: skip
     l_bls, l_df = describing.loop_bls(plant, ctrl, w), describing.loop_df(plant, ctrl, w)
     st.table("open_loop", {"omega_rad_s": w, "freq_hz": w / (2 * math.pi), "L_bls_db": 20 * np.log10(np.abs(l_bls)),
                            "L_bls_deg": plotting.loop_phase(plant, ctrl, w, l_bls),
@@ -356,7 +358,7 @@ def _measured(st: Study, cfg: TuneConfig, rule: bands.DeltaRule) -> None:
         "|---|---|---|",
         *(f"| {a} | {b} | {c} |" for a, b, c in rows),
     )
-    st.figure("fit", fit.plot, "Measured frequency response and the fitted model, with the fit error.")
+    st.place("fit", "Measured frequency response and the fitted model, with the fit error.")
     st.table("fit", {"omega_rad_s": fit.omega, "data_db": fit.data.magnitude_db, "data_deg": fit.data.phase_deg,
                      "error_db": fit.error_db, "error_deg": fit.error_deg})  # fmt: skip
 
