@@ -53,14 +53,22 @@ def _not_here() -> Iterator[None]:
             yield
 
 
-def _savefig_bytes(make) -> bytes:  # type: ignore[no-untyped-def]
+def _pixels(png: bytes | Path) -> np.ndarray:
+    """The RGBA pixels of a PNG file or of its bytes."""
+    from PIL import Image
+
+    with Image.open(io.BytesIO(png) if isinstance(png, bytes) else png) as image:
+        return np.asarray(image.convert("RGBA"))
+
+
+def _savefig_pixels(make) -> np.ndarray:  # type: ignore[no-untyped-def]
     import matplotlib.pyplot as plt
 
     cp = make()
     buf = io.BytesIO()
     cp.figure.savefig(buf, format="png", dpi=100)
     plt.close(cp.figure)
-    return buf.getvalue()
+    return _pixels(buf.getvalue())
 
 
 def _warning_plot() -> plotting.ControlPlot:
@@ -95,11 +103,11 @@ def _rebuild_here(pid: int) -> _OnlyHere:
 
 
 # --- the drawing -------------------------------------------------------------------------------------------------
-def test_a_figure_written_in_the_worker_is_the_bytes_savefig_writes_here(tmp_path: Path) -> None:
+def test_a_figure_written_in_the_worker_has_the_pixels_savefig_writes_here(tmp_path: Path) -> None:
     with _not_here(), fw.FigureWriter(1) as writer:
         assert writer.workers == 1
         _ready(writer).submit(tmp_path, "open_loop", OPEN_LOOP)
-    assert (tmp_path / "open_loop.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
+    assert np.array_equal(_pixels(tmp_path / "open_loop.png"), _savefig_pixels(OPEN_LOOP))
 
 
 def test_the_worker_draws_with_the_callers_matplotlib_settings(tmp_path: Path) -> None:
@@ -108,8 +116,8 @@ def test_the_worker_draws_with_the_callers_matplotlib_settings(tmp_path: Path) -
     with matplotlib.rc_context({"lines.linewidth": 4.0, "axes.facecolor": "#eeeeff"}):
         with _not_here(), fw.FigureWriter(1) as writer:
             _ready(writer).submit(tmp_path, "styled", OPEN_LOOP)
-        assert (tmp_path / "styled.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
-    assert (tmp_path / "styled.png").read_bytes() != _savefig_bytes(OPEN_LOOP)
+        assert np.array_equal(_pixels(tmp_path / "styled.png"), _savefig_pixels(OPEN_LOOP))
+    assert not np.array_equal(_pixels(tmp_path / "styled.png"), _savefig_pixels(OPEN_LOOP))
 
 
 def test_a_figure_is_drawn_once_and_its_outside_legend_stays_inside_the_png(tmp_path: Path) -> None:
@@ -141,11 +149,26 @@ def test_a_figure_without_a_layout_engine_gets_one_that_keeps_its_outside_legend
     plt.close(fig)
 
 
+def test_an_opaque_figure_is_written_as_rgb_and_a_transparent_one_keeps_its_alpha(tmp_path: Path) -> None:
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    for name, color in (("opaque", "white"), ("clear", "none")):
+        fig, ax = plt.subplots(facecolor=color)
+        ax.plot([0, 1], [0, 1])
+        fw.write_png(tmp_path, name, fig)
+        plt.close(fig)
+    with Image.open(tmp_path / "opaque.png") as opaque, Image.open(tmp_path / "clear.png") as clear:
+        assert opaque.mode == "RGB"
+        assert clear.mode == "RGBA"
+        assert np.asarray(clear)[0, 0, 3] == 0
+
+
 def test_without_workers_each_figure_is_written_when_submitted(tmp_path: Path) -> None:
     writer = fw.FigureWriter(0)
     assert writer.workers == 0
     writer.submit(tmp_path, "open_loop", OPEN_LOOP)
-    assert (tmp_path / "open_loop.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
+    assert np.array_equal(_pixels(tmp_path / "open_loop.png"), _savefig_pixels(OPEN_LOOP))
 
 
 def test_a_study_writes_its_figures_through_its_writer_and_waits_before_the_report(tmp_path: Path) -> None:
@@ -186,7 +209,7 @@ def test_a_maker_that_does_not_pickle_is_drawn_here(tmp_path: Path) -> None:
 def test_a_maker_that_does_not_unpickle_in_the_worker_is_drawn_here(tmp_path: Path) -> None:
     with fw.FigureWriter(1) as writer:
         _ready(writer).submit(tmp_path, "here", _OnlyHere())
-    assert (tmp_path / "here.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
+    assert np.array_equal(_pixels(tmp_path / "here.png"), _savefig_pixels(OPEN_LOOP))
 
 
 def test_the_figures_of_a_worker_that_died_are_drawn_here(tmp_path: Path) -> None:
@@ -212,7 +235,7 @@ def test_a_figure_a_starved_worker_has_not_finished_is_drawn_here_too(tmp_path: 
         writer.wait()
         assert time.monotonic() - t < 20  # not the worker's 30 s
         pid = writer.pids()[0]
-    assert (tmp_path / "slow.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
+    assert np.array_equal(_pixels(tmp_path / "slow.png"), _savefig_pixels(OPEN_LOOP))
     assert _gone(pid)
     assert [p.name for p in tmp_path.iterdir()] == ["slow.png"]
 

@@ -11,8 +11,10 @@ each worker, once started, takes one figure at a time, makes it, writes ``folder
 workers' warnings in order and re-raises the first error. A figure is drawn in this process where no worker
 starts, a worker dies, or the maker does not pickle (or unpickle in the worker).
 
-Each figure is drawn once (``FigureCanvasAgg.print_png``: ``savefig`` draws a figure with a layout engine twice,
-once to lay it out and once to render it; the PNG is the same bytes) at :data:`DPI`.
+Each figure is drawn once (``savefig`` draws a figure with a layout engine twice, once to lay it out and once to
+render it) at :data:`DPI` and written with the pixels ``savefig`` writes, as RGB where every pixel is opaque (the
+usual white figure) at zlib level :data:`COMPRESS_LEVEL`: half of the time matplotlib's RGBA at level 6 takes to
+encode, for a file no larger.
 
 The number of workers of ``resetband study`` and ``resetband tune`` is :func:`default_workers`: the environment
 variable ``RESETBAND_FIGURE_WORKERS`` (0 draws in the main process), else 1.
@@ -46,10 +48,12 @@ if TYPE_CHECKING:
 
     from .plotting import ControlPlot
 
-__all__ = ["DPI", "WORKERS_ENV", "FigureWriter", "default_workers", "render", "write_png"]
+__all__ = ["COMPRESS_LEVEL", "DPI", "WORKERS_ENV", "FigureWriter", "default_workers", "render", "write_png"]
 
 #: Resolution of the written figures (dots per inch).
 DPI = 100
+#: zlib level of the written PNGs (1 fastest, 9 smallest; matplotlib's is 6).
+COMPRESS_LEVEL = 3
 #: The environment variable giving the number of figure workers of ``resetband study`` and ``resetband tune``.
 WORKERS_ENV = "RESETBAND_FIGURE_WORKERS"
 #: Longest wait (s) between two chances for the main thread to take a Ctrl-C while it waits for a figure.
@@ -74,7 +78,8 @@ def default_workers() -> int:
 
 def write_png(folder: Path, name: str, figure: Figure) -> None:
     """Writes ``figure`` as ``folder/name.png`` at :data:`DPI`, drawn once (a figure without a layout engine gets
-    :class:`~resetband._layout.GridLayout`, which makes room for legends outside the axes).
+    :class:`~resetband._layout.GridLayout`, which makes room for legends outside the axes), as RGB if it is opaque
+    (see the module).
 
     Parameters
     ----------
@@ -83,14 +88,27 @@ def write_png(folder: Path, name: str, figure: Figure) -> None:
     figure
         The matplotlib figure.
     """
+    import matplotlib
+    import numpy as np
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image, PngImagePlugin
 
     from ._layout import GridLayout
 
     if figure.get_layout_engine() is None:
         figure.set_layout_engine(GridLayout())
     figure.set_dpi(DPI)
-    write_atomic(folder, f"{name}.png", FigureCanvasAgg(figure).print_png)
+    canvas = FigureCanvasAgg(figure)
+    canvas.draw()
+    rgba = np.asarray(canvas.buffer_rgba())
+    image = Image.fromarray(np.ascontiguousarray(rgba[..., :3]) if (rgba[..., 3] == 255).all() else rgba)
+    info = PngImagePlugin.PngInfo()
+    info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")  # as savefig
+
+    def save(f: IO[bytes]) -> None:
+        image.save(f, format="png", compress_level=COMPRESS_LEVEL, dpi=(DPI, DPI), pnginfo=info)
+
+    write_atomic(folder, f"{name}.png", save)
 
 
 def render(folder: Path, name: str, make: Callable[[], ControlPlot]) -> None:
