@@ -7,6 +7,7 @@ from ``cli.main`` being called to its return, without the interpreter's start an
 - ``resetband study --example stage``
 - ``resetband tune examples/stage_frd.toml``
 - ``resetband tune examples/stage_frd.toml --quick``
+- ``resetband study --example mass --quick``
 
 The core's share is the time spent inside ``resetband._core.simulate`` and ``resetband._core.sweep`` (timers
 wrapped around them in the child process) over the wall time. "figures s" is the main process's time spent on
@@ -37,6 +38,7 @@ WORKFLOWS: dict[str, list[str]] = {
     "stage study": ["study", "--example", "stage"],
     "tune stage_frd": ["tune", str(ROOT / "examples" / "stage_frd.toml")],
     "tune --quick": ["tune", str(ROOT / "examples" / "stage_frd.toml"), "--quick"],
+    "study --quick": ["study", "--example", "mass", "--quick"],
 }
 
 CHILD = r"""
