@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import sys
 import time
 import warnings
 from collections.abc import Iterator
@@ -249,6 +250,31 @@ def test_once_the_main_process_drew_queued_figures_it_draws_the_workers_unfinish
         t = time.monotonic()
         writer.wait()
         assert time.monotonic() - t < 20  # neither the grace (600 s) nor the worker's 30 s
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["queued.png", "slow.png"]
+
+
+def test_a_process_without_matplotlib_leaves_the_queued_figures_to_the_ready_worker(tmp_path: Path) -> None:
+    with _not_here(), fw.FigureWriter(1) as writer:
+        _ready(writer)
+        for name in ("a", "b", "c"):
+            writer.submit(tmp_path, name, OPEN_LOOP)
+        with mock.patch.dict(sys.modules):
+            del sys.modules["matplotlib.figure"]  # as in the command line's process, which has drawn nothing
+            writer.wait()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.png", "b.png", "c.png"]
+
+
+def test_the_figures_left_to_a_starved_worker_are_drawn_here_after_the_grace(tmp_path: Path) -> None:
+    with mock.patch.object(fw, "GRACE", 0.5), fw.FigureWriter(1) as writer:
+        _ready(writer).submit(tmp_path, "slow", partial(_slow_elsewhere, os.getpid()))
+        while writer._workers[0].job is None:
+            time.sleep(0.02)
+        writer.submit(tmp_path, "queued", OPEN_LOOP)
+        t = time.monotonic()
+        with mock.patch.dict(sys.modules):
+            del sys.modules["matplotlib.figure"]
+            writer.wait()
+        assert time.monotonic() - t < 20  # not the worker's 30 s
     assert sorted(p.name for p in tmp_path.iterdir()) == ["queued.png", "slow.png"]
 
 

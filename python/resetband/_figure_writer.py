@@ -7,9 +7,10 @@ in a session of their own, so that Ctrl-C reaches this process only, which then 
 :class:`~resetband.plotting.ControlPlot`, e.g. a ``functools.partial`` of a plotting function) and queues it;
 each worker, once started, takes one figure at a time, makes it, writes ``folder/name.png`` through
 :func:`~resetband._files.write_atomic` and answers with the warnings it raised, or the error.
-:meth:`FigureWriter.wait` draws the figures still queued here while the workers finish theirs, re-emits the
-workers' warnings in order and re-raises the first error. A figure is drawn in this process where no worker
-starts, a worker dies, or the maker does not pickle (or unpickle in the worker).
+:meth:`FigureWriter.wait` draws the figures still queued here while the workers finish theirs (a process that
+has not imported matplotlib leaves them to a ready worker), re-emits the workers' warnings in order and re-raises
+the first error. A figure is drawn in this process where no worker starts, a worker dies, or the maker does not
+pickle (or unpickle in the worker).
 
 Each figure is drawn once (``savefig`` draws a figure with a layout engine twice, once to lay it out and once to
 render it) at :data:`DPI` and written with the pixels ``savefig`` writes, as RGB where every pixel is opaque (the
@@ -311,19 +312,16 @@ class FigureWriter:
                     w.outbox.put((w.job.id, w.job.payload))
 
     def wait(self) -> None:
-        """Draws the queued figures here while the workers finish theirs, then draws here the ones still
+        """Draws the queued figures here while the workers finish theirs, unless no figure was drawn in this
+        process yet (matplotlib is not imported here) and a worker is ready: its import would take longer than a
+        warm worker takes for a figure, so the queue is left to the workers. Then draws here the ones still
         unfinished: at once if this process drew queued ones meanwhile (the workers are slower than it), else
-        after :data:`GRACE` seconds (and any whose worker died); then re-emits the warnings the workers raised, in
-        the order of the figures, and re-raises the first error."""
+        after :data:`GRACE` seconds (the queued ones first, and any whose worker died); then re-emits the warnings
+        the workers raised, in the order of the figures, and re-raises the first error."""
         jobs, self._jobs = self._jobs, []
-        drew_here = False
-        while True:
-            with self.lock:
-                job = self._queue.popleft() if self._queue else None
-            if job is None:
-                break
-            job.draw_here()
-            drew_here = True
+        with self.lock:
+            ready = any(w.alive and w.ready for w in self._workers)
+        drew_here = self._draw_queued() if "matplotlib.figure" in sys.modules or not ready else False
         deadline = time.monotonic() + (0.0 if drew_here else GRACE)
         caught: _Answer = []
         for job in jobs:
@@ -332,7 +330,7 @@ class FigureWriter:
                     caught += job.done.result(timeout=SLICE)
                     break
                 except FutureTimeout:
-                    if time.monotonic() < deadline:
+                    if time.monotonic() < deadline or self._draw_queued():  # this job may have been queued
                         continue
                     render(job.folder, job.name, job.make)  # the worker's answer, if it comes, is not read
                     break
@@ -341,6 +339,17 @@ class FigureWriter:
                     break
         for message, category in caught:
             warnings.warn(message, category, stacklevel=2)
+
+    def _draw_queued(self) -> bool:
+        """Draws here the figures no worker has taken; returns whether there were any."""
+        drew = False
+        while True:
+            with self.lock:
+                job = self._queue.popleft() if self._queue else None
+            if job is None:
+                return drew
+            job.draw_here()
+            drew = True
 
     def close(self) -> None:
         """Ends the workers at once (a figure not yet answered is dropped: :meth:`wait` first to keep it)."""
