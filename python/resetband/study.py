@@ -73,6 +73,7 @@ def loop_section(st: Study) -> None:
     ex = st.example
     w = np.geomspace(1.0, 1e5, 400)
     loops = {method: margins(ex.plant, ex.controller, method) for method in ("bls", "df")}
+    st.writer.submit(st.out, "open_loop", partial(plotting.open_loop_plot, ex.plant, ex.controller, w, margins=loops))
     num: dict[str, Any] = {}
     for method, m in loops.items():
         num[f"crossover_{method}_hz"] = m.crossover / TWO_PI  # the lowest crossover, as describing.crossover
@@ -103,9 +104,8 @@ def loop_section(st: Study) -> None:
             "L_df_deg": plotting.loop_phase(ex.plant, ex.controller, w, l_df),
         },
     )
-    st.figure(
+    st.place(  # submitted above, as soon as the margins were known
         "open_loop",
-        partial(plotting.open_loop_plot, ex.plant, ex.controller, w, margins=loops),
         "Open loop L = P C of the base linear system (BLS) and of the sinusoidal-input describing function (SIDF, "
         "eq. (G)), every crossing marked (circles: gain crossovers, squares: phase crossovers). Reset adds phase "
         "at the crossover without the gain cost of a linear lead.",
@@ -224,16 +224,6 @@ def time_section(st: Study, good: float, bad: float, omega_band: float) -> None:
         f"reset band {_len(good, 3)} (well tuned)": _steady(ex.loop(reset=ResetBand(good)), omega_band, amp),
         f"reset band {_len(bad, 3)} (badly tuned)": _steady(ex.loop(reset=ResetBand(bad)), omega_band, amp),
     }
-    for name, group in (("last_periods", runs), ("band_time_response", band_runs)):
-        cols: dict[str, Any] = {}
-        for label, r in group.items():
-            m = r.t >= r.window_start
-            key = label.replace(" ", "_").replace(",", "").replace("/", "_per_")
-            cols[f"{key}_t_s"] = r.t[m] - r.window_start
-            cols[f"{key}_e_m"] = r.e[m]
-            cols[f"{key}_reset"] = r.reset[m].astype(int)
-        n = min(len(v) for v in cols.values())
-        st.table(name, {k: list(v)[:n] for k, v in cols.items()})
     st.figure(
         "last_periods",
         partial(plotting.time_responses_plot, runs, ncols=2),
@@ -247,6 +237,16 @@ def time_section(st: Study, good: float, bad: float, omega_band: float) -> None:
         f"Steady state at {omega_band:.3g} rad/s with zero-crossing resets, a well-tuned and a badly tuned band "
         "(paper Figs. 'rb_improvement' and 'rb_deter').",
     )
+    for name, group in (("last_periods", runs), ("band_time_response", band_runs)):
+        cols: dict[str, Any] = {}
+        for label, r in group.items():
+            m = r.t >= r.window_start
+            key = label.replace(" ", "_").replace(",", "").replace("/", "_per_")
+            cols[f"{key}_t_s"] = r.t[m] - r.window_start
+            cols[f"{key}_e_m"] = r.e[m]
+            cols[f"{key}_reset"] = r.reset[m].astype(int)
+        n = min(len(v) for v in cols.values())
+        st.table(name, {k: list(v)[:n] for k, v in cols.items()})
     st.results["time_responses"] = {
         label: {"max_abs_e_m": r.metrics["max_abs_e"], "resets_in_window": r.metrics["resets_window"]}
         for label, r in {**runs, **band_runs}.items()
@@ -340,6 +340,12 @@ def double_sine_section(st: Study) -> None:
     estimate = sum(
         abs(si) * c.amplitude * np.sin(c.omega * res.t + np.angle(si)) for si, c in zip(s, ref.components, strict=True)
     )
+    st.figure(
+        "double_sine",
+        partial(plotting.error_estimate_plot, res, estimate, ideal=ideal),
+        "Error for the double-sine reference (paper Fig. 'doublesine') with the simulation-verified band, beside "
+        "the error without quantization and the linear estimate sum_i S_BLS(j w_i) R_i.",
+    )
     m = res.t >= res.window_start
     st.table(
         "double_sine",
@@ -350,12 +356,6 @@ def double_sine_section(st: Study) -> None:
             "e_estimate_m": estimate[m],
             "reset": res.reset[m].astype(int),
         },
-    )
-    st.figure(
-        "double_sine",
-        partial(plotting.error_estimate_plot, res, estimate, ideal=ideal),
-        "Error for the double-sine reference (paper Fig. 'doublesine') with the simulation-verified band, beside "
-        "the error without quantization and the linear estimate sum_i S_BLS(j w_i) R_i.",
     )
     by = tuned.delta_by_start
     st.results["double_sine"] = {
