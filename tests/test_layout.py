@@ -40,8 +40,15 @@ def _s_sigma() -> plotting.ControlPlot:
     return plotting.s_sigma_plot(curves, resets=True)
 
 
+def _titled() -> plotting.ControlPlot:
+    cp = plotting.open_loop_plot(MASS.plant, MASS.controller, W)
+    cp.set_title("the open loop, with a figure title")
+    return cp
+
+
 MAKERS = {
     "open loop": lambda: plotting.open_loop_plot(MASS.plant, MASS.controller, W),
+    "open loop with a figure title": _titled,
     "S_sigma and resets": _s_sigma,
     "two columns with titles": _two_columns,
 }
@@ -70,6 +77,15 @@ def test_every_label_title_and_outside_legend_lies_inside_the_figure(name: str) 
     for a in (a for a in cp.axes if a.get_visible()):
         for box in _boxes(a):
             assert Bbox.union([box, fig.bbox]).bounds == fig.bbox.bounds
+
+
+def test_the_figure_title_lies_above_every_axes_and_inside_the_figure() -> None:
+    cp = MAKERS["open loop with a figure title"]()
+    fig = _drawn(cp).figure
+    title = next(t for t in fig.texts if t.get_text() == "the open loop, with a figure title").get_window_extent()
+    assert title.y1 <= fig.bbox.y1
+    for a in cp.axes:
+        assert all(box.y1 <= title.y0 for box in [a.get_window_extent(), *_boxes(a)])
 
 
 @pytest.mark.parametrize("name", MAKERS)

@@ -2,7 +2,7 @@
 (tick labels, axis labels, its title, a legend to its right).
 
 matplotlib's constrained layout measures every axes twice before the figure is drawn, and each measure of an axis
-updates its ticks (locators, formatters, text extents; on a log axis dozens of minor ticks): that was about half
+updates its ticks (locators, formatters, text extents; on a log axis dozens of minor ticks): a quarter to a half
 of the time spent drawing a figure. :class:`GridLayout` measures once, and only what can lie outside: the y axes,
 the x axes with tick labels or a label (an inner axes of a shared x axis has neither), titles and legends; the
 figure is drawn with the ticks the measure made. It starts each time from the same subplot parameters, so that a
@@ -10,7 +10,7 @@ figure drawn twice (``savefig``) is laid out the same both times.
 
 It also gives each log axis only the ticks inside its view (:class:`InView`): matplotlib makes a tick (two lines,
 two texts and a grid line) for every value its locator returns, and a log locator returns a decade beyond each end
-of the view, which are never drawn: half of a log axis's ticks.
+of the view, which are never drawn: about half of a log axis's ticks.
 """
 
 from __future__ import annotations
@@ -123,11 +123,11 @@ class GridLayout(LayoutEngine):
             bottom[r1] = max(bottom[r1], frame.y0 - outer.y0)
         suptitle: Any = getattr(fig, "_suptitle", None)  # as constrained layout finds it: no public accessor
         if suptitle is not None and suptitle.get_visible() and suptitle.get_text():
-            top[0] += suptitle.get_window_extent().height
+            top[0] += fig.bbox.y1 - suptitle.get_window_extent().y0  # from the figure's top edge to its bottom
         pad = PAD * fig.dpi
         width, height = fig.bbox.width, fig.bbox.height
-        wgap = max((right[:-1] + left[1:]).max(initial=0.0) + pad, pad)
-        hgap = max((bottom[:-1] + top[1:]).max(initial=0.0) + pad, pad)
+        wgap = (right[:-1] + left[1:]).max(initial=0.0) + pad
+        hgap = (bottom[:-1] + top[1:]).max(initial=0.0) + pad
         x0, x1 = (left[0] + pad) / width, 1.0 - (right[-1] + pad) / width
         y0, y1 = (bottom[-1] + pad) / height, 1.0 - (top[0] + pad) / height
         axes_width = ((x1 - x0) * width - (ncols - 1) * wgap) / ncols
