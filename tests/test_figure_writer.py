@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import sys
 import time
 import warnings
 from collections.abc import Iterator
@@ -53,14 +54,22 @@ def _not_here() -> Iterator[None]:
             yield
 
 
-def _savefig_bytes(make) -> bytes:  # type: ignore[no-untyped-def]
+def _pixels(png: bytes | Path) -> np.ndarray:
+    """The RGBA pixels of a PNG file or of its bytes."""
+    from PIL import Image
+
+    with Image.open(io.BytesIO(png) if isinstance(png, bytes) else png) as image:
+        return np.asarray(image.convert("RGBA"))
+
+
+def _savefig_pixels(make) -> np.ndarray:  # type: ignore[no-untyped-def]
     import matplotlib.pyplot as plt
 
     cp = make()
     buf = io.BytesIO()
     cp.figure.savefig(buf, format="png", dpi=100)
     plt.close(cp.figure)
-    return buf.getvalue()
+    return _pixels(buf.getvalue())
 
 
 def _warning_plot() -> plotting.ControlPlot:
@@ -95,11 +104,11 @@ def _rebuild_here(pid: int) -> _OnlyHere:
 
 
 # --- the drawing -------------------------------------------------------------------------------------------------
-def test_a_figure_written_in_the_worker_is_the_bytes_savefig_writes_here(tmp_path: Path) -> None:
+def test_a_figure_written_in_the_worker_has_the_pixels_savefig_writes_here(tmp_path: Path) -> None:
     with _not_here(), fw.FigureWriter(1) as writer:
         assert writer.workers == 1
         _ready(writer).submit(tmp_path, "open_loop", OPEN_LOOP)
-    assert (tmp_path / "open_loop.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
+    assert np.array_equal(_pixels(tmp_path / "open_loop.png"), _savefig_pixels(OPEN_LOOP))
 
 
 def test_the_worker_draws_with_the_callers_matplotlib_settings(tmp_path: Path) -> None:
@@ -108,8 +117,8 @@ def test_the_worker_draws_with_the_callers_matplotlib_settings(tmp_path: Path) -
     with matplotlib.rc_context({"lines.linewidth": 4.0, "axes.facecolor": "#eeeeff"}):
         with _not_here(), fw.FigureWriter(1) as writer:
             _ready(writer).submit(tmp_path, "styled", OPEN_LOOP)
-        assert (tmp_path / "styled.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
-    assert (tmp_path / "styled.png").read_bytes() != _savefig_bytes(OPEN_LOOP)
+        assert np.array_equal(_pixels(tmp_path / "styled.png"), _savefig_pixels(OPEN_LOOP))
+    assert not np.array_equal(_pixels(tmp_path / "styled.png"), _savefig_pixels(OPEN_LOOP))
 
 
 def test_a_figure_is_drawn_once_and_its_outside_legend_stays_inside_the_png(tmp_path: Path) -> None:
@@ -129,7 +138,7 @@ def test_a_figure_is_drawn_once_and_its_outside_legend_stays_inside_the_png(tmp_
         assert y1 <= cp.figure.bbox.y1
 
 
-def test_a_figure_without_a_layout_engine_gets_constrained_layout(tmp_path: Path) -> None:
+def test_a_figure_without_a_layout_engine_gets_one_that_keeps_its_outside_legend_in_the_png(tmp_path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots()
@@ -141,11 +150,26 @@ def test_a_figure_without_a_layout_engine_gets_constrained_layout(tmp_path: Path
     plt.close(fig)
 
 
+def test_an_opaque_figure_is_written_as_rgb_and_a_transparent_one_keeps_its_alpha(tmp_path: Path) -> None:
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    for name, color in (("opaque", "white"), ("clear", "none")):
+        fig, ax = plt.subplots(facecolor=color)
+        ax.plot([0, 1], [0, 1])
+        fw.write_png(tmp_path, name, fig)
+        plt.close(fig)
+    with Image.open(tmp_path / "opaque.png") as opaque, Image.open(tmp_path / "clear.png") as clear:
+        assert opaque.mode == "RGB"
+        assert clear.mode == "RGBA"
+        assert np.asarray(clear)[0, 0, 3] == 0
+
+
 def test_without_workers_each_figure_is_written_when_submitted(tmp_path: Path) -> None:
     writer = fw.FigureWriter(0)
     assert writer.workers == 0
     writer.submit(tmp_path, "open_loop", OPEN_LOOP)
-    assert (tmp_path / "open_loop.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
+    assert np.array_equal(_pixels(tmp_path / "open_loop.png"), _savefig_pixels(OPEN_LOOP))
 
 
 def test_a_study_writes_its_figures_through_its_writer_and_waits_before_the_report(tmp_path: Path) -> None:
@@ -186,7 +210,7 @@ def test_a_maker_that_does_not_pickle_is_drawn_here(tmp_path: Path) -> None:
 def test_a_maker_that_does_not_unpickle_in_the_worker_is_drawn_here(tmp_path: Path) -> None:
     with fw.FigureWriter(1) as writer:
         _ready(writer).submit(tmp_path, "here", _OnlyHere())
-    assert (tmp_path / "here.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
+    assert np.array_equal(_pixels(tmp_path / "here.png"), _savefig_pixels(OPEN_LOOP))
 
 
 def test_the_figures_of_a_worker_that_died_are_drawn_here(tmp_path: Path) -> None:
@@ -212,7 +236,7 @@ def test_a_figure_a_starved_worker_has_not_finished_is_drawn_here_too(tmp_path: 
         writer.wait()
         assert time.monotonic() - t < 20  # not the worker's 30 s
         pid = writer.pids()[0]
-    assert (tmp_path / "slow.png").read_bytes() == _savefig_bytes(OPEN_LOOP)
+    assert np.array_equal(_pixels(tmp_path / "slow.png"), _savefig_pixels(OPEN_LOOP))
     assert _gone(pid)
     assert [p.name for p in tmp_path.iterdir()] == ["slow.png"]
 
@@ -226,6 +250,31 @@ def test_once_the_main_process_drew_queued_figures_it_draws_the_workers_unfinish
         t = time.monotonic()
         writer.wait()
         assert time.monotonic() - t < 20  # neither the grace (600 s) nor the worker's 30 s
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["queued.png", "slow.png"]
+
+
+def test_a_process_without_matplotlib_leaves_the_queued_figures_to_the_ready_worker(tmp_path: Path) -> None:
+    with _not_here(), fw.FigureWriter(1) as writer:
+        _ready(writer)
+        for name in ("a", "b", "c"):
+            writer.submit(tmp_path, name, OPEN_LOOP)
+        with mock.patch.dict(sys.modules):
+            del sys.modules["matplotlib.figure"]  # as in the command line's process, which has drawn nothing
+            writer.wait()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.png", "b.png", "c.png"]
+
+
+def test_the_figures_left_to_a_starved_worker_are_drawn_here_after_the_grace(tmp_path: Path) -> None:
+    with mock.patch.object(fw, "GRACE", 0.5), fw.FigureWriter(1) as writer:
+        _ready(writer).submit(tmp_path, "slow", partial(_slow_elsewhere, os.getpid()))
+        while writer._workers[0].job is None:
+            time.sleep(0.02)
+        writer.submit(tmp_path, "queued", OPEN_LOOP)
+        t = time.monotonic()
+        with mock.patch.dict(sys.modules):
+            del sys.modules["matplotlib.figure"]
+            writer.wait()
+        assert time.monotonic() - t < 20  # not the worker's 30 s
     assert sorted(p.name for p in tmp_path.iterdir()) == ["queued.png", "slow.png"]
 
 

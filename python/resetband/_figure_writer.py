@@ -7,12 +7,15 @@ in a session of their own, so that Ctrl-C reaches this process only, which then 
 :class:`~resetband.plotting.ControlPlot`, e.g. a ``functools.partial`` of a plotting function) and queues it;
 each worker, once started, takes one figure at a time, makes it, writes ``folder/name.png`` through
 :func:`~resetband._files.write_atomic` and answers with the warnings it raised, or the error.
-:meth:`FigureWriter.wait` draws the figures still queued here while the workers finish theirs, re-emits the
-workers' warnings in order and re-raises the first error. A figure is drawn in this process where no worker
-starts, a worker dies, or the maker does not pickle (or unpickle in the worker).
+:meth:`FigureWriter.wait` draws the figures still queued here while the workers finish theirs (a process that
+has not imported matplotlib leaves them to a ready worker), re-emits the workers' warnings in order and re-raises
+the first error. A figure is drawn in this process where no worker starts, a worker dies, or the maker does not
+pickle (or unpickle in the worker).
 
-Each figure is drawn once (``FigureCanvasAgg.print_png``: ``savefig`` draws a figure with a layout engine twice,
-once to lay it out and once to render it; the PNG is the same bytes) at :data:`DPI`.
+Each figure is drawn once (``savefig`` draws a figure with a layout engine twice, once to lay it out and once to
+render it) at :data:`DPI` and written with the pixels ``savefig`` writes, as RGB where every pixel is opaque (the
+usual white figure) at zlib level :data:`COMPRESS_LEVEL`: half of the time matplotlib's RGBA at level 6 takes to
+encode, for a file no larger.
 
 The number of workers of ``resetband study`` and ``resetband tune`` is :func:`default_workers`: the environment
 variable ``RESETBAND_FIGURE_WORKERS`` (0 draws in the main process), else 1.
@@ -46,10 +49,12 @@ if TYPE_CHECKING:
 
     from .plotting import ControlPlot
 
-__all__ = ["DPI", "WORKERS_ENV", "FigureWriter", "default_workers", "render", "write_png"]
+__all__ = ["COMPRESS_LEVEL", "DPI", "WORKERS_ENV", "FigureWriter", "default_workers", "render", "write_png"]
 
 #: Resolution of the written figures (dots per inch).
 DPI = 100
+#: zlib level of the written PNGs (1 fastest, 9 smallest; matplotlib's is 6).
+COMPRESS_LEVEL = 3
 #: The environment variable giving the number of figure workers of ``resetband study`` and ``resetband tune``.
 WORKERS_ENV = "RESETBAND_FIGURE_WORKERS"
 #: Longest wait (s) between two chances for the main thread to take a Ctrl-C while it waits for a figure.
@@ -74,7 +79,8 @@ def default_workers() -> int:
 
 def write_png(folder: Path, name: str, figure: Figure) -> None:
     """Writes ``figure`` as ``folder/name.png`` at :data:`DPI`, drawn once (a figure without a layout engine gets
-    constrained layout, which makes room for legends outside the axes).
+    :class:`~resetband._layout.GridLayout`, which makes room for legends outside the axes), as RGB if it is opaque
+    (see the module).
 
     Parameters
     ----------
@@ -83,12 +89,29 @@ def write_png(folder: Path, name: str, figure: Figure) -> None:
     figure
         The matplotlib figure.
     """
+    import matplotlib
+    import numpy as np
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image, PngImagePlugin
+
+    from ._layout import GridLayout
 
     if figure.get_layout_engine() is None:
-        figure.set_layout_engine("constrained")
+        figure.set_layout_engine(GridLayout())
     figure.set_dpi(DPI)
-    write_atomic(folder, f"{name}.png", FigureCanvasAgg(figure).print_png)
+    canvas = FigureCanvasAgg(figure)
+    canvas.draw()
+    rgba = np.asarray(canvas.buffer_rgba())
+    image = Image.fromarray(rgba)
+    if rgba[..., 3].min() == 255:
+        image = image.convert("RGB")
+    info = PngImagePlugin.PngInfo()
+    info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")  # as savefig
+
+    def save(f: IO[bytes]) -> None:
+        image.save(f, format="png", compress_level=COMPRESS_LEVEL, dpi=(DPI, DPI), pnginfo=info)
+
+    write_atomic(folder, f"{name}.png", save)
 
 
 def render(folder: Path, name: str, make: Callable[[], ControlPlot]) -> None:
@@ -291,19 +314,16 @@ class FigureWriter:
                     w.outbox.put((w.job.id, w.job.payload))
 
     def wait(self) -> None:
-        """Draws the queued figures here while the workers finish theirs, then draws here the ones still
+        """Draws the queued figures here while the workers finish theirs, unless no figure was drawn in this
+        process yet (matplotlib is not imported here) and a worker is ready: its import would take longer than a
+        warm worker takes for a figure, so the queue is left to the workers. Then draws here the ones still
         unfinished: at once if this process drew queued ones meanwhile (the workers are slower than it), else
-        after :data:`GRACE` seconds (and any whose worker died); then re-emits the warnings the workers raised, in
-        the order of the figures, and re-raises the first error."""
+        after :data:`GRACE` seconds (the queued ones first, and any whose worker died); then re-emits the warnings
+        the workers raised, in the order of the figures, and re-raises the first error."""
         jobs, self._jobs = self._jobs, []
-        drew_here = False
-        while True:
-            with self.lock:
-                job = self._queue.popleft() if self._queue else None
-            if job is None:
-                break
-            job.draw_here()
-            drew_here = True
+        with self.lock:
+            ready = any(w.alive and w.ready for w in self._workers)
+        drew_here = self._draw_queued() if "matplotlib.figure" in sys.modules or not ready else False
         deadline = time.monotonic() + (0.0 if drew_here else GRACE)
         caught: _Answer = []
         for job in jobs:
@@ -312,7 +332,7 @@ class FigureWriter:
                     caught += job.done.result(timeout=SLICE)
                     break
                 except FutureTimeout:
-                    if time.monotonic() < deadline:
+                    if time.monotonic() < deadline or self._draw_queued():  # this job may have been queued
                         continue
                     render(job.folder, job.name, job.make)  # the worker's answer, if it comes, is not read
                     break
@@ -321,6 +341,17 @@ class FigureWriter:
                     break
         for message, category in caught:
             warnings.warn(message, category, stacklevel=2)
+
+    def _draw_queued(self) -> bool:
+        """Draws here the figures no worker has taken; returns whether there were any."""
+        drew = False
+        while True:
+            with self.lock:
+                job = self._queue.popleft() if self._queue else None
+            if job is None:
+                return drew
+            job.draw_here()
+            drew = True
 
     def close(self) -> None:
         """Ends the workers at once (a figure not yet answered is dropped: :meth:`wait` first to keep it)."""
@@ -378,14 +409,16 @@ def _portable(exc: BaseException, name: str) -> BaseException:
 
 
 def _warm_up() -> None:
-    """Imports and caches what the first figure needs (pyplot, the plotting module, fonts, math text)."""
+    """Imports and caches what the first figure needs (pyplot, the plotting module and its layout, fonts, math
+    text)."""
     import io
 
     import matplotlib.pyplot as plt
 
     from . import plotting  # noqa: F401  (the makers' module)
+    from ._layout import GridLayout
 
-    fig, ax = plt.subplots(layout="constrained")
+    fig, ax = plt.subplots(layout=GridLayout())
     ax.loglog([1.0, 1e3], [1.0, 1e3], label="warm-up")
     ax.set_xlabel("frequency ω (rad/s)")
     ax.legend()
