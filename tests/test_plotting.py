@@ -238,12 +238,13 @@ def test_laws_get_distinct_colours_and_shapes_so_that_identical_curves_stay_visi
 
     w = np.array([10.0, 100.0])
     same = {"s": np.array([1e-3, 1e-1]), "s_q": np.array([1e-3, 1e-1]), "resets_per_period": np.zeros(2)}
-    curves = [SSigmaResult(omega=w, amplitude=1e-3, label=f"law {k}", **same) for k in range(6)]  # one curve
+    curves = [SSigmaResult(omega=w, amplitude=1e-3, label=f"law {k}", **same) for k in range(9)]  # one curve
     cp = s_sigma_plot(curves, resets=True)
-    lines = [cp.lines[f"law {k}"][0] for k in range(6)]
+    lines = [cp.lines[f"law {k}"][0] for k in range(9)]
     colours = {mcolors.to_hex(ln.get_color()) for ln in lines}
-    assert len(colours) == 6, "no two laws share a colour"
-    assert len({ln.get_marker() for ln in lines}) == 6
+    assert len(colours) == 9, "no two laws share a colour"
+    assert mcolors.to_hex("C7") not in colours, "grey is the reference curves' colour"
+    assert len({ln.get_marker() for ln in lines}) == 9
     assert all(ln.get_markerfacecolor() == "none" for ln in lines), "hollow markers show the curves below"
     sizes = [ln.get_markersize() for ln in lines]
     assert sizes == sorted(sizes, reverse=True), "earlier curves drawn larger, so a later one does not hide them"

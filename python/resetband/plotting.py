@@ -52,6 +52,9 @@ MAX_LEGEND = 11
 MAX_RESET_MARKERS = 150
 #: Marker shapes of successive curves (hollow), so that curves lying on top of each other stay distinguishable.
 _MARKERS = ("o", "s", "^", "v", "D", "<", ">", "p", "h", "*", "X")
+#: Colours of successive curves: matplotlib's cycle without its grey (C7), which marks reference curves (the ideal
+#: loop of the study's mitigation figure).
+_COLOURS = ("C0", "C1", "C2", "C3", "C4", "C5", "C6", "C8", "C9")
 _UNITS = {"m": 1.0, "mm": 1e3, "um": 1e6, "nm": 1e9}
 _UNIT_LABEL = {"m": "m", "mm": "mm", "um": "µm", "nm": "nm"}
 
@@ -328,7 +331,7 @@ def s_sigma_plot(
     lines: dict[str, list[Any]] = {}
     for k, res in enumerate(results):
         name = res.label or f"simulated {k + 1}"
-        style = {"color": colors[k]} if many else {"color": f"C{k % 10}"}
+        style = {"color": colors[k]} if many else {"color": _COLOURS[k % len(_COLOURS)]}
         x = _x(res.omega, hz)
         bad = res.flagged
         # hollow markers of a shape per curve, larger for the earlier ones: a curve under another stays visible
