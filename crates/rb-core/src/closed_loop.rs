@@ -436,6 +436,17 @@ impl Recorder for () {
     fn record(&mut self, _: f64, _: f64, _: f64, _: f64, _: f64, _: f64, _: bool) {}
 }
 
+/// A single run's recorder: the trajectory if asked for. One kernel serves runs with and without it (a test per
+/// sample, predicted), which halves the single-run kernels a build compiles.
+impl Recorder for Option<&mut Trajectory> {
+    #[inline(always)]
+    fn record(&mut self, r: f64, y: f64, y_q: f64, e: f64, e_q: f64, u: f64, reset: bool) {
+        if let Some(t) = self {
+            t.record(r, y, y_q, e, e_q, u, reset);
+        }
+    }
+}
+
 impl Recorder for Trajectory {
     #[inline(always)]
     fn record(&mut self, r: f64, y: f64, y_q: f64, e: f64, e_q: f64, u: f64, reset: bool) {

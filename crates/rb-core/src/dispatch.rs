@@ -75,15 +75,21 @@ macro_rules! class_kernels {
         /// One run compiled for `isa` (which the CPU must have and the build compiled): scalars, with the matrix products four rows per
         /// AVX register where the CPU has AVX2 (on AVX-512 CPUs too: these kernels use 256-bit registers only, and
         /// one compiled copy fewer keeps the source build short).
-        pub(super) fn single<R: Recorder>(isa: Isa, s: &Scenario, rec: &mut R, stop: &AtomicBool) -> Result<Metrics> {
+        pub(super) fn single(
+            isa: Isa,
+            s: &Scenario,
+            mut rec: Option<&mut Trajectory>,
+            stop: &AtomicBool,
+        ) -> Result<Metrics> {
             debug_assert!(isa.available());
             let lanes = [s];
+            let rec = &mut rec;
             let m = match isa {
                 // SAFETY: every caller passes a level the CPU has (`Isa::check`ed); AVX-512 includes AVX2 and FMA.
                 #[cfg(target_arch = "x86_64")]
-                Isa::Avx512 | Isa::Avx2 => unsafe { on_avx2::<1, R, x86::Avx1>(&lanes, rec, stop) },
+                Isa::Avx512 | Isa::Avx2 => unsafe { on_avx2::<1, _, x86::Avx1>(&lanes, rec, stop) },
                 #[cfg(rb_baseline_kernels)]
-                _ => by_key::<NP, NC, 1, R, f64>(&lanes, rec, stop),
+                _ => by_key::<NP, NC, 1, _, f64>(&lanes, rec, stop),
                 #[cfg(not(rb_baseline_kernels))]
                 Isa::Baseline => unreachable!("{NO_BASELINE}"),
             }?;
@@ -188,13 +194,8 @@ pub fn simulate_on(isa: Isa, s: &Scenario, record: bool, stop: &AtomicBool) -> R
     let isa = isa.check()?;
     s.validate()?;
     let key: KernelKey = s.kernel_key();
-    let (metrics, traj) = if record {
-        let mut traj = Trajectory::try_with_capacity(s.n_steps)?;
-        let m = by_size!(key, single, (isa, s, &mut traj, stop))?;
-        (m, Some(traj))
-    } else {
-        (by_size!(key, single, (isa, s, &mut (), stop))?, None)
-    };
+    let mut traj = if record { Some(Trajectory::try_with_capacity(s.n_steps)?) } else { None };
+    let metrics = by_size!(key, single, (isa, s, traj.as_mut(), stop))?;
     match metrics.divergence {
         Some(d) => Err(d.error()),
         None => Ok((metrics, traj)),
