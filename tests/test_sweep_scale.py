@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import resetband as rb
-from resetband.sweep import _band_wires, _first_appearance, _scenario_plan, _unique, sweep, sweep_scenarios
+from resetband.scenario_index import distinct, first_appearance
+from resetband.sweep import _band_wires, _scenario_plan, sweep, sweep_scenarios
 from resetband.sweep_list import columnar_plan
 
 MASS = rb.examples.mass()
@@ -131,7 +132,7 @@ def test_first_appearance_equals_a_dict_of_the_python_numbers(rng: np.random.Gen
         first: dict[tuple[object, ...], int] = {}
         expected = [first.setdefault(r, len(first)) for r in rows]
         columns = [np.array([np.nan if r[j] is None else r[j] for r in rows], dtype=np.float64) for j in range(3)]
-        at, index = _first_appearance(*columns)
+        at, index = first_appearance(*columns)
         assert [rows[i] for i in at.tolist()] == list(first)
         assert index.tolist() == expected
 
@@ -172,15 +173,15 @@ def test_band_wires_equal_one_reset_band_each() -> None:
         _band_wires(LOOP, [1e-6, -1e-6])
 
 
-def test_unique_keeps_first_appearance_order_and_maps_every_value() -> None:
+def test_distinct_keeps_first_appearance_order_and_maps_every_value() -> None:
     values = [3.0, 1.0, 3.0, 2.0, 1.0, 0.0, -0.0]
-    distinct, index = _unique(values, np.array(values))
-    assert distinct == [3.0, 1.0, 2.0, 0.0]
+    found, index = distinct(values, np.array(values))
+    assert found == [3.0, 1.0, 2.0, 0.0]
     assert index.tolist() == [0, 1, 0, 2, 1, 3, 3]
     a, b = rb.ZeroCrossing(), rb.ZeroCrossing()
-    distinct, index = _unique([a, b, a], np.array([a, b, a], dtype=object))
-    assert distinct[0] is a
-    assert distinct[1] is b
+    found, index = distinct([a, b, a], np.array([a, b, a], dtype=object))
+    assert found[0] is a
+    assert found[1] is b
     assert index.tolist() == [0, 1, 0]
 
 

@@ -15,7 +15,7 @@ import gc
 import itertools
 import math
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, ParamSpec, TypeVar
 
 import numpy as np
@@ -35,6 +35,7 @@ from .plantset import PlantSet
 from .quantizer import Quantizer
 from .reset import Law, ResetBand, Schedule, as_schedule
 from .robust import LoopSet
+from .scenario_index import distinct, grid_index, zip_scenarios
 from .signals import Sampled, Signal, Sine, as_signal, peak, wire
 from .sweep_list import columnar_plan
 from .sweep_result import FIELDS, REDUCTIONS, SweepResult
@@ -134,34 +135,6 @@ def _numeric_axis(name: str, value: Any) -> NDArray[Any] | None:
     return coord if np.all(np.isfinite(coord)) else None
 
 
-def _first_appearance(*columns: NDArray[Any]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    """``(first, index)`` of the distinct rows of equal-length columns (numbers or labels): where each first
-    appears, in that order, and each row's number among them. Rows are the same when their values are equal (-0.0
-    and 0.0, NaN and NaN), as the keys of a dict of exact floats are; a constant column costs one comparison."""
-    varying = [c for c in columns if not (np.all(c == c[0]) or np.all(c != c))]
-    if not varying:
-        return np.zeros(1, dtype=np.intp), np.zeros(columns[0].size, dtype=np.intp)
-    key = varying[0]
-    for c in varying[1:]:  # the pair of ranks of two columns as one number (below n**2)
-        a, b = (np.unique(x, return_inverse=True)[1].reshape(-1) for x in (key, c))
-        key = a * (int(b.max()) + 1) + b
-    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    order = np.argsort(first)
-    rank = np.empty(order.size, dtype=np.intp)
-    rank[order] = np.arange(order.size)
-    return first[order], rank[inverse.reshape(-1)]
-
-
-def _unique(values: list[Any], coord: NDArray[Any]) -> tuple[list[Any], NDArray[np.intp]]:
-    """``(distinct values, index of each value among them)`` of an axis, in order of first appearance: numbers
-    are the same when equal, objects (laws, systems) when identical; a repeated value is simulated once and its
-    results copied."""
-    if coord.dtype == object:  # laws, systems, limits: by identity
-        coord = np.fromiter(map(id, values), dtype=np.uint64, count=len(values))
-    first, index = _first_appearance(coord)
-    return [values[i] for i in first.tolist()], index
-
-
 def _law_of(name: str, value: Any) -> Schedule:
     return as_schedule(ResetBand(value) if name == "delta" else value)
 
@@ -177,27 +150,6 @@ def _band_wires(lp: Loop, deltas: list[Any]) -> list[Any]:
     head, tail = ([itertools.repeat(x, d.size) for x in part] for part in (segment[:2], segment[3:]))
     segments = zip(*head, d.reshape(-1, 1).tolist(), *tail, strict=True)
     return list(map(list, zip(segments, strict=True)))  # [[(*head, [x], *tail)] for x in d], built in C
-
-
-def _spread(values: Sequence[Any], index: NDArray[np.intp]) -> Iterable[Any]:
-    """``values[i]`` for each ``i`` in ``index``, lazily: one value repeated, or the values themselves when there
-    are as many as scenarios (then ``index`` is ``0, 1, ...``: a list's values in order of first appearance, a
-    grid's only axis)."""
-    if len(values) == 1:
-        return itertools.repeat(values[0], index.size)
-    return values if len(values) == index.size else map(values.__getitem__, index.tolist())
-
-
-def _zip_scenarios(*fields: tuple[Sequence[Any], NDArray[np.intp]]) -> list[tuple[Any, ...]]:
-    """The scenario tuples from ``(values, index)`` per field: field ``j`` of scenario ``i`` is
-    ``values_j[index_j[i]]``, built in C (no tuple per scenario but the scenario's own)."""
-    return list(zip(*(_spread(v, ix) for v, ix in fields), strict=True))
-
-
-def _grid_index(shape: tuple[int, ...], axis: int) -> NDArray[np.intp]:
-    """Each scenario's position along ``axis`` of a grid of ``shape``, scenarios in C order."""
-    along = np.arange(shape[axis]).reshape([-1 if j == axis else 1 for j in range(len(shape))])
-    return np.broadcast_to(along, shape).reshape(-1)
 
 
 class _Plan:
@@ -513,7 +465,7 @@ def sweep(
         if is_dim and not values:
             raise invalid(name, values, "an axis needs at least one value")
 
-    repeats = {name: _unique(v, c) for name, (is_dim, v, c) in axes.items() if is_dim}
+    repeats = {name: distinct(v, c) for name, (is_dim, v, c) in axes.items() if is_dim}
     axes = {name: (d, repeats[name][0] if name in repeats else v, c) for name, (d, v, c) in axes.items()}
 
     def values(name: str, default: Any) -> list[Any]:
@@ -557,10 +509,10 @@ def sweep(
     dist = plan.disturbance(lp)
     # Scenarios in the order of the grid: windows, laws, sensors, noises, seeds, sides, loops.
     grid = (len(windows), len(schedules), len(quants), len(noises), len(seeds), len(sides), len(inner))
-    at = [_grid_index(grid, axis) for axis in range(len(grid))]
+    at = [grid_index(grid, axis) for axis in range(len(grid))]
     refs, steps, starts = ([w[i] for w in windows] for i in range(3))
     bounds = [(w[3], ub) for w in windows for _, ub in sides_u]  # over (window, side)
-    plan.scenarios = _zip_scenarios(
+    plan.scenarios = zip_scenarios(
         (inner, at[6]),
         (quants, at[2]),
         (noises, at[3]),

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import InvalidParameterError
+from .scenario_index import first_appearance, zip_scenarios
 from .signals import Sine
 from .units import widest_band
 
@@ -158,7 +159,6 @@ def _wire(
     from .loop import divergence_bounds
     from .sweep import (
         _band_wires,
-        _first_appearance,
         _law_of,
         _loop_quantizer,
         _object_array,
@@ -166,7 +166,6 @@ def _wire(
         _Plan,
         _quantizer_wire,
         _structure,
-        _zip_scenarios,
     )
 
     n = q.size
@@ -174,25 +173,25 @@ def _wire(
     li, lp = plan.loop(base)
     dist = plan.disturbance(lp)
     # Sensors: absent (the loop's), None (ideal) or a step.
-    q_first, q_index = _first_appearance(q, has_q)
+    q_first, q_index = first_appearance(q, has_q)
     q_wires = [_quantizer_wire(lp, None if np.isnan(q[i]) else float(q[i])) if has_q[i] else _loop_quantizer(lp)
                for i in q_first.tolist()]  # fmt: skip
     # Laws: bands (None: the loop's law) or law objects (by identity).
     if isinstance(law, list):
         columns["reset"] = _object_array(law)
-        law_first, law_index = _first_appearance(np.fromiter(map(id, law), np.uint64, n))
+        law_first, law_index = first_appearance(np.fromiter(map(id, law), np.uint64, n))
         laws = [law[i] for i in law_first.tolist()]
         schedules = [lp.reset.wire(lp) if x is None else _law_of("reset", x).wire(lp) for x in laws]
         plan._keep.extend(x for x in laws if x is not None)
         bands = np.array([widest_band(lp.reset if x is None else x) for x in laws], dtype=np.float64)
     else:
-        law_first, law_index = _first_appearance(law)
+        law_first, law_index = first_appearance(law)
         bands = law[law_first]
         schedules = _band_wires(lp, np.nan_to_num(bands))
         for i in np.flatnonzero(np.isnan(bands)).tolist():  # None: one distinct value at most
             schedules[i], bands[i] = lp.reset.wire(lp), widest_band(lp.reset)
     # Windows and references.
-    win_first, win_index = _first_appearance(*numbers.values())
+    win_first, win_index = first_appearance(*numbers.values())
     p0, s0, d0 = defaults
     windows = []
     for i in win_first.tolist():
@@ -206,7 +205,7 @@ def _wire(
     nz = np.where(np.isnan(noise), lp.noise_std, noise)
     sd, sd_array = seeds
     one, own = np.zeros(n, dtype=np.intp), np.arange(n)  # every scenario the one value, or its own
-    plan.scenarios = _zip_scenarios(
+    plan.scenarios = zip_scenarios(
         ([li], one),
         (q_wires, q_index),
         (nz.tolist(), own) if "noise_std" in keys else ([float(lp.noise_std)], one),
