@@ -551,9 +551,10 @@ def design_cglp_pid(
         try:
             element = design_cglp(wc, phase, g, fr * wc)
         except InvalidParameterError as exc:
-            if cglp_phase is None:
-                raise
-            raise invalid("cglp_phase", cglp_phase, str(exc).split(": ", 1)[-1]) from exc
+            # the automatic phase stays below the CgLp's largest lead: only a gamma (with wf) that gives no lead
+            # at all fails here
+            name, value = ("gamma", gamma) if cglp_phase is None else ("cglp_phase", cglp_phase)
+            raise invalid(name, value, str(exc).split(": ", 1)[-1]) from exc
     else:
         if cglp_phase is not None:
             raise invalid("cglp_phase", cglp_phase, "give cglp_phase (a CgLp to design) or cglp, not both")
