@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import InvalidParameterError
-from .scenario_index import first_appearance, zip_scenarios
+from .scenario_index import distinct, first_appearance, zip_scenarios
 from .signals import Sine
 from .units import widest_band
 
@@ -179,8 +179,7 @@ def _wire(
     # Laws: bands (None: the loop's law) or law objects (by identity).
     if isinstance(law, list):
         columns["reset"] = _object_array(law)
-        law_first, law_index = first_appearance(np.fromiter(map(id, law), np.uint64, n))
-        laws = [law[i] for i in law_first.tolist()]
+        laws, law_index = distinct(law, columns["reset"])
         schedules = [lp.reset.wire(lp) if x is None else _law_of("reset", x).wire(lp) for x in laws]
         plan._keep.extend(x for x in laws if x is not None)
         bands = np.array([widest_band(lp.reset if x is None else x) for x in laws], dtype=np.float64)
