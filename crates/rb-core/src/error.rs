@@ -1,10 +1,9 @@
 //! The one error type of the core. Every message names the parameter, its value and what is allowed.
 
 /// Errors raised by `rb-core`; the Python bindings map each variant to a `resetband` exception.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Error {
     /// A user-supplied value is outside its allowed range (maps to `InvalidParameterError`).
-    #[error("invalid {name} = {value}: {allowed}")]
     InvalidParameter {
         /// Parameter name as the user typed it (`q`, `delta`, `A`, ...).
         name: String,
@@ -14,9 +13,6 @@ pub enum Error {
         allowed: String,
     },
     /// The closed loop left the divergence bound or produced a non-finite signal (maps to `DivergenceError`).
-    #[error(
-        "the loop diverged at t = {time} s (|{signal}| = {value:e} exceeds {bound:e}); the closed loop is unstable for these parameters"
-    )]
     Divergence {
         /// Time of the first sample that left the bound, in seconds.
         time: f64,
@@ -28,7 +24,6 @@ pub enum Error {
         bound: f64,
     },
     /// A matrix needed by a formula is singular (for example `I - A Ts/2` in Tustin).
-    #[error("{what} is singular: {hint}")]
     Singular {
         /// The matrix that could not be inverted.
         what: String,
@@ -36,10 +31,8 @@ pub enum Error {
         hint: String,
     },
     /// The computation was cancelled from outside (Ctrl-C in Python).
-    #[error("interrupted")]
     Interrupted,
     /// An allocation failed (maps to `MemoryError`): what was being allocated and its size.
-    #[error("out of memory allocating {what} ({bytes} bytes)")]
     OutOfMemory {
         /// What the memory was for (`trajectory of 30000000 samples`, `reference samples`, ...).
         what: String,
@@ -47,6 +40,24 @@ pub enum Error {
         bytes: usize,
     },
 }
+
+impl std::fmt::Display for Error {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Error::InvalidParameter { name, value, allowed } => write!(f, "invalid {name} = {value}: {allowed}"),
+            Error::Divergence { time, signal, value, bound } => write!(
+                f,
+                "the loop diverged at t = {time} s (|{signal}| = {value:e} exceeds {bound:e}); the closed loop is \
+                 unstable for these parameters"
+            ),
+            Error::Singular { what, hint } => write!(f, "{what} is singular: {hint}"),
+            Error::Interrupted => f.write_str("interrupted"),
+            Error::OutOfMemory { what, bytes } => write!(f, "out of memory allocating {what} ({bytes} bytes)"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
 
 impl Error {
     /// Shorthand for [`Error::InvalidParameter`].
@@ -80,5 +91,31 @@ pub fn positive(name: &str, value: f64) -> Result<f64> {
         Ok(value)
     } else {
         Err(Error::invalid(name, value, "must be a finite number > 0"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Error;
+
+    #[test]
+    fn every_message_names_what_went_wrong() {
+        let cases = [
+            (Error::invalid("q", -1.0, "must be >= 0"), "invalid q = -1: must be >= 0"),
+            (
+                Error::Divergence { time: 0.5, signal: "y", value: 1.5e7, bound: 1e6 },
+                "the loop diverged at t = 0.5 s (|y| = 1.5e7 exceeds 1e6); the closed loop is unstable for these \
+                 parameters",
+            ),
+            (Error::Singular { what: "I - A Ts/2".into(), hint: "lower fs".into() }, "I - A Ts/2 is singular: lower fs"),
+            (Error::Interrupted, "interrupted"),
+            (
+                Error::OutOfMemory { what: "reference samples".into(), bytes: 80 },
+                "out of memory allocating reference samples (80 bytes)",
+            ),
+        ];
+        for (error, text) in cases {
+            assert_eq!(error.to_string(), text);
+        }
     }
 }
