@@ -290,6 +290,19 @@ def test_auto_order_that_never_reaches_the_noise_warns_with_the_errors() -> None
     assert result.system.order in (2, 3)
 
 
+def test_an_order_whose_model_is_zero_is_a_named_error_and_auto_skips_it() -> None:
+    # 1/s^2 data and one integrator at order 1: the model g/s is imaginary where the data are real and negative,
+    # so the least-squares gain is exactly g = 0 and the error would be -inf dB at every point.
+    w = np.geomspace(10.0, 1e4, 60)
+    data = rb.frd(w, 1.0 / (1j * w) ** 2)
+    with pytest.raises(rb.InvalidParameterError, match=r"invalid order = 1: gives a model that is zero"):
+        rb.fit(data, 1)
+    with pytest.warns(rb.FitWarning, match=r"no order up to 2 fits within the noise \(0 rms.*1: inf, 2: "):
+        result = rb.fit(data, "auto", integrators=1, max_order=2)  # noiseless data: nothing is within 0
+    assert result.order_errors is not None and result.order_errors[1] == np.inf
+    assert result.order_errors[2] < 1e-12 and result.system.order == 2 and np.all(np.isfinite(result.error_db))
+
+
 def test_a_fit_far_above_the_noise_warns_and_suggests_the_delay() -> None:
     w = np.geomspace(2 * np.pi * 1.0, 2 * np.pi * 2000.0, 300)
     g = np.asarray(control.tf([3.038e4], [1.0, 0.7413, 243.3])(1j * w), complex) * np.exp(-1j * w * 3e-4)

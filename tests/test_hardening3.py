@@ -478,8 +478,15 @@ def test_a_controller_step_over_any_input_is_finite_or_refused_by_name(r, y) -> 
 @FEW
 @given(gamma=ANY_FLOAT, pm=st.floats(-10.0, 200.0) | ANY_FLOAT)
 def test_a_cglp_pid_design_over_any_gamma_and_margin_is_a_design_or_a_named_error(gamma, pm) -> None:
-    d = _result_or_named_error(lambda: rb.design_cglp_pid(MASS.plant, 942.0, pm=pm, gamma=gamma), "gamma|pm")
-    assert d is None or math.isclose(d.budget["total"], pm - 180.0, abs_tol=1e-6)
+    with warnings.catch_warnings(record=True) as caught:  # an unstable design is a design with its verdict
+        warnings.simplefilter("always", rb.UnstableDesignWarning)
+        d = _result_or_named_error(lambda: rb.design_cglp_pid(MASS.plant, 942.0, pm=pm, gamma=gamma), "gamma|pm")
+    warned = any(issubclass(w.category, rb.UnstableDesignWarning) for w in caught)
+    if d is None:
+        assert not warned
+    else:
+        assert math.isclose(d.budget["total"], pm - 180.0, abs_tol=1e-6)
+        assert warned == (False in (d.stable, d.df_stable, d.sampled_stable))
 
 
 @FEW

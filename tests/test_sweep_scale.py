@@ -62,9 +62,8 @@ def test_columns_and_scenario_by_scenario_give_bit_identical_results(rng: np.ran
 
 
 def _mixed(rng: np.random.Generator, n: int) -> list[dict[str, object]]:
-    """Scenarios mixing ints and floats (and numpy scalars), -0.0 and 0.0, None and absent keys, repeats (no
-    explicit None for the window's keys: the mappings that are not plain dicts read it as no value, not as the
-    default)."""
+    """Scenarios mixing ints and floats (and numpy scalars), -0.0 and 0.0, None and absent keys (None is the
+    call's value, in the window's keys too), repeats."""
     pick = {
         "omega": [50, 50.0, np.int64(50), 80.0, np.float32(30.0)],
         "amplitude": [5e-3, np.float64(5e-3), 4e-3],
@@ -72,9 +71,9 @@ def _mixed(rng: np.random.Generator, n: int) -> list[dict[str, object]]:
         "q": [None, 5e-3 / 2**10, 5e-3 / 2**8, np.float32(5e-3 / 2**9)],
         "noise_std": [0, 0.0, 1e-7, None, np.float64(2e-7)],
         "seed": [3, np.int64(3), None, np.uint64(7), 2**40],
-        "periods": [3, 3.0, 2.5],
-        "settle": [0, 0.0, -0.0, 0.1],
-        "duration": [0.25, 0.3],
+        "periods": [3, 3.0, 2.5, None],
+        "settle": [0, 0.0, -0.0, 0.1, None],
+        "duration": [0.25, 0.3, None],
     }
     scenarios = []
     for _ in range(n):
@@ -109,6 +108,18 @@ def test_columns_build_the_plan_of_scenario_by_scenario_on_mixed_inputs(rng: np.
         assert {k: v for k, v in a.attrs.items() if k not in timing} == {
             k: v for k, v in b.attrs.items() if k not in timing
         }
+
+
+def test_an_explicit_none_in_a_window_key_is_the_calls_value_on_both_paths() -> None:
+    sine = {"omega": 50.0, "amplitude": 5e-3}
+    given = [{**sine, "duration": None, "periods": None, "settle": None}]
+    want = sweep_scenarios(LOOP, [sine], duration=0.2, periods=3, settle=0.05, progress=False)
+    for got in (
+        sweep_scenarios(LOOP, given, duration=0.2, periods=3, settle=0.05, progress=False),
+        _slow(given, duration=0.2, periods=3, settle=0.05),
+    ):
+        for k in want.data:
+            np.testing.assert_array_equal(got.data[k], want.data[k], err_msg=k)
 
 
 @pytest.mark.parametrize(

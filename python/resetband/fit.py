@@ -402,7 +402,9 @@ class _Core:
 
     def cost(self, wt: NDArray[np.float64]) -> float:
         """The weighted sum of squares of the log error ``ln(P_fit / P)`` (what the fit minimizes, to first
-        order)."""
+        order); inf for a model that is zero at a data point."""
+        if not np.all(self.ratio):
+            return math.inf
         e = np.log(self.ratio)
         return float(np.sum(wt * (e.real**2 + e.imag**2)))
 
@@ -522,10 +524,34 @@ def fit(
         top = _order(max_order, npts)
         return _auto(data, top, relative_degree, wt, stable, integrators, iters, delay)
     n = _order(order, npts)
+    result = _fit_order(data, n, relative_degree, wt, stable, integrators, iters, delay)
+    if result is None:
+        raise invalid(
+            "order",
+            order,
+            "gives a model that is zero at a data point (no model of this order and integrator count has the "
+            "data's phase there): raise the order or give integrators=",
+        )
+    return result
+
+
+def _fit_order(
+    data: FrequencyResponse,
+    n: int,
+    relative_degree: int | None,
+    wt: NDArray[np.float64],
+    stable: Any,
+    integrators: int | None,
+    iters: int,
+    delay: Any,
+) -> FitResult | None:
+    """The fit of order ``n`` (validated), or None when its model is zero at a data point (error ``-inf`` dB)."""
     k, rel, raised = _structure(data, n, relative_degree, integrators)
     tau, how = _fit_delay(data, delay, n, rel, k, wt)
     h = data.response * np.exp(1j * data.omega * tau) if tau else data.response
     core = _Core(data.omega, h, n, k, rel, wt, bool(stable), iters)
+    if not np.all(core.ratio):
+        return None
     result = FitResult(
         system=core.model,
         poles=core.poles,
@@ -677,7 +703,10 @@ def _auto(
             continue
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", FitWarning)
-            r = fit(data, n, relative_degree, wt, stable, integrators=integrators, max_iter=iters, delay=delay)
+            r = _fit_order(data, n, relative_degree, wt, stable, integrators, iters, delay)
+        if r is None:  # a zero model: no error to compare
+            errors[n] = math.inf
+            continue
         errors[n] = r.rms_log_error
         if best is None or r.rms_log_error < best.rms_log_error:
             best = r

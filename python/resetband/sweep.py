@@ -61,6 +61,8 @@ AXES = (
 )
 #: Keys a scenario of :func:`sweep_scenarios` may set (besides the axes).
 SCENARIO_KEYS = (*AXES, "loop", "reference", "duration", "periods", "settle")
+#: A scenario's window keys; an explicit None is the call's value, as when the key is absent (like the list path).
+_WINDOW = ("duration", "periods", "settle")
 _OBJECT_AXES = ("reset", "u_limit", "anti_windup", "plant", "controller")
 #: An axis not given: the loop keeps its own value (for ``anti_windup``, where None is a value).
 _KEEP: Any = object()
@@ -722,7 +724,7 @@ def _scenario_plan(
             raise invalid("seed", sd, "seeds must be integers in [0, 2**64)")
         # Reference and window.
         ref = get("reference", ref0)
-        opts = (get("duration", duration0), get("periods", periods0), get("settle", settle0))
+        opts = tuple(d if v is None else v for v, d in zip(map(get, _WINDOW), (duration0, periods0, settle0), strict=True))
         if ref is None:
             w, a = get("omega"), get("amplitude")
             wk = (li, w, a, *opts)
