@@ -299,8 +299,11 @@ def test_an_order_whose_model_is_zero_is_a_named_error_and_auto_skips_it() -> No
         rb.fit(data, 1)
     with pytest.warns(rb.FitWarning, match=r"no order up to 2 fits within the noise \(0 rms.*1: inf, 2: "):
         result = rb.fit(data, "auto", integrators=1, max_order=2)  # noiseless data: nothing is within 0
-    assert result.order_errors is not None and result.order_errors[1] == np.inf
-    assert result.order_errors[2] < 1e-12 and result.system.order == 2 and np.all(np.isfinite(result.error_db))
+    assert result.order_errors is not None
+    assert result.order_errors[1] == np.inf
+    assert result.order_errors[2] < 1e-12
+    assert result.system.order == 2
+    assert np.all(np.isfinite(result.error_db))
 
 
 def test_a_fit_far_above_the_noise_warns_and_suggests_the_delay() -> None:

@@ -724,7 +724,8 @@ def _scenario_plan(
             raise invalid("seed", sd, "seeds must be integers in [0, 2**64)")
         # Reference and window.
         ref = get("reference", ref0)
-        opts = tuple(d if v is None else v for v, d in zip(map(get, _WINDOW), (duration0, periods0, settle0), strict=True))
+        given = map(get, _WINDOW)
+        opts = tuple(d if v is None else v for v, d in zip(given, (duration0, periods0, settle0), strict=True))
         if ref is None:
             w, a = get("omega"), get("amplitude")
             wk = (li, w, a, *opts)
