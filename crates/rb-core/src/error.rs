@@ -107,7 +107,10 @@ mod tests {
                 "the loop diverged at t = 0.5 s (|y| = 1.5e7 exceeds 1e6); the closed loop is unstable for these \
                  parameters",
             ),
-            (Error::Singular { what: "I - A Ts/2".into(), hint: "lower fs".into() }, "I - A Ts/2 is singular: lower fs"),
+            (
+                Error::Singular { what: "I - A Ts/2".into(), hint: "lower fs".into() },
+                "I - A Ts/2 is singular: lower fs",
+            ),
             (Error::Interrupted, "interrupted"),
             (
                 Error::OutOfMemory { what: "reference samples".into(), bytes: 80 },
