@@ -512,7 +512,9 @@ def fit(
         :class:`~resetband.FitWarning` when the relocation did not converge, when the relative degree was raised
         to the integrator count, when poles inside the data are more lightly damped than the data resolve, when
         the error is well above the data's noise (``ABOVE_NOISE_FACTOR`` times the scatter), and when a
-        right-half-plane zero pair near the top of the data suggests an absorbed delay.
+        right-half-plane zero pair near the top of the data suggests an absorbed delay. Raises
+        :class:`~resetband.InvalidParameterError` naming ``order`` when that order's model is zero at a data point
+        (``order="auto"`` skips such an order).
     """
     data = as_frd(frd, "frd")
     npts = data.omega.size
