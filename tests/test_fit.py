@@ -297,6 +297,8 @@ def test_an_order_whose_model_is_zero_is_a_named_error_and_auto_skips_it() -> No
     data = rb.frd(w, 1.0 / (1j * w) ** 2)
     with pytest.raises(rb.InvalidParameterError, match=r"invalid order = 1: gives a model that is zero"):
         rb.fit(data, 1)
+    with pytest.raises(rb.InvalidParameterError, match=r"invalid max_order = 1: gives a model that is zero .* every"):
+        rb.fit(data, "auto", integrators=1, max_order=1)
     with pytest.warns(rb.FitWarning, match=r"no order up to 2 fits within the noise \(0 rms.*1: inf, 2: "):
         result = rb.fit(data, "auto", integrators=1, max_order=2)  # noiseless data: nothing is within 0
     assert result.order_errors is not None

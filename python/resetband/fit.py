@@ -715,6 +715,9 @@ def _auto(
         if r.rms_log_error <= AUTO_NOISE_FACTOR * noise:
             best = r
             break
+    if best is None and errors:
+        raise invalid("max_order", top, "gives a model that is zero at a data point at every order up to it: raise it "
+                      "or give integrators=")  # fmt: skip
     if best is None:
         raise invalid("max_order", top, f"leaves no order to try (relative_degree = {relative_degree})")
     shown = ", ".join(f"{n}: {e:.3g}" for n, e in errors.items())

@@ -575,8 +575,9 @@ def sweep_scenarios(
     ``q`` (None: ideal sensor), ``noise_std``, ``seed``, ``delay``, ``u_limit``, ``anti_windup``, ``plant``,
     ``controller``, ``loop`` (another base
     loop, e.g. at another ``fs``), ``reference``, ``duration``, ``periods``, ``settle``; the keyword arguments
-    are the defaults of the last four (a key given as None takes its default too). ``{"omega": 50.0, "amplitude": 5e-3, "delta": 20e-6}`` runs
-    :meth:`Loop.s_sigma`'s window at 50 rad/s with a 20 um band.
+    are the defaults of the last four (a key given as None takes its default too).
+    ``{"omega": 50.0, "amplitude": 5e-3, "delta": 20e-6}`` runs :meth:`Loop.s_sigma`'s window at 50 rad/s with a
+    20 um band.
 
     Parameters
     ----------
