@@ -400,10 +400,15 @@ class _Core:
         self.iterations, self.converged, self.move = done, converged, move
         self.ratio = model.frequency_response(omega) / h
 
+    @property
+    def zero(self) -> bool:
+        """Whether the model is zero at a data point (its error there is -inf dB: no fit)."""
+        return not np.all(self.ratio)
+
     def cost(self, wt: NDArray[np.float64]) -> float:
         """The weighted sum of squares of the log error ``ln(P_fit / P)`` (what the fit minimizes, to first
         order); inf for a model that is zero at a data point."""
-        if not np.all(self.ratio):
+        if self.zero:
             return math.inf
         e = np.log(self.ratio)
         return float(np.sum(wt * (e.real**2 + e.imag**2)))
@@ -552,7 +557,7 @@ def _fit_order(
     tau, how = _fit_delay(data, delay, n, rel, k, wt)
     h = data.response * np.exp(1j * data.omega * tau) if tau else data.response
     core = _Core(data.omega, h, n, k, rel, wt, bool(stable), iters)
-    if not np.all(core.ratio):
+    if core.zero:
         return None
     result = FitResult(
         system=core.model,
