@@ -72,6 +72,58 @@ def test_module_entry_points_show_help(entry: list[str], shows: str) -> None:
     assert shows in out
 
 
+#: Runs ``cli.console()`` as the script does, with a non-daemon thread and an atexit function that print late, an
+#: object that prints when the interpreter's teardown deletes it, and stdout replaced by one whose flush fails when
+#: argv[2] is "bad-stdout".
+_CONSOLE = """
+import atexit, io, sys, threading, time
+from resetband import cli
+class Kept:
+    def __del__(self):
+        print("torn down")
+kept = Kept()
+atexit.register(lambda: print("atexit ran"))
+threading.Thread(target=lambda: (time.sleep(0.2), print("thread joined"))).start()
+if sys.argv[2] == "bad-stdout":
+    class Closed(io.StringIO):
+        def flush(self):
+            raise BrokenPipeError(32, "Broken pipe")
+    sys.stdout = Closed()
+sys.argv = ["resetband", "init", sys.argv[1]]
+cli.console()
+print("not reached")
+"""
+
+
+def test_the_script_ends_with_the_status_of_main_after_threads_atexit_and_flush(tmp_path: Path) -> None:
+    target = tmp_path / "loop.toml"
+    run = subprocess.run([sys.executable, "-c", _CONSOLE, str(target), "ok"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert target.is_file()
+    lines = run.stdout.splitlines()
+    assert lines[0].startswith("wrote ")
+    assert lines[1:] == ["thread joined", "atexit ran"]
+    again = subprocess.run([sys.executable, "-c", _CONSOLE, str(target), "ok"], capture_output=True, text=True)
+    assert again.returncode == 2
+    assert "exists" in again.stderr
+    assert "atexit ran" in again.stdout
+    closed = subprocess.run([sys.executable, "-c", _CONSOLE, str(tmp_path / "b.toml"), "bad-stdout"],
+                            capture_output=True, text=True)  # fmt: skip
+    assert closed.returncode == 120
+    assert (tmp_path / "b.toml").is_file()
+
+
+def test_python_m_resetband_runs_the_command(tmp_path: Path) -> None:
+    run = subprocess.run([sys.executable, "-m", "resetband", "init", str(tmp_path / "a.toml")], capture_output=True,
+                         text=True)  # fmt: skip
+    assert run.returncode == 0
+    assert run.stdout.startswith("wrote ")
+    assert (tmp_path / "a.toml").is_file()
+    version = subprocess.run([sys.executable, "-m", "resetband", "--version"], capture_output=True, text=True)
+    assert version.returncode == 0
+    assert version.stdout.startswith("resetband ")
+
+
 def test_python_m_resetband_study_equals_the_command(tmp_path: Path) -> None:
     subprocess.run(
         [sys.executable, "-m", "resetband.study", "--quick", "--out", str(tmp_path)], capture_output=True, check=True

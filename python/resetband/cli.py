@@ -5,9 +5,12 @@ question for the loop it describes."""
 from __future__ import annotations
 
 import argparse
+import atexit
+import os
 import sys
+import threading
 import warnings
-from typing import Any
+from typing import Any, NoReturn
 
 from . import __version__
 from .errors import ResetbandError
@@ -62,8 +65,28 @@ def _cli_terms(message: str) -> str:
     return message
 
 
+def console() -> NoReturn:
+    """The ``resetband`` script and ``python -m resetband``: :func:`main`, then the end of the process as
+    Python's own exit would end it (the other threads joined, the ``atexit`` functions run, stdout and stderr
+    flushed; status 120 if stdout cannot be flushed, as CPython's) but without its teardown of every imported
+    module, which takes 0.2-0.4 s after SciPy, cvxpy and matplotlib (``os._exit``; mypy ends the same way). An
+    exception (``--debug``) or a ``SystemExit`` (``--help``, a usage error) leaves as usual."""
+    status = main()
+    for thread in threading.enumerate():
+        if thread is not threading.current_thread() and not thread.daemon:
+            thread.join()
+    atexit._run_exitfuncs()  # what the interpreter would run at its exit: logging's flush, multiprocessing's joins
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe (``| head``) or a closed stream
+            status = status or 120
+    os._exit(status)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``resetband``; returns the exit status."""
+    """The command line (``argv``: the arguments after ``resetband``; None: ``sys.argv``); returns the exit
+    status (:func:`console` is the script)."""
     from . import study, templates, tune
 
     parser = _Parser(prog="resetband", description=DESCRIPTION)
