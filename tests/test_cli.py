@@ -113,6 +113,15 @@ def test_the_script_ends_with_the_status_of_main_after_threads_atexit_and_flush(
     assert (tmp_path / "b.toml").is_file()
 
 
+def test_under_a_profiler_the_script_exits_normally_and_the_profile_is_written(tmp_path: Path) -> None:
+    stats = tmp_path / "init.prof"
+    run = subprocess.run([sys.executable, "-m", "cProfile", "-o", str(stats), "-m", "resetband", "init",
+                          str(tmp_path / "a.toml")], capture_output=True, text=True)  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    assert stats.stat().st_size > 0
+    assert (tmp_path / "a.toml").is_file()
+
+
 def test_python_m_resetband_runs_the_command(tmp_path: Path) -> None:
     run = subprocess.run([sys.executable, "-m", "resetband", "init", str(tmp_path / "a.toml")], capture_output=True,
                          text=True)  # fmt: skip

@@ -69,9 +69,13 @@ def console() -> NoReturn:
     """The ``resetband`` script and ``python -m resetband``: :func:`main`, then the end of the process as
     Python's own exit would end it (the other threads joined, the ``atexit`` functions run, stdout and stderr
     flushed; status 120 if stdout cannot be flushed, as CPython's) but without its teardown of every imported
-    module, which takes 0.2-0.4 s after SciPy, cvxpy and matplotlib (``os._exit``; mypy ends the same way). An
-    exception (``--debug``) or a ``SystemExit`` (``--help``, a usage error) leaves as usual."""
+    module, which takes 0.2-0.4 s after SciPy, cvxpy and matplotlib (``os._exit``; mypy ends the same way). Under
+    a profiler, debugger or coverage tool (``sys.getprofile()`` or ``sys.gettrace()`` set), which write their
+    output at the normal exit, it exits normally; so does an exception (``--debug``) or a ``SystemExit``
+    (``--help``, a usage error)."""
     status = main()
+    if sys.getprofile() is not None or sys.gettrace() is not None:
+        raise SystemExit(status)
     for thread in threading.enumerate():
         if thread is not threading.current_thread() and not thread.daemon:
             thread.join()
