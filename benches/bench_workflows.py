@@ -1,7 +1,9 @@
 """Wall time of the user's workflows and the share of it spent in the compiled core.
 
-Workflows (each in a fresh Python process, so that nothing is cached between them; the time is the command's own,
-from ``cli.main`` being called to its return, without the interpreter's start and the imports):
+Workflows (each in a fresh Python process, so that nothing is cached between them; "wall s" is the command's own
+time, from ``cli.main`` being called to its return, without the interpreter's start and the imports; "command s"
+is the whole ``python -m resetband ...`` as a user runs it, from the process's start to its exit, measured in a
+second, uninstrumented process):
 
 - ``resetband study --example mass``
 - ``resetband study --example stage``
@@ -29,6 +31,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -89,21 +92,20 @@ print(json.dumps({"status": status, "wall_s": wall, "cpu_s": ru.ru_utime + ru.ru
 
 def run_one(argv: list[str], workers: int | None = None) -> dict[str, float]:
     """Runs one workflow in a child process (with ``workers`` figure workers, None: the default); returns its wall
-    time, CPU time, core and figure time (seconds)."""
+    time, CPU time, core and figure time, and the whole command's time in a second process (seconds)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "python"),
+           **({} if workers is None else {"RESETBAND_FIGURE_WORKERS": str(workers)})}  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
-        out = str(Path(tmp) / "out")
         load_before = os.getloadavg()[0]
-        proc = subprocess.run(
-            [sys.executable, "-c", CHILD, json.dumps([*argv, "--out", out])],
-            capture_output=True,
-            text=True,
-            check=False,
-            env={**os.environ, "PYTHONPATH": str(ROOT / "python"),
-                 **({} if workers is None else {"RESETBAND_FIGURE_WORKERS": str(workers)})},
-        )
+        proc = subprocess.run([sys.executable, "-c", CHILD, json.dumps([*argv, "--out", f"{tmp}/out"])],
+                              capture_output=True, text=True, check=False, env=env)  # fmt: skip
         if proc.returncode != 0:
             raise RuntimeError(f"{argv} failed:\n{proc.stderr}")
         result = json.loads(proc.stdout.strip().splitlines()[-1])
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "resetband", *argv, "--out", f"{tmp}/command"], capture_output=True,
+                       check=True, env=env)  # fmt: skip
+        result["command_s"] = time.perf_counter() - t0
         result["load_1min"] = 0.5 * (load_before + os.getloadavg()[0])
         return result
 
@@ -118,15 +120,16 @@ def main() -> None:
     args = parser.parse_args()
     names = args.only or list(WORKFLOWS)
     print(f"{'workflow':16s} {'wall s':>8s} {'cpu s':>8s} {'worker cpu s':>12s} {'core s':>8s} {'core %':>7s} "
-          f"{'figures s':>9s} {'load 1m':>8s}")  # fmt: skip
+          f"{'figures s':>9s} {'command s':>9s} {'load 1m':>8s}")  # fmt: skip
     rows = {}
     for name in names:
         runs = [run_one(WORKFLOWS[name], args.workers) for _ in range(args.repeat)]
         best = min(runs, key=lambda r: r["wall_s"])
+        best["command_s"] = min(r["command_s"] for r in runs)
         rows[name] = best
         share = 100 * best["core_s"] / best["wall_s"]
         print(f"{name:16s} {best['wall_s']:8.2f} {best['cpu_s']:8.2f} {best['worker_cpu_s']:12.2f} "
-              f"{best['core_s']:8.2f} {share:7.1f} {best['figures_s']:9.2f} "
+              f"{best['core_s']:8.2f} {share:7.1f} {best['figures_s']:9.2f} {best['command_s']:9.2f} "
               f"{best['load_1min']:8.2f}", flush=True)  # fmt: skip
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
