@@ -24,5 +24,14 @@ def base_install(monkeypatch) -> None:
 
 
 @pytest.fixture
+def close_figures():
+    """Closes every pyplot figure the test opened."""
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
+@pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)

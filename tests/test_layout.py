@@ -1,5 +1,6 @@
 """The figures' layout (resetband._layout): every label, title and outside legend inside the figure and clear of
-the neighbouring axes, the same layout on every draw, and log axes that make only the ticks they draw."""
+the neighbouring axes, the same layout on every draw, and log axes that make only the major ticks they draw
+(the minor ones: tests/test_ticks.py)."""
 
 from __future__ import annotations
 
@@ -115,10 +116,10 @@ def test_a_log_axis_makes_only_the_ticks_inside_its_view_and_draws_the_same_pixe
     def pixels(in_view: bool) -> tuple[np.ndarray, int]:
         with pytest.MonkeyPatch.context() as mp:
             if not in_view:
-                mp.setattr(_layout, "_in_view", lambda axis: None)
+                mp.setattr(_layout, "log_ticks", lambda axis: None)
             cp = MAKERS["open loop"]()
             image = np.asarray(_drawn(cp).buffer_rgba()).copy()
-            made = sum(len(a.xaxis.minorTicks) for a in cp.axes)
+            made = sum(len(a.xaxis.majorTicks) for a in cp.axes)
         return image, made
 
     clipped, made_clipped = pixels(True)
@@ -127,7 +128,7 @@ def test_a_log_axis_makes_only_the_ticks_inside_its_view_and_draws_the_same_pixe
     assert made_clipped < made_full
     ax = MAKERS["open loop"]().axes[0]
     FigureCanvasAgg(ax.figure).draw()
-    locs = ax.xaxis.get_minor_locator()()
+    locs = ax.xaxis.get_major_locator()()
     low, high = ax.get_xlim()
     assert locs.size
     assert np.all((locs >= low * (1 - 1e-9)) & (locs <= high * (1 + 1e-9)))

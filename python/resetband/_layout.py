@@ -8,9 +8,8 @@ the x axes with tick labels or a label (an inner axes of a shared x axis has nei
 figure is drawn with the ticks the measure made. It starts each time from the same subplot parameters, so that a
 figure drawn twice (``savefig``) is laid out the same both times.
 
-It also gives each log axis only the ticks inside its view (:class:`InView`): matplotlib makes a tick (two lines,
-two texts and a grid line) for every value its locator returns, and a log locator returns a decade beyond each end
-of the view, which are never drawn: about half of a log axis's ticks.
+It also gives each log axis the cheaper ticks of :mod:`resetband._ticks`: only those in view, and the unlabelled
+minor ones drawn as three lines instead of one ``Tick`` each.
 """
 
 from __future__ import annotations
@@ -19,63 +18,20 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.layout_engine import ConstrainedLayoutEngine, LayoutEngine
-from matplotlib.ticker import Locator, LogLocator
 from matplotlib.transforms import Bbox
+
+from ._ticks import log_ticks
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
-    from matplotlib.axis import Axis
     from matplotlib.figure import Figure
 
-__all__ = ["PAD", "GridLayout", "InView"]
+__all__ = ["PAD", "GridLayout"]
 
 #: Space (inches) kept between the decorations and the figure's edges, and between neighbouring axes.
 PAD = 0.08
 #: The subplot parameters the measure starts from (matplotlib's defaults).
 _START = {"left": 0.125, "right": 0.9, "bottom": 0.11, "top": 0.88, "wspace": 0.2, "hspace": 0.2}
-
-
-class InView(Locator):
-    """The ticks of ``base`` that lie in the axis's view (as matplotlib draws them: in the axis's scale, with a
-    margin of 1e-9 of the view, ten times matplotlib's), ``base`` for everything else."""
-
-    def __init__(self, base: Locator) -> None:
-        self.base = base
-
-    def set_axis(self, axis: Axis) -> None:
-        super().set_axis(axis)
-        self.base.set_axis(axis)
-
-    def __call__(self) -> np.ndarray:
-        locs = np.asarray(self.base())
-        scale = self.axis.get_transform()
-        lo, hi = np.sort(scale.transform(np.asarray(self.axis.get_view_interval(), dtype=float)))
-        at = scale.transform(locs)
-        margin = 1e-9 * (hi - lo)
-        return locs[(at >= lo - margin) & (at <= hi + margin)]
-
-    def tick_values(self, vmin: float, vmax: float) -> Any:
-        return self.base.tick_values(vmin, vmax)
-
-    def view_limits(self, vmin: float, vmax: float) -> Any:
-        return self.base.view_limits(vmin, vmax)
-
-    def nonsingular(self, v0: float, v1: float) -> Any:
-        return self.base.nonsingular(v0, v1)
-
-    def set_params(self, **kwargs: Any) -> None:
-        self.base.set_params(**kwargs)
-
-
-def _in_view(axis: Axis) -> None:
-    """Wraps the log locators of ``axis`` in :class:`InView` (its default-locator flags unchanged: a new scale
-    still replaces them)."""
-    defaults = axis.isDefault_majloc, axis.isDefault_minloc
-    if isinstance(axis.get_major_locator(), LogLocator):
-        axis.set_major_locator(InView(axis.get_major_locator()))
-    if isinstance(axis.get_minor_locator(), LogLocator):
-        axis.set_minor_locator(InView(axis.get_minor_locator()))
-    axis.isDefault_majloc, axis.isDefault_minloc = defaults
 
 
 def _decorations(a: Axes) -> list[Bbox]:
@@ -109,8 +65,8 @@ class GridLayout(LayoutEngine):
             return
         nrows, ncols = axes[0].get_subplotspec().get_gridspec().get_geometry()
         for a in axes:
-            _in_view(a.xaxis)
-            _in_view(a.yaxis)
+            log_ticks(a.xaxis)
+            log_ticks(a.yaxis)
         fig.subplots_adjust(**_START)
         left, right, top, bottom = np.zeros(ncols), np.zeros(ncols), np.zeros(nrows), np.zeros(nrows)
         for a in axes:
