@@ -73,8 +73,9 @@ def test_module_entry_points_show_help(entry: list[str], shows: str) -> None:
 
 
 #: Runs ``cli.console()`` as the script does, with a non-daemon thread and an atexit function that print late, an
-#: object that prints when the interpreter's teardown deletes it, and stdout replaced by one whose flush fails when
-#: argv[2] is "bad-stdout".
+#: executor never shut down (its thread ends only through the threads' exit functions: joined first, it would hang),
+#: an object that prints when the interpreter's teardown deletes it, and stdout replaced by one whose flush fails
+#: when argv[2] is "bad-stdout".
 _CONSOLE = """
 import atexit, io, sys, threading, time
 from resetband import cli
@@ -84,6 +85,9 @@ class Kept:
 kept = Kept()
 atexit.register(lambda: print("atexit ran"))
 threading.Thread(target=lambda: (time.sleep(0.2), print("thread joined"))).start()
+from concurrent.futures import ThreadPoolExecutor
+pool = ThreadPoolExecutor(1)  # kept and never shut down: its worker thread ends at the exit
+pool.submit(time.sleep, 0.01)
 if sys.argv[2] == "bad-stdout":
     class Closed(io.StringIO):
         def flush(self):
@@ -97,18 +101,20 @@ print("not reached")
 
 def test_the_script_ends_with_the_status_of_main_after_threads_atexit_and_flush(tmp_path: Path) -> None:
     target = tmp_path / "loop.toml"
-    run = subprocess.run([sys.executable, "-c", _CONSOLE, str(target), "ok"], capture_output=True, text=True)
+    run = subprocess.run([sys.executable, "-c", _CONSOLE, str(target), "ok"], capture_output=True, text=True,
+                         timeout=120)  # fmt: skip
     assert run.returncode == 0, run.stderr
     assert target.is_file()
     lines = run.stdout.splitlines()
     assert lines[0].startswith("wrote ")
     assert lines[1:] == ["thread joined", "atexit ran"]
-    again = subprocess.run([sys.executable, "-c", _CONSOLE, str(target), "ok"], capture_output=True, text=True)
+    again = subprocess.run([sys.executable, "-c", _CONSOLE, str(target), "ok"], capture_output=True, text=True,
+                           timeout=120)  # fmt: skip
     assert again.returncode == 2
     assert "exists" in again.stderr
     assert "atexit ran" in again.stdout
     closed = subprocess.run([sys.executable, "-c", _CONSOLE, str(tmp_path / "b.toml"), "bad-stdout"],
-                            capture_output=True, text=True)  # fmt: skip
+                            capture_output=True, text=True, timeout=120)  # fmt: skip
     assert closed.returncode == 120
     assert (tmp_path / "b.toml").is_file()
 

@@ -67,19 +67,19 @@ def _cli_terms(message: str) -> str:
 
 def console() -> NoReturn:
     """The ``resetband`` script and ``python -m resetband``: :func:`main`, then the end of the process as
-    Python's own exit would end it (the other threads joined, the ``atexit`` functions run, stdout and stderr
-    flushed; status 120 if stdout cannot be flushed, as CPython's) but without its teardown of every imported
-    module, which takes 0.2-0.4 s after SciPy, cvxpy and matplotlib (``os._exit``; mypy ends the same way). Under
-    a profiler, debugger or coverage tool (``sys.getprofile()`` or ``sys.gettrace()`` set), which write their
-    output at the normal exit, it exits normally; so does an exception (``--debug``) or a ``SystemExit``
-    (``--help``, a usage error)."""
+    Python's own exit would end it (the threads' exit functions run and the other threads joined, the ``atexit``
+    functions run, stdout and stderr flushed; status 120 if stdout cannot be flushed, as CPython's) but without
+    its teardown of every imported module, which takes 0.2-0.4 s after SciPy, cvxpy and matplotlib
+    (``os._exit``; mypy ends the same way). Under a profiler, debugger or coverage tool (``sys.getprofile()`` or
+    ``sys.gettrace()`` set), which write their output at the normal exit, it exits normally; so does an exception
+    (``--debug``) or a ``SystemExit`` (``--help``, a usage error)."""
     status = main()
     if sys.getprofile() is not None or sys.gettrace() is not None:
         raise SystemExit(status)
-    for thread in threading.enumerate():
-        if thread is not threading.current_thread() and not thread.daemon:
-            thread.join()
-    atexit._run_exitfuncs()  # what the interpreter would run at its exit: logging's flush, multiprocessing's joins
+    # what the interpreter runs at its exit, in its order: the threads' exit functions (an executor's shutdown),
+    # the other non-daemon threads joined, then the atexit functions (logging's flush, multiprocessing's joins)
+    threading._shutdown()  # type: ignore[attr-defined]
+    atexit._run_exitfuncs()
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()
