@@ -10,7 +10,6 @@ matplotlib.use("Agg")
 
 import io
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -23,10 +22,7 @@ MASS = examples.mass()
 W = np.geomspace(1.0, 1e5, 200)
 
 
-@pytest.fixture(autouse=True)
-def _close_figures() -> None:
-    yield
-    plt.close("all")
+pytestmark = pytest.mark.usefixtures("close_figures")
 
 
 def _two_columns() -> plotting.ControlPlot:

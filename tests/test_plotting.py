@@ -25,10 +25,7 @@ from resetband.signals import Sine
 MASS = examples.mass()
 
 
-@pytest.fixture(autouse=True)
-def _close_figures() -> None:
-    yield
-    plt.close("all")
+pytestmark = pytest.mark.usefixtures("close_figures")
 
 
 def test_bode_plot_draws_bls_sidf_and_hosidf_in_db_and_degrees() -> None:

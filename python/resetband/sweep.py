@@ -59,10 +59,10 @@ AXES = (
     "plant",
     "controller",
 )
-#: Keys a scenario of :func:`sweep_scenarios` may set (besides the axes).
-SCENARIO_KEYS = (*AXES, "loop", "reference", "duration", "periods", "settle")
 #: A scenario's window keys; an explicit None is the call's value, as when the key is absent (like the list path).
 _WINDOW = ("duration", "periods", "settle")
+#: Keys a scenario of :func:`sweep_scenarios` may set (besides the axes).
+SCENARIO_KEYS = (*AXES, "loop", "reference", *_WINDOW)
 _OBJECT_AXES = ("reset", "u_limit", "anti_windup", "plant", "controller")
 #: An axis not given: the loop keeps its own value (for ``anti_windup``, where None is a value).
 _KEEP: Any = object()
@@ -667,7 +667,7 @@ def _scenario_plan(
                     raise invalid(f"scenarios[{i}] key", k, f"must be one of {SCENARIO_KEYS}")
                 keys[k] = None
         get = sc.get
-        for k in ("omega", "amplitude", "q", "duration", "periods", "settle"):
+        for k in ("omega", "amplitude", "q", *_WINDOW):
             v = get(k)
             if v is not None and (isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating)):
                 raise invalid(f"scenarios[{i}] {k}", v, "must be a real number (or absent)")
