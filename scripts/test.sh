@@ -54,6 +54,9 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 # The test profile (no optimization) keeps the kernels' lane arrays on the stack unoptimized: the batched
 # bit-identity runs of 16-state plants need more than a test thread's default 2 MiB there (release builds do not).
 RUST_MIN_STACK=$((64 * 1024 * 1024)) cargo test --workspace --locked --features rb-core/every-isa
+# And the kernels of a source build for this machine (`pip install .`): its AVX2 batches of eight lanes run as two
+# of four, which bit_identity.rs checks against the single runs.
+RUST_MIN_STACK=$((64 * 1024 * 1024)) cargo test -p rb-core --locked --test bit_identity
 step "docs: mkdocs build --strict (runs the tutorials, embeds their output)"
 site=$(mktemp -d)
 NO_MKDOCS_2_WARNING=1 mkdocs build --strict --quiet --site-dir "$site"

@@ -18,7 +18,7 @@
 
 use crate::controller::DiscreteResetController;
 pub use crate::dispatch::{
-    LANES, SMALL_BATCHES, SMALL_LANES, simulate, simulate_batch, simulate_batch_on, simulate_on,
+    LANES, SMALL_BATCHES, SMALL_LANES, simulate, simulate_batch, simulate_batch_on, simulate_on, wide_batches,
 };
 use crate::early_stop::{EarlyStop, SteadyLane};
 use crate::error::{Error, Result, positive};

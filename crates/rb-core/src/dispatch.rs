@@ -43,6 +43,21 @@ fn by_key<const NP: usize, const NC: usize, const L: usize, R: Recorder, F: Lane
     }
 }
 
+/// Why a build without the AVX2 batches of eight lanes never reaches them.
+#[cfg(all(target_arch = "x86_64", not(rb_avx2_batches)))]
+const NO_AVX2_BATCHES: &str = "wide_batches: this build runs AVX2 batches as batches of four lanes (build.rs)";
+
+/// Whether batches of [`LANES`] on `isa` have a kernel in this build. The release wheels have one on every level;
+/// a source build leaves out the AVX2 batch of eight lanes (two registers per value, 45 % of a size class's code;
+/// crates/rb-core/build.rs): it runs them as batches of [`SMALL_LANES`] in one register, the same bits.
+pub const fn wide_batches(isa: Isa) -> bool {
+    match isa {
+        Isa::Baseline => true,
+        Isa::Avx2 => cfg!(rb_avx2_batches),
+        Isa::Avx512 => cfg!(rb_avx512_batches) || cfg!(rb_avx2_batches),
+    }
+}
+
 /// The kernels of the size class `(NP, NC)` (constants of the module this expands in).
 macro_rules! class_kernels {
     () => {
@@ -98,6 +113,11 @@ macro_rules! class_kernels {
 
         /// One batch on the lane type of `isa` (which the CPU must have and the build compiled): AVX-512, AVX2 or
         /// SSE2 registers on x86-64, plain arrays elsewhere.
+        // A build for an AVX2 machine without AVX-512 has no kernel of eight lanes to call (build.rs, [`wide_batches`]).
+        #[cfg_attr(
+            all(target_arch = "x86_64", not(any(rb_avx2_batches, rb_avx512_batches, rb_baseline_kernels))),
+            expect(unused_variables)
+        )]
         pub(super) fn batch(isa: Isa, lanes: &[&Scenario; LANES], stop: &AtomicBool) -> Result<[Metrics; LANES]> {
             debug_assert!(isa.available());
             match isa {
@@ -107,11 +127,15 @@ macro_rules! class_kernels {
                 Isa::Avx512 => unsafe { on_avx512::<LANES, (), x86::Avx512>(lanes, &mut (), stop) },
                 // SAFETY: as above, for AVX2 (which AVX-512 includes: a build without the AVX-512 batches,
                 // build.rs).
-                #[cfg(all(target_arch = "x86_64", not(rb_avx512_batches)))]
+                #[cfg(all(target_arch = "x86_64", rb_avx2_batches, not(rb_avx512_batches)))]
                 Isa::Avx512 | Isa::Avx2 => unsafe { on_avx2::<LANES, (), x86::Avx2>(lanes, &mut (), stop) },
                 // SAFETY: as above, for AVX2.
-                #[cfg(all(target_arch = "x86_64", rb_avx512_batches))]
+                #[cfg(all(target_arch = "x86_64", rb_avx2_batches, rb_avx512_batches))]
                 Isa::Avx2 => unsafe { on_avx2::<LANES, (), x86::Avx2>(lanes, &mut (), stop) },
+                #[cfg(all(target_arch = "x86_64", not(rb_avx2_batches), not(rb_avx512_batches)))]
+                Isa::Avx512 | Isa::Avx2 => unreachable!("{NO_AVX2_BATCHES}"),
+                #[cfg(all(target_arch = "x86_64", not(rb_avx2_batches), rb_avx512_batches))]
+                Isa::Avx2 => unreachable!("{NO_AVX2_BATCHES}"),
                 #[cfg(all(target_arch = "x86_64", rb_baseline_kernels))]
                 _ => by_key::<NP, NC, LANES, (), x86::Sse2>(lanes, &mut (), stop),
                 #[cfg(not(rb_baseline_kernels))]
@@ -203,8 +227,9 @@ pub fn simulate_on(isa: Isa, s: &Scenario, record: bool, stop: &AtomicBool) -> R
 }
 
 /// Runs up to [`LANES`] scenarios of the same [`KernelKey`] side by side with the batched (SIMD) kernel (in
-/// [`SMALL_LANES`] where there are [`SMALL_BATCHES`] and the batch fits) and returns their metrics; results equal
-/// [`simulate`] run by run. Unused lanes repeat the first scenario.
+/// [`SMALL_LANES`] where there are [`SMALL_BATCHES`] and the batch fits, or the build has no kernel for
+/// [`LANES`] on `isa`, [`wide_batches`]) and returns their metrics; results equal [`simulate`] run by run. Unused
+/// lanes repeat the first scenario.
 pub fn simulate_batch(batch: &[&Scenario], stop: &AtomicBool) -> Result<Vec<Metrics>> {
     simulate_batch_on(Isa::selected(), batch, stop)
 }
@@ -226,10 +251,13 @@ pub fn simulate_batch_on(isa: Isa, batch: &[&Scenario], stop: &AtomicBool) -> Re
         }
     }
     #[cfg(target_arch = "x86_64")]
-    if SMALL_BATCHES && batch.len() <= SMALL_LANES {
-        let lanes: [&Scenario; SMALL_LANES] = std::array::from_fn(|l| *batch.get(l).unwrap_or(&first));
-        let metrics = by_size!(key, small_batch, (isa, &lanes, stop))?;
-        return Ok(metrics[..batch.len()].to_vec());
+    if SMALL_BATCHES && (batch.len() <= SMALL_LANES || !wide_batches(isa)) {
+        let mut metrics = Vec::with_capacity(batch.len());
+        for part in batch.chunks(SMALL_LANES) {
+            let lanes: [&Scenario; SMALL_LANES] = std::array::from_fn(|l| *part.get(l).unwrap_or(&first));
+            metrics.extend_from_slice(&by_size!(key, small_batch, (isa, &lanes, stop))?[..part.len()]);
+        }
+        return Ok(metrics);
     }
     let lanes: [&Scenario; LANES] = std::array::from_fn(|l| *batch.get(l).unwrap_or(&first));
     let metrics = by_size!(key, batch, (isa, &lanes, stop))?;

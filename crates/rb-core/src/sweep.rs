@@ -1,11 +1,12 @@
 //! Many independent scenarios at once: grouped by kernel key, sorted by length, packed [`LANES`] to a batch
 //! for the SIMD kernel ([`SMALL_LANES`] to a batch where there are fewer batches than threads and
-//! [`SMALL_BATCHES`], so that a small sweep still uses every core), and the batches spread over every core by a
+//! [`SMALL_BATCHES`], so that a small sweep still uses every core, and where the build has no kernel of [`LANES`]
+//! on the level, [`wide_batches`]), and the batches spread over every core by a
 //! private rayon pool (at most one thread per core whatever `RAYON_NUM_THREADS` asks; serial if the pool cannot be
 //! built). Each scenario's result depends on its own inputs and seed only, never on the thread count or on which
 //! scenarios share its batch.
 
-use crate::closed_loop::{LANES, Metrics, SMALL_BATCHES, SMALL_LANES, Scenario, simulate_batch_on};
+use crate::closed_loop::{LANES, Metrics, SMALL_BATCHES, SMALL_LANES, Scenario, simulate_batch_on, wide_batches};
 use crate::error::{Error, Result};
 use crate::isa::Isa;
 use rayon::prelude::*;
@@ -114,7 +115,8 @@ pub fn sweep_on(isa: Isa, scenarios: &[Scenario], stop: &AtomicBool, done: &Atom
     }
     // The pool the batches run on (None: on this thread).
     let parallel = pool().pool.as_ref().filter(|_| !forked());
-    if batches.len() < parallel.map_or(1, rayon::ThreadPool::current_num_threads) && SMALL_BATCHES {
+    let few = batches.len() < parallel.map_or(1, rayon::ThreadPool::current_num_threads);
+    if SMALL_BATCHES && (few || !wide_batches(isa)) {
         batches = batches.iter().flat_map(|b| b.chunks(SMALL_LANES).map(<[usize]>::to_vec)).collect();
     }
     let run = |batch: &Vec<usize>| {
