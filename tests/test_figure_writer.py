@@ -241,16 +241,73 @@ def test_a_figure_a_starved_worker_has_not_finished_is_drawn_here_too(tmp_path: 
     assert [p.name for p in tmp_path.iterdir()] == ["slow.png"]
 
 
-def test_once_the_main_process_drew_queued_figures_it_draws_the_workers_unfinished_one_at_once(tmp_path: Path) -> None:
+def _slow_elsewhere_for(pid: int, seconds: float) -> plotting.ControlPlot:
+    """The open loop, after ``seconds`` in any process but ``pid``."""
+    if os.getpid() != pid:
+        time.sleep(seconds)
+    return OPEN_LOOP()
+
+
+@contextlib.contextmanager
+def _drawn_here() -> Iterator[list[str]]:
+    """The names of the figures drawn in this process, in order."""
+    names: list[str] = []
+    real = fw.render
+
+    def record(folder: Path, name: str, make) -> None:  # type: ignore[no-untyped-def]
+        names.append(name)
+        real(folder, name, make)
+
+    with mock.patch.object(fw, "render", side_effect=record):
+        yield names
+
+
+def _busy(writer: fw.FigureWriter, folder: Path, seconds: float) -> None:
+    """Gives the ready worker a figure that takes it ``seconds``, and waits until it has taken it."""
+    _ready(writer).submit(folder, "slow", partial(_slow_elsewhere_for, os.getpid(), seconds))
+    while writer._workers[0].job is None:
+        time.sleep(0.02)
+
+
+def test_the_main_process_draws_queued_figures_from_the_back_and_leaves_the_workers_one_within_the_grace(
+    tmp_path: Path,
+) -> None:
     with mock.patch.object(fw, "GRACE", 600.0), fw.FigureWriter(1) as writer:
-        _ready(writer).submit(tmp_path, "slow", partial(_slow_elsewhere, os.getpid()))
-        while writer._workers[0].job is None:
-            time.sleep(0.02)
-        writer.submit(tmp_path, "queued", OPEN_LOOP)  # the worker is busy: queued, drawn here by wait
+        _busy(writer, tmp_path, 3.0)
+        for name in ("q1", "q2"):
+            writer.submit(tmp_path, name, OPEN_LOOP)  # the worker is busy: queued
+        with _drawn_here() as here:
+            writer.wait()
+    assert here == ["q2", "q1"]  # the last first (a worker takes the first), never the worker's own
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["q1.png", "q2.png", "slow.png"]
+
+
+def test_a_figure_a_worker_has_had_longer_than_the_grace_is_drawn_here_too(tmp_path: Path) -> None:
+    with mock.patch.object(fw, "GRACE", 0.5), fw.FigureWriter(1) as writer:
+        _busy(writer, tmp_path, 30.0)
+        writer.submit(tmp_path, "queued", OPEN_LOOP)
         t = time.monotonic()
-        writer.wait()
-        assert time.monotonic() - t < 20  # neither the grace (600 s) nor the worker's 30 s
+        with _drawn_here() as here:
+            writer.wait()
+        assert time.monotonic() - t < 20  # not the worker's 30 s
+    assert here == ["queued", "slow"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["queued.png", "slow.png"]
+
+
+def test_a_process_without_matplotlib_draws_from_a_ready_workers_queue_once_enough_wait_there(
+    tmp_path: Path,
+) -> None:
+    with mock.patch.object(fw, "GRACE", 600.0), fw.FigureWriter(1) as writer:
+        _busy(writer, tmp_path, 3.0)
+        names = [f"q{i}" for i in range(1, fw.COLD_QUEUE + 1)]
+        for name in names:
+            writer.submit(tmp_path, name, OPEN_LOOP)
+        with _drawn_here() as here, mock.patch.dict(sys.modules):
+            del sys.modules["matplotlib.figure"]  # as in the command line's process, which has drawn nothing
+            writer.wait()
+    assert here[0] == names[-1]  # its first figure: the last of the queue
+    assert "slow" not in here
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*(f"{n}.png" for n in names), "slow.png"])
 
 
 def test_a_process_without_matplotlib_leaves_the_queued_figures_to_the_ready_worker(tmp_path: Path) -> None:

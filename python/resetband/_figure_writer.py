@@ -7,10 +7,11 @@ in a session of their own, so that Ctrl-C reaches this process only, which then 
 :class:`~resetband.plotting.ControlPlot`, e.g. a ``functools.partial`` of a plotting function) and queues it;
 each worker, once started, takes one figure at a time, makes it, writes ``folder/name.png`` through
 :func:`~resetband._files.write_atomic` and answers with the warnings it raised, or the error.
-:meth:`FigureWriter.wait` draws the figures still queued here while the workers finish theirs (a process that
-has not imported matplotlib leaves them to a ready worker), re-emits the workers' warnings in order and re-raises
-the first error. A figure is drawn in this process where no worker starts, a worker dies, or the maker does not
-pickle (or unpickle in the worker).
+:meth:`FigureWriter.wait` draws queued figures here, from the back of the queue while the workers take them from
+the front (a process that has not imported matplotlib only when at least :data:`COLD_QUEUE` wait), and a figure a
+worker has had for longer than :data:`GRACE`; it re-emits the workers' warnings in order and re-raises the first
+error. A figure is drawn in this process where no worker starts, a worker dies, or the maker does not pickle (or
+unpickle in the worker).
 
 Each figure is drawn once (``savefig`` draws a figure with a layout engine twice, once to lay it out and once to
 render it) at :data:`DPI` and written with the pixels ``savefig`` writes, as RGB where every pixel is opaque (the
@@ -63,9 +64,14 @@ SLICE = 0.05
 #: Scheduling priority a worker lowers itself by (``os.nice``): it draws on a core the run leaves idle and yields
 #: to the core's threads on a busy machine, where :meth:`FigureWriter.wait` draws the queued figures itself.
 NICE = 10
-#: Seconds :meth:`FigureWriter.wait` gives a worker to finish the figure it is drawing before drawing it here as
-#: well (a worker starved by a busy machine); the first to finish writes it, the same bytes either way.
+#: Seconds :meth:`FigureWriter.wait` gives a worker to finish a figure from when it took it, before drawing it here
+#: as well (a worker starved by a busy machine; the study's and tune's figures take a warm worker 0.2-0.9 s); the
+#: first to finish writes it, the same bytes either way.
 GRACE = 1.0
+#: A process that has not imported matplotlib yet draws a figure of a ready worker's queue only when at least this
+#: many wait there: its first figure costs matplotlib's import and first draw, 1.0-1.2 s, about what a warm worker
+#: takes for three (0.25-0.6 s each for the figures of ``study`` and ``tune``, measured).
+COLD_QUEUE = 3
 
 _HEADER = struct.Struct("<QQ")  # job id, length of the pickle that follows
 _BOOT = "import sys, json; sys.path[:] = json.loads(sys.argv[1]); from resetband._figure_writer import serve; serve()"
@@ -151,10 +157,7 @@ class _Job:
     make: Callable[[], ControlPlot]
     payload: bytes
     done: Future[_Answer] = field(default_factory=Future)
-
-    def draw_here(self) -> None:
-        render(self.folder, self.name, self.make)
-        self.done.set_result([])
+    taken: float | None = None  # when a worker took it (time.monotonic)
 
 
 class _Worker:
@@ -311,20 +314,14 @@ class FigureWriter:
             for w in self._workers:
                 if w.alive and w.ready and w.job is None and self._queue:
                     w.job = self._queue.popleft()
+                    w.job.taken = time.monotonic()
                     w.outbox.put((w.job.id, w.job.payload))
 
     def wait(self) -> None:
-        """Draws the queued figures here while the workers finish theirs, unless no figure was drawn in this
-        process yet (matplotlib is not imported here) and a worker is ready: its import would take longer than a
-        warm worker takes for a figure, so the queue is left to the workers. Then draws here the ones still
-        unfinished: at once if this process drew queued ones meanwhile (the workers are slower than it), else
-        after :data:`GRACE` seconds (the queued ones first, and any whose worker died); then re-emits the warnings
-        the workers raised, in the order of the figures, and re-raises the first error."""
+        """Waits for every figure submitted since the last wait, drawing here meanwhile the queued ones
+        (:meth:`_help`) and any a worker has had for more than :data:`GRACE` seconds; then re-emits the warnings the
+        workers raised, in the order of the figures, and re-raises the first error."""
         jobs, self._jobs = self._jobs, []
-        with self.lock:
-            ready = any(w.alive and w.ready for w in self._workers)
-        drew_here = self._draw_queued() if "matplotlib.figure" in sys.modules or not ready else False
-        deadline = time.monotonic() + (0.0 if drew_here else GRACE)
         caught: _Answer = []
         for job in jobs:
             while True:
@@ -332,7 +329,7 @@ class FigureWriter:
                     caught += job.done.result(timeout=SLICE)
                     break
                 except FutureTimeout:
-                    if time.monotonic() < deadline or self._draw_queued():  # this job may have been queued
+                    if self._help() or job.taken is None or time.monotonic() - job.taken <= GRACE:
                         continue
                     render(job.folder, job.name, job.make)  # the worker's answer, if it comes, is not read
                     break
@@ -342,16 +339,17 @@ class FigureWriter:
         for message, category in caught:
             warnings.warn(message, category, stacklevel=2)
 
-    def _draw_queued(self) -> bool:
-        """Draws here the figures no worker has taken; returns whether there were any."""
-        drew = False
-        while True:
-            with self.lock:
-                job = self._queue.popleft() if self._queue else None
-            if job is None:
-                return drew
-            job.draw_here()
-            drew = True
+    def _help(self) -> bool:
+        """Draws here the last queued figure (the workers take the first), unless a worker is ready and this
+        process has not imported matplotlib and fewer than :data:`COLD_QUEUE` wait; returns whether it drew."""
+        with self.lock:
+            ready = any(w.alive and w.ready for w in self._workers)
+            if len(self._queue) < (COLD_QUEUE if ready and "matplotlib.figure" not in sys.modules else 1):
+                return False
+            job = self._queue.pop()
+        render(job.folder, job.name, job.make)
+        job.done.set_result([])
+        return True
 
     def close(self) -> None:
         """Ends the workers at once (a figure not yet answered is dropped: :meth:`wait` first to keep it)."""
