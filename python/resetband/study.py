@@ -537,10 +537,10 @@ def run_study(
 
         raise invalid("example", example, "must be 'mass' or 'stage'")
     folder = prepare_out(out, force)
-    import matplotlib
+    with FigureWriter(default_workers()) as writer:  # started first: its start overlaps the computation
+        import matplotlib
 
-    matplotlib.use("Agg", force=False)
-    with FigureWriter(default_workers()) as writer:  # its start overlaps the computation
+        matplotlib.use("Agg", force=False)
         st = Study(makers[example](), folder, quick, writer=writer)
         _sections(st, progress)
         st.wait_figures()
