@@ -294,6 +294,50 @@ def test_a_figure_a_worker_has_had_longer_than_the_grace_is_drawn_here_too(tmp_p
     assert sorted(p.name for p in tmp_path.iterdir()) == ["queued.png", "slow.png"]
 
 
+def _spin_elsewhere(pid: int, seconds: float) -> plotting.ControlPlot:
+    """The open loop, after ``seconds`` of computing in any process but ``pid`` (a worker that is not starved)."""
+    end = time.monotonic() + seconds
+    while os.getpid() != pid and time.monotonic() < end:
+        sum(i * i for i in range(10_000))
+    return OPEN_LOOP()
+
+
+def test_the_cpu_time_of_a_process_is_read_from_proc() -> None:
+    if not Path("/proc/self/stat").exists():
+        pytest.skip("no /proc here")
+    sum(i * i for i in range(2_000_000))
+    before = time.process_time()
+    got = fw._cpu_seconds(os.getpid())
+    after = time.process_time()
+    tick = 1 / os.sysconf("SC_CLK_TCK")
+    assert got is not None
+    assert before - 2 * tick <= got <= after + 2 * tick
+    assert fw._cpu_seconds(2**22 + 12345) is None  # no such process (above Linux's pid_max of 2**22)
+
+
+def test_a_worker_that_computes_past_the_grace_is_left_to_finish_its_figure(tmp_path: Path) -> None:
+    with mock.patch.multiple(fw, GRACE=0.2, STARVED=0.1), fw.FigureWriter(1) as writer:
+        _ready(writer).submit(tmp_path, "spin", partial(_spin_elsewhere, os.getpid(), 2.5))
+        while writer._workers[0].job is None:
+            time.sleep(0.02)
+        with _drawn_here() as here:
+            writer.wait()
+    assert here == []  # not drawn twice: the worker had a core
+    assert [p.name for p in tmp_path.iterdir()] == ["spin.png"]
+
+
+def test_a_worker_that_computes_past_the_patience_has_its_figure_drawn_here_too(tmp_path: Path) -> None:
+    with mock.patch.multiple(fw, GRACE=0.2, STARVED=0.1, PATIENCE=1.0), fw.FigureWriter(1) as writer:
+        _ready(writer).submit(tmp_path, "spin", partial(_spin_elsewhere, os.getpid(), 30.0))
+        while writer._workers[0].job is None:
+            time.sleep(0.02)
+        t = time.monotonic()
+        with _drawn_here() as here:
+            writer.wait()
+        assert time.monotonic() - t < 20  # not the worker's 30 s
+    assert here == ["spin"]
+
+
 def test_a_process_without_matplotlib_draws_from_a_ready_workers_queue_once_enough_wait_there(
     tmp_path: Path,
 ) -> None:

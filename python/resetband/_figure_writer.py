@@ -9,9 +9,9 @@ each worker, once started, takes one figure at a time, makes it, writes ``folder
 :func:`~resetband._files.write_atomic` and answers with the warnings it raised, or the error.
 :meth:`FigureWriter.wait` draws queued figures here, from the back of the queue while the workers take them from
 the front (a process that has not imported matplotlib only when at least :data:`COLD_QUEUE` wait), and a figure a
-worker has had for longer than :data:`GRACE`; it re-emits the workers' warnings in order and re-raises the first
-error. A figure is drawn in this process where no worker starts, a worker dies, or the maker does not pickle (or
-unpickle in the worker).
+worker has had for longer than :data:`GRACE` without the CPU to draw it (:data:`STARVED`); it re-emits the workers'
+warnings in order and re-raises the first error. A figure is drawn in this process where no worker starts, a worker
+dies, or the maker does not pickle (or unpickle in the worker).
 
 Each figure is drawn once (``savefig`` draws a figure with a layout engine twice, once to lay it out and once to
 render it) at :data:`DPI` and written with the pixels ``savefig`` writes, as RGB where every pixel is opaque (the
@@ -65,9 +65,15 @@ SLICE = 0.05
 #: to the core's threads on a busy machine, where :meth:`FigureWriter.wait` draws the queued figures itself.
 NICE = 10
 #: Seconds :meth:`FigureWriter.wait` gives a worker to finish a figure from when it took it, before drawing it here
-#: as well (a worker starved by a busy machine; the study's and tune's figures take a warm worker 0.2-0.9 s); the
-#: first to finish writes it, the same bytes either way.
+#: as well if the worker is starved (:data:`STARVED`; the study's and tune's figures take a warm worker 0.2-1.1 s);
+#: the first to finish writes it, the same bytes either way.
 GRACE = 1.0
+#: A worker that got less than this share of a core since it took its figure (its CPU time in ``/proc``, Linux) is
+#: starved by a busy machine; one that got more draws on, up to :data:`PATIENCE` seconds. Without ``/proc`` a
+#: worker counts as starved.
+STARVED = 0.5
+#: Seconds after which a worker's figure is drawn here as well however much CPU the worker gets.
+PATIENCE = 10.0
 #: A process that has not imported matplotlib yet draws a figure of a ready worker's queue only when at least this
 #: many wait there: its first figure costs matplotlib's import and first draw, 1.0-1.2 s, about what a warm worker
 #: takes for three (0.25-0.6 s each for the figures of ``study`` and ``tune``, measured).
@@ -158,6 +164,8 @@ class _Job:
     payload: bytes
     done: Future[_Answer] = field(default_factory=Future)
     taken: float | None = None  # when a worker took it (time.monotonic)
+    worker: int = 0  # the process id of the worker that took it
+    cpu: float | None = None  # that worker's CPU time then (s), None where it cannot be read
 
 
 class _Worker:
@@ -314,13 +322,14 @@ class FigureWriter:
             for w in self._workers:
                 if w.alive and w.ready and w.job is None and self._queue:
                     w.job = self._queue.popleft()
-                    w.job.taken = time.monotonic()
+                    w.job.taken, w.job.worker = time.monotonic(), w.proc.pid
+                    w.job.cpu = _cpu_seconds(w.proc.pid)
                     w.outbox.put((w.job.id, w.job.payload))
 
     def wait(self) -> None:
         """Waits for every figure submitted since the last wait, drawing here meanwhile the queued ones
-        (:meth:`_help`) and any a worker has had for more than :data:`GRACE` seconds; then re-emits the warnings the
-        workers raised, in the order of the figures, and re-raises the first error."""
+        (:meth:`_help`) and any a starved worker has had for too long (:meth:`_overdue`); then re-emits the
+        warnings the workers raised, in the order of the figures, and re-raises the first error."""
         jobs, self._jobs = self._jobs, []
         caught: _Answer = []
         for job in jobs:
@@ -329,7 +338,7 @@ class FigureWriter:
                     caught += job.done.result(timeout=SLICE)
                     break
                 except FutureTimeout:
-                    if self._help() or job.taken is None or time.monotonic() - job.taken <= GRACE:
+                    if self._help() or not self._overdue(job):
                         continue
                     render(job.folder, job.name, job.make)  # the worker's answer, if it comes, is not read
                     break
@@ -338,6 +347,18 @@ class FigureWriter:
                     break
         for message, category in caught:
             warnings.warn(message, category, stacklevel=2)
+
+    @staticmethod
+    def _overdue(job: _Job) -> bool:
+        """Whether a worker has had ``job`` for more than :data:`GRACE` seconds with less than :data:`STARVED` of a
+        core (or for more than :data:`PATIENCE`); a job still queued is not overdue."""
+        if job.taken is None:
+            return False
+        held = time.monotonic() - job.taken
+        if held <= GRACE:
+            return False
+        now = _cpu_seconds(job.worker)
+        return held > PATIENCE or job.cpu is None or now is None or (now - job.cpu) < STARVED * held
 
     def _help(self) -> bool:
         """Draws here the last queued figure (the workers take the first), unless a worker is ready and this
@@ -371,6 +392,17 @@ class FigureWriter:
                 self.wait()
         finally:
             self.close()
+
+
+def _cpu_seconds(pid: int) -> float | None:
+    """The CPU time (user + system, s) process ``pid`` has used, from ``/proc/PID/stat`` (Linux's proc(5):
+    utime and stime, fields 14 and 15, in clock ticks); None where it cannot be read."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            fields = f.read().rsplit(b")", 1)[1].split()  # after the command name, which may hold spaces
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def _json_path() -> str:
