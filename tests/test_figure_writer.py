@@ -10,7 +10,7 @@ import os
 import sys
 import time
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from functools import partial
 from pathlib import Path
 from unittest import mock
@@ -77,11 +77,42 @@ def _warning_plot() -> plotting.ControlPlot:
     return OPEN_LOOP()
 
 
-def _slow_elsewhere(pid: int) -> plotting.ControlPlot:
-    """The open loop, after 30 s in any process but ``pid``."""
+def _slow_elsewhere(pid: int, seconds: float = 30.0) -> plotting.ControlPlot:
+    """The open loop, after ``seconds`` (asleep) in any process but ``pid``."""
     if os.getpid() != pid:
-        time.sleep(30.0)
+        time.sleep(seconds)
     return OPEN_LOOP()
+
+
+def _spin_elsewhere(pid: int, seconds: float) -> plotting.ControlPlot:
+    """The open loop, after ``seconds`` of computing in any process but ``pid`` (a worker that is not starved)."""
+    end = time.monotonic() + seconds
+    while os.getpid() != pid and time.monotonic() < end:
+        sum(i * i for i in range(10_000))
+    return OPEN_LOOP()
+
+
+def _busy(writer: fw.FigureWriter, folder: Path, make: Callable[[], plotting.ControlPlot], name: str = "slow") -> None:
+    """Gives the ready worker of ``writer`` the figure ``name`` (``make``), and waits until it has taken it."""
+    _ready(writer).submit(folder, name, make)
+    while writer._workers[0].job is None:
+        time.sleep(0.02)
+
+
+@contextlib.contextmanager
+def _drawn_here() -> Iterator[list[str]]:
+    """The names of the figures drawn in this process, in order."""
+    names: list[str] = []
+    real = fw.render
+
+    def record(folder: Path, name: str, make) -> None:  # type: ignore[no-untyped-def]
+        names.append(name)
+        real(folder, name, make)
+
+    with mock.patch.object(fw, "render", side_effect=record):
+        yield names
+
+
 
 
 class _OnlyHere:
@@ -229,9 +260,7 @@ def test_the_figures_of_a_worker_that_died_are_drawn_here(tmp_path: Path) -> Non
 
 def test_a_figure_a_starved_worker_has_not_finished_is_drawn_here_too(tmp_path: Path) -> None:
     with fw.FigureWriter(1) as writer:
-        _ready(writer).submit(tmp_path, "slow", partial(_slow_elsewhere, os.getpid()))
-        while writer._workers[0].job is None:
-            time.sleep(0.02)
+        _busy(writer, tmp_path, partial(_slow_elsewhere, os.getpid()))
         t = time.monotonic()
         writer.wait()
         assert time.monotonic() - t < 20  # not the worker's 30 s
@@ -241,39 +270,11 @@ def test_a_figure_a_starved_worker_has_not_finished_is_drawn_here_too(tmp_path: 
     assert [p.name for p in tmp_path.iterdir()] == ["slow.png"]
 
 
-def _slow_elsewhere_for(pid: int, seconds: float) -> plotting.ControlPlot:
-    """The open loop, after ``seconds`` in any process but ``pid``."""
-    if os.getpid() != pid:
-        time.sleep(seconds)
-    return OPEN_LOOP()
-
-
-@contextlib.contextmanager
-def _drawn_here() -> Iterator[list[str]]:
-    """The names of the figures drawn in this process, in order."""
-    names: list[str] = []
-    real = fw.render
-
-    def record(folder: Path, name: str, make) -> None:  # type: ignore[no-untyped-def]
-        names.append(name)
-        real(folder, name, make)
-
-    with mock.patch.object(fw, "render", side_effect=record):
-        yield names
-
-
-def _busy(writer: fw.FigureWriter, folder: Path, seconds: float) -> None:
-    """Gives the ready worker a figure that takes it ``seconds``, and waits until it has taken it."""
-    _ready(writer).submit(folder, "slow", partial(_slow_elsewhere_for, os.getpid(), seconds))
-    while writer._workers[0].job is None:
-        time.sleep(0.02)
-
-
 def test_the_main_process_draws_queued_figures_from_the_back_and_leaves_the_workers_one_within_the_grace(
     tmp_path: Path,
 ) -> None:
     with mock.patch.object(fw, "GRACE", 600.0), fw.FigureWriter(1) as writer:
-        _busy(writer, tmp_path, 3.0)
+        _busy(writer, tmp_path, partial(_slow_elsewhere, os.getpid(), 3.0))
         for name in ("q1", "q2"):
             writer.submit(tmp_path, name, OPEN_LOOP)  # the worker is busy: queued
         with _drawn_here() as here:
@@ -284,7 +285,7 @@ def test_the_main_process_draws_queued_figures_from_the_back_and_leaves_the_work
 
 def test_a_figure_a_worker_has_had_longer_than_the_grace_is_drawn_here_too(tmp_path: Path) -> None:
     with mock.patch.object(fw, "GRACE", 0.5), fw.FigureWriter(1) as writer:
-        _busy(writer, tmp_path, 30.0)
+        _busy(writer, tmp_path, partial(_slow_elsewhere, os.getpid(), 30.0))
         writer.submit(tmp_path, "queued", OPEN_LOOP)
         t = time.monotonic()
         with _drawn_here() as here:
@@ -292,14 +293,6 @@ def test_a_figure_a_worker_has_had_longer_than_the_grace_is_drawn_here_too(tmp_p
         assert time.monotonic() - t < 20  # not the worker's 30 s
     assert here == ["queued", "slow"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["queued.png", "slow.png"]
-
-
-def _spin_elsewhere(pid: int, seconds: float) -> plotting.ControlPlot:
-    """The open loop, after ``seconds`` of computing in any process but ``pid`` (a worker that is not starved)."""
-    end = time.monotonic() + seconds
-    while os.getpid() != pid and time.monotonic() < end:
-        sum(i * i for i in range(10_000))
-    return OPEN_LOOP()
 
 
 def test_the_cpu_time_of_a_process_is_read_from_proc() -> None:
@@ -317,9 +310,7 @@ def test_the_cpu_time_of_a_process_is_read_from_proc() -> None:
 
 def test_a_worker_that_computes_past_the_grace_is_left_to_finish_its_figure(tmp_path: Path) -> None:
     with mock.patch.multiple(fw, GRACE=0.2, STARVED=0.1), fw.FigureWriter(1) as writer:
-        _ready(writer).submit(tmp_path, "spin", partial(_spin_elsewhere, os.getpid(), 2.5))
-        while writer._workers[0].job is None:
-            time.sleep(0.02)
+        _busy(writer, tmp_path, partial(_spin_elsewhere, os.getpid(), 2.5), "spin")
         with _drawn_here() as here:
             writer.wait()
     assert here == []  # not drawn twice: the worker had a core
@@ -328,9 +319,7 @@ def test_a_worker_that_computes_past_the_grace_is_left_to_finish_its_figure(tmp_
 
 def test_a_worker_that_computes_past_the_patience_has_its_figure_drawn_here_too(tmp_path: Path) -> None:
     with mock.patch.multiple(fw, GRACE=0.2, STARVED=0.1, PATIENCE=1.0), fw.FigureWriter(1) as writer:
-        _ready(writer).submit(tmp_path, "spin", partial(_spin_elsewhere, os.getpid(), 30.0))
-        while writer._workers[0].job is None:
-            time.sleep(0.02)
+        _busy(writer, tmp_path, partial(_spin_elsewhere, os.getpid(), 30.0), "spin")
         t = time.monotonic()
         with _drawn_here() as here:
             writer.wait()
@@ -342,7 +331,7 @@ def test_a_process_without_matplotlib_draws_from_a_ready_workers_queue_once_enou
     tmp_path: Path,
 ) -> None:
     with mock.patch.object(fw, "GRACE", 600.0), fw.FigureWriter(1) as writer:
-        _busy(writer, tmp_path, 3.0)
+        _busy(writer, tmp_path, partial(_slow_elsewhere, os.getpid(), 3.0))
         names = [f"q{i}" for i in range(1, fw.COLD_QUEUE + 1)]
         for name in names:
             writer.submit(tmp_path, name, OPEN_LOOP)
@@ -367,9 +356,7 @@ def test_a_process_without_matplotlib_leaves_the_queued_figures_to_the_ready_wor
 
 def test_the_figures_left_to_a_starved_worker_are_drawn_here_after_the_grace(tmp_path: Path) -> None:
     with mock.patch.object(fw, "GRACE", 0.5), fw.FigureWriter(1) as writer:
-        _ready(writer).submit(tmp_path, "slow", partial(_slow_elsewhere, os.getpid()))
-        while writer._workers[0].job is None:
-            time.sleep(0.02)
+        _busy(writer, tmp_path, partial(_slow_elsewhere, os.getpid()))
         writer.submit(tmp_path, "queued", OPEN_LOOP)
         t = time.monotonic()
         with mock.patch.dict(sys.modules):
@@ -415,9 +402,7 @@ def test_an_interrupt_ends_the_worker_at_once_and_leaves_no_temporary_file(tmp_p
 
     def interrupted_while_drawing() -> None:
         with writer:
-            _ready(writer).submit(tmp_path, "slow", partial(_slow_elsewhere, os.getpid()))
-            while writer._workers[0].job is None:
-                time.sleep(0.02)
+            _busy(writer, tmp_path, partial(_slow_elsewhere, os.getpid()))
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
