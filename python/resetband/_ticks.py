@@ -41,8 +41,7 @@ class InView(Locator):
 
     def __call__(self) -> np.ndarray:
         locs = np.asarray(self.base())
-        scale = self.axis.get_transform()
-        lo, hi = np.sort(scale.transform(np.asarray(self.axis.get_view_interval(), dtype=float)))
+        scale, lo, hi = _view(self.axis)
         at = scale.transform(locs)
         margin = 1e-9 * (hi - lo)
         return locs[(at >= lo - margin) & (at <= hi + margin)]
@@ -58,6 +57,13 @@ class InView(Locator):
 
     def set_params(self, **kwargs: Any) -> None:
         self.base.set_params(**kwargs)
+
+
+def _view(axis: Axis) -> tuple[Any, float, float]:
+    """The transform of ``axis``'s scale and its view's ends in that scale, lowest first."""
+    scale = axis.get_transform()
+    lo, hi = np.sort(scale.transform(np.asarray(axis.get_view_interval(), dtype=float)))
+    return scale, float(lo), float(hi)
 
 
 class _Drawn(NullLocator):
@@ -127,8 +133,7 @@ def _minor_locs(axis: Axis, locator: Locator) -> np.ndarray:
     1e-5 of the view (in the axis's scale) of a major tick, as ``Axis.get_minorticklocs`` leaves them."""
     locs = np.asarray(locator(), dtype=float)
     if axis.remove_overlapping_locs and locs.size:
-        scale = axis.get_transform()
-        lo, hi = sorted(scale.transform(np.asarray(axis.get_view_interval(), dtype=float)))
+        scale, lo, hi = _view(axis)
         major = scale.transform(np.asarray(axis.get_major_locator()(), dtype=float))
         near = np.abs(scale.transform(locs)[:, None] - major[None, :]) <= 1e-5 * (hi - lo)
         locs = locs[~near.any(axis=1)]
