@@ -1,5 +1,6 @@
 """The loop margins are computed once per distinct loop, keyed on the values of the plant and the controller
-(equal models built separately share one computation), and every caller gets a result of its own."""
+(equal models built separately share one computation), and every caller gets a result of its own; the
+eigendecomposition behind the describing function once per distinct controller."""
 
 from __future__ import annotations
 
@@ -87,3 +88,24 @@ def test_a_failure_is_raised_again_not_remembered(computed) -> None:  # type: ig
         with pytest.raises(rb.InvalidParameterError, match="method"):
             rb.margins(MASS.plant, MASS.controller, "nyquist")  # type: ignore[arg-type]
     assert computed.call_count == 2
+
+
+def test_the_describing_functions_decomposition_is_computed_once_per_controller() -> None:
+    """A margin search evaluates the SIDF at one frequency at a time: the eigendecomposition of the controller's
+    ``A`` (:func:`resetband.describing._eigen`) once per distinct ``A``, and the values the same bits as computed
+    afresh at each frequency."""
+    describing = importlib.import_module("resetband.describing")
+    describing._EIGEN._items.clear()
+    margins_module._MEMO._items.clear()
+    w = np.geomspace(10.0, 1e4, 7)
+    with mock.patch.object(describing, "_eigen", wraps=describing._eigen) as spy:
+        rb.margins(MASS.plant, MASS.controller, "df")
+        one_by_one = np.array([rb.sidf(_copy(MASS.controller), [x])[0] for x in w])
+    assert spy.call_count == 1
+    fresh = []
+    for x in w:
+        describing._EIGEN._items.clear()
+        fresh.append(rb.sidf(MASS.controller, [x])[0])
+    assert np.array_equal(one_by_one, np.array(fresh))
+    describing._EIGEN._items.clear()
+    assert np.array_equal(rb.sidf(MASS.controller, w), rb.sidf(_copy(MASS.controller), w))

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._blas import single_threaded
 from ._lazy import scipy
 from ._validate import finite_array, invalid, positive
 from .errors import DelayWarning
@@ -116,6 +117,7 @@ def physical_order(data: FrequencyResponse, integrators: int | None = None) -> i
     return int(min(n, MAX_PLANT_ORDER, data.omega.size - 1))
 
 
+@single_threaded
 def estimate_delay(
     frd: Any,
     omega_range: tuple[float, float] | None = None,

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._lazy import scipy
+from ._memo import Memo, value_key
 from ._validate import finite, finite_array, invalid, positive
 from .plant import as_plant
 from .reset import NoReset, ResetBand, Shaped, ZeroCrossing
@@ -208,16 +209,29 @@ def _harmonic_order(n: Any) -> int:
 
 def _expm_scaled(a: NDArray[np.float64], s: NDArray[np.float64]) -> NDArray[np.float64]:
     """``e^(s_k A)`` for each ``s_k``: by the eigendecomposition of ``A`` when it is well conditioned (one
-    decomposition for the whole grid), else by ``scipy.linalg.expm`` (defective ``A``, e.g. repeated poles).
+    decomposition per distinct ``A``, :func:`_eigen`), else by ``scipy.linalg.expm`` (defective ``A``, e.g.
+    repeated poles)."""
+    eigen = _EIGEN.get(value_key(a), lambda: _eigen(a))
+    if eigen is None:
+        return np.asarray(scipy.linalg.expm(s[:, None, None] * a[None, :, :]))
+    lam, vec, inv = eigen
+    return ((vec[None, :, :] * np.exp(s[:, None] * lam[None, :])[:, None, :]) @ inv).real
+
+
+def _eigen(a: NDArray[np.float64]) -> tuple[NDArray[np.complex128], ...] | None:
+    """``(lambda, V, V^-1)`` with ``A = V diag(lambda) V^-1``, or None when ``V`` is ill conditioned (cond >= 1e6).
     ``A`` is balanced first (``A = T A_b T^-1``, ``T`` diagonal): a chain with large gains between its blocks
     (a CgLp-PID followed by filters) has badly scaled eigenvectors otherwise."""
     bal, t = scipy.linalg.matrix_balance(a, permute=False)
     lam, vec = np.linalg.eig(bal)
-    if np.linalg.cond(vec) < 1e6:
-        inv = np.linalg.inv(vec) / np.diag(t)[None, :]
-        vec = np.diag(t)[:, None] * vec
-        return ((vec[None, :, :] * np.exp(s[:, None] * lam[None, :])[:, None, :]) @ inv).real
-    return np.asarray(scipy.linalg.expm(s[:, None, None] * a[None, :, :]))
+    if not np.linalg.cond(vec) < 1e6:
+        return None
+    return lam, np.diag(t)[:, None] * vec, np.linalg.inv(vec) / np.diag(t)[None, :]
+
+
+#: The decompositions of :func:`_eigen` met so far: a margin search evaluates one controller's describing
+#: function at one frequency at a time, hundreds of times.
+_EIGEN = Memo(size=64)
 
 
 def _reset_term(rs: ResetSystem, w: NDArray[np.float64], psi: Any) -> NDArray[np.complex128]:

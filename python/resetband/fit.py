@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._blas import single_threaded
 from ._interrupt import interruptible
 from ._lazy import scipy
 from ._validate import finite, finite_array, invalid
@@ -461,6 +462,7 @@ def _order(order: Any, npts: int) -> int:
     return int(order)
 
 
+@single_threaded
 def fit(
     frd: Any,
     order: int | str,

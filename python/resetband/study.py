@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import bands, describing, plotting, pseudo, search, stability
+from ._blas import one_thread
 from ._figure_writer import FigureWriter, default_workers
 from ._files import prepare_out
 from .design import design_cglp_pid
@@ -537,7 +538,7 @@ def run_study(
 
         raise invalid("example", example, "must be 'mass' or 'stage'")
     folder = prepare_out(out, force)
-    with FigureWriter(default_workers()) as writer:  # started first: its start overlaps the computation
+    with FigureWriter(default_workers()) as writer, one_thread():  # the writer first: its start overlaps the rest
         import matplotlib
 
         matplotlib.use("Agg", force=False)

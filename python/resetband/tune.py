@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from . import bands, describing, plotting, search
+from ._blas import one_thread
 from ._figure_writer import FigureWriter, default_workers
 from ._files import prepare_out
 from .config import TuneConfig, load_config
@@ -115,7 +116,7 @@ def tune_config(
     controller with the recommended band (see :func:`~resetband.export.prepare_export_folder` for the folder
     rules); returns the study. ``progress``: a line per stage and a bar on stderr (None: on a terminal only)."""
     t0 = time.perf_counter()
-    with FigureWriter(default_workers()) as writer:  # started first: its start overlaps the computation
+    with FigureWriter(default_workers()) as writer, one_thread():  # the writer first: its start overlaps the rest
         cfg = load_config(path, csv=csv)
         lp = cfg.loop
         folder = prepare_out(out, force)
