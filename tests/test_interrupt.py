@@ -1,6 +1,7 @@
 """Ctrl-C reaches every long call within half a second, whatever makes it long: many sine components per step, a
-run just above the old check interval, a schedule of many segments, a long list of scenarios to convert. Each case
-took 7 to 60 s to answer before (issue 18); sizes are scaled to keep each test to about a second of work."""
+run just above the old check interval, a schedule of many segments, a long list of scenarios to convert, calls
+spread over threads (thread_map, which also keeps the serial results and order). Each case took 7 to 60 s to
+answer before (issue 18); sizes are scaled to keep each test to about a second of work."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import numpy as np
 import pytest
 
 import resetband as rb
+from resetband import _interrupt
 
 MASS = rb.examples.mass()
 LATENCY = 0.5
@@ -72,3 +74,49 @@ def test_ctrl_c_stops_a_schedule_of_many_segments() -> None:
 def test_ctrl_c_stops_the_conversion_of_a_long_scenario_list() -> None:
     scen = [{"omega": 50.0, "amplitude": 5e-3, "delta": 1e-6 * (k % 50)} for k in range(400_000)]
     assert _interrupted_after(lambda: rb.sweep_scenarios(MASS.loop(), scen, progress=False)) < LATENCY
+
+
+# --- thread_map: independent NumPy/LAPACK calls on every CPU --------------------------------------------------
+def test_thread_map_gives_the_serial_results_in_order_from_several_threads() -> None:
+    names: set[str] = set()
+
+    def solve(k: int) -> np.ndarray:
+        names.add(threading.current_thread().name)
+        a = np.random.default_rng(k).standard_normal((400, 12))
+        return np.linalg.lstsq(a, np.ones(400), rcond=None)[0]
+
+    out = _interrupt.thread_map(solve, range(24))
+    serial = [solve(k) for k in range(24)]
+    assert all(np.array_equal(a, b) for a, b in zip(out, serial, strict=True))
+    if _interrupt.cpus() > 1:
+        assert len({n for n in names if n.startswith("resetband-map")}) > 1
+
+
+def test_thread_map_raises_the_first_error_and_cancels_the_calls_not_started() -> None:
+    started: list[int] = []
+
+    def call(k: int) -> int:
+        started.append(k)
+        time.sleep(0.02)
+        if k in (3, 5):
+            raise ValueError(f"item {k}")
+        return k
+
+    with pytest.raises(ValueError, match="item 3"):
+        _interrupt.thread_map(call, range(200))
+    time.sleep(0.5)  # the calls still running end; uncancelled ones would start 50 more meanwhile
+    assert len(started) < 20
+
+
+def test_ctrl_c_stops_a_thread_map() -> None:
+    assert _interrupted_after(lambda: _interrupt.thread_map(lambda k: time.sleep(0.2), range(40))) < LATENCY
+
+
+def test_estimate_delay_on_several_threads_gives_the_bits_of_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    w = np.geomspace(2 * np.pi, 2 * np.pi * 2000, 600)
+    s = 1j * w
+    data = rb.frd(w, 3.038e4 / (s**2 + 0.7413 * s + 243.3) * np.exp(-s * 75e-6))
+    several = rb.estimate_delay(data, order=2, integrators=0)
+    monkeypatch.setattr(_interrupt, "cpus", lambda: 1)
+    one = rb.estimate_delay(data, order=2, integrators=0)
+    assert (several.delay, several.uncertainty, several.residual_deg) == (one.delay, one.uncertainty, one.residual_deg)

@@ -1,14 +1,21 @@
-"""Ctrl-C during one long NumPy/LAPACK call: Python handles a signal only between bytecodes, so a single
-least-squares solve or einsum of a few seconds ignores it. :func:`interruptible` runs the call in a worker thread
-(NumPy releases the GIL) and waits in short slices, in which the main thread takes the KeyboardInterrupt."""
+"""NumPy/LAPACK work off the main thread, interruptible by Ctrl-C.
+
+Python handles a signal only between bytecodes, so a single least-squares solve or einsum of a few seconds ignores
+it. :func:`interruptible` runs the call in a worker thread (NumPy releases the GIL) and waits in short slices, in
+which the main thread takes the KeyboardInterrupt. :func:`thread_map` runs independent calls of that kind on every
+CPU the process may use, in threads (the GIL is released in LAPACK), waiting the same way."""
 
 from __future__ import annotations
 
+import os
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
 from typing import Any, TypeVar
 
 T = TypeVar("T")
+X = TypeVar("X")
 
 #: Longest wait (s) between two chances for the main thread to take a signal.
 SLICE = 0.05
@@ -42,3 +49,44 @@ def interruptible(call: Callable[..., T], *args: Any, **kwargs: Any) -> T:
     if "error" in out:
         raise out["error"]
     return out["value"]  # type: ignore[no-any-return]
+
+
+def cpus() -> int:
+    """The CPUs this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # no affinity mask (macOS, Windows)
+        return os.cpu_count() or 1
+
+
+def thread_map(call: Callable[[X], T], items: Iterable[X]) -> list[T]:
+    """``[call(x) for x in items]``, the calls on up to :func:`cpus` threads, for calls that spend their time in
+    NumPy/LAPACK (which release the GIL) and depend on nothing but their argument: the same results, in order.
+    The caller waits in :data:`SLICE` slices (Ctrl-C is taken within one); on an error or Ctrl-C the calls not yet
+    started are cancelled and the first error in order is raised.
+
+    Parameters
+    ----------
+    call
+        The function of one item.
+    items
+        Its arguments.
+    """
+    todo = list(items)
+    threads = min(len(todo), cpus())
+    if threads <= 1:
+        return [call(x) for x in todo]
+    pool = ThreadPoolExecutor(threads, thread_name_prefix="resetband-map")
+    try:
+        futures = [pool.submit(call, x) for x in todo]
+        out = []
+        for f in futures:
+            while True:
+                try:
+                    out.append(f.result(timeout=SLICE))
+                    break
+                except FutureTimeout:
+                    pass
+        return out
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)

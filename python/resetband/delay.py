@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._blas import single_threaded
+from ._interrupt import thread_map
 from ._lazy import scipy
 from ._validate import finite_array, invalid, positive
 from .errors import DelayWarning
@@ -172,7 +173,7 @@ def estimate_delay(
         return core(tau).cost(wt)
 
     grid = np.linspace(0.0, hi, max(math.ceil(hi * top / _GRID_PHASE), 2) + 1)
-    costs = np.array([cost(t) for t in grid])
+    costs = np.array(thread_map(cost, grid))  # independent fits, each mostly in LAPACK
     i = int(np.argmin(costs))
     lo_t, hi_t = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
     opt = scipy.optimize.minimize_scalar(
