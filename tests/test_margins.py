@@ -4,9 +4,12 @@ two-mass stage with three crossings and a resonance narrower than any fixed grid
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
+import warnings
 from pathlib import Path
+from unittest import mock
 
 import control
 import numpy as np
@@ -231,3 +234,61 @@ def test_resetband_tune_prints_and_stores_every_crossover_in_both_units(
     np.testing.assert_allclose(r["margins"]["bls"]["gain_margins_db"], bls.gain_margins)
     assert r["margins"]["df"]["modulus_margin"] == pytest.approx(df.modulus_margin)
     assert "## Loop margins" in (tmp_path / "report.md").read_text()
+
+
+def _flexible_fit() -> tuple[object, object]:
+    """The flexible stage's fit with its delay (a model times e^(-s tau): the delay's phase turns give it over a
+    hundred phase crossovers in the default range) and its shaped controller, from examples/flexible.toml."""
+    from resetband.config import load_config
+
+    cfg = load_config(Path(__file__).resolve().parents[1] / "examples" / "flexible.toml")
+    return cfg.fit, cfg.loop.controller
+
+
+@pytest.mark.parametrize("case", ["mass", "two-mass", "stage data", "band", "flexible fit"])
+def test_gain_crossovers_are_the_margins_crossovers_bit_for_bit(case: str) -> None:
+    """crossover() and phase_margin() take the gain crossovers alone (resetband.margins.gain_crossovers): the
+    same values as the full margins, each computed afresh."""
+    m_module = importlib.import_module("resetband.margins")
+    kwargs: dict[str, float] = {}
+    if case == "mass":
+        plant, ctrl = MASS.plant, MASS.controller
+    elif case == "two-mass":
+        plant, ctrl = TWO_MASS
+    elif case == "stage data":
+        w = np.geomspace(2 * np.pi, 2 * np.pi * 2000, 400)
+        plant, ctrl = rb.frd(w, STAGE.plant.frequency_response(w) * (1 + 0.02 * np.sin(7 * w))), STAGE.controller
+    elif case == "band":
+        plant, ctrl, kwargs = MASS.plant, MASS.controller, {"delta": 1e-7, "amplitude": 3e-7}
+    else:
+        plant, ctrl = _flexible_fit()
+    m_module._GAINS._items.clear()
+    m_module._MEMO._items.clear()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MultipleCrossoverWarning)
+        g = m_module.gain_crossovers(plant, ctrl, "df", **kwargs)
+        m_module._GAINS._items.clear()
+        m = margins(plant, ctrl, "df", **kwargs)
+    assert np.array_equal(g.crossovers, m.crossovers)
+    assert np.array_equal(g.phase_margins, m.phase_margins)
+    assert g.crossover == m.crossover
+    assert g.phase_margin == m.phase_margin or (math.isnan(g.phase_margin) and math.isnan(m.phase_margin))
+    assert g.notes == tuple(n for n in m.notes if "gain crossovers" in n)
+
+
+def test_the_crossover_and_phase_margin_search_no_phase_crossover() -> None:
+    """On the flexible stage's fit (145 phase crossovers, about 1000 evaluations of the SIDF one frequency at a
+    time) crossover() and phase_margin() run the gain-crossover search only, once, and margins() reuses it."""
+    m_module = importlib.import_module("resetband.margins")
+    plant, ctrl = _flexible_fit()
+    m_module._GAINS._items.clear()
+    m_module._MEMO._items.clear()
+    with mock.patch.object(m_module, "_gain", wraps=m_module._gain) as gain, \
+            mock.patch.object(m_module, "_margins", wraps=m_module._margins) as full:  # fmt: skip
+        wc = rb.crossover(plant, ctrl, "df")
+        pm = rb.phase_margin(plant, ctrl, "df")
+        assert (gain.call_count, full.call_count) == (1, 0)
+        m = margins(plant, ctrl, "df")
+        assert (gain.call_count, full.call_count) == (1, 1)
+    assert m.phase_crossovers.size > 100
+    assert (wc, pm) == (m.crossover, m.phase_margin)

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._validate import finite, finite_array, invalid, positive
 from .describing import process_sensitivity_bls, sensitivity_bls
 from .errors import ResetbandWarning, UnstableLoopError
-from .margins import margins
+from .margins import gain_crossovers, margins
 from .plant import as_plant
 from .robust import SetRule, over_plants
 from .sampled import require_stable_bls
@@ -183,7 +183,7 @@ class DeltaRule:
 def _crossover(plant: Any, controller: Any) -> float:
     """The crossover of ``L_BLS`` (rad/s): its lowest gain crossover (:attr:`resetband.margins.Margins.crossover`),
     or NaN."""
-    return margins(plant, controller, "bls").crossover
+    return gain_crossovers(plant, controller, "bls").crossover
 
 
 def _magnitude(fn: Any, plant: Any, controller: Any, omegas: NDArray[np.float64], name: str) -> NDArray[np.float64]:

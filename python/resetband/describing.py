@@ -634,11 +634,11 @@ def crossover(
     float
         The crossover frequency (rad/s), or NaN.
     """
-    from .margins import margins, warn_multiple
+    from .margins import gain_crossovers, warn_multiple
 
-    m = margins(plant, controller, method, omega_range)
-    warn_multiple(m)
-    return m.crossover
+    g = gain_crossovers(plant, controller, method, omega_range)
+    warn_multiple(g)
+    return g.crossover
 
 
 def phase_margin(plant: Any, controller: Any, method: Method = "df", omega_c: float | None = None) -> float:
@@ -662,9 +662,9 @@ def phase_margin(plant: Any, controller: Any, method: Method = "df", omega_c: fl
         The phase margin (deg), NaN without a crossover.
     """
     if omega_c is None:
-        from .margins import margins
+        from .margins import gain_crossovers
 
-        return margins(plant, controller, method).phase_margin
+        return gain_crossovers(plant, controller, method).phase_margin
     wc = positive("omega_c", omega_c)
     arg = math.degrees(float(np.angle(_loop_fn(plant, controller, method)(np.array([wc]))[0])))
     return float(np.remainder(arg, 360.0)) - 180.0

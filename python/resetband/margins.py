@@ -44,10 +44,12 @@ __all__ = [
     "CLUSTER_RTOL",
     "OMEGA_LIMITS",
     "POINTS_PER_DECADE",
+    "GainCrossovers",
     "Margins",
     "MultipleCrossoverWarning",
     "default_omega_range",
     "frequency_grid",
+    "gain_crossovers",
     "margins",
 ]
 
@@ -376,25 +378,66 @@ def _controller_key(controller: Any) -> tuple[Any, ...]:
     return (c.A, c.B, c.C, c.D, c.A_rho)
 
 
-def _margins(
+@dataclass(frozen=True, eq=False)
+class GainCrossovers:
+    """The gain crossovers of a loop (rad/s, ascending) and the phase margin at each (deg): what
+    :func:`~resetband.describing.crossover` and :func:`~resetband.describing.phase_margin` need, found as
+    :func:`margins` finds them (the same values), without its phase crossovers, peak sensitivity and verdict."""
+
+    label: str
+    crossovers: NDArray[np.float64]
+    phase_margins: NDArray[np.float64]
+    notes: tuple[str, ...]
+    grid: NDArray[np.float64] = field(repr=False)
+    loop: NDArray[np.complex128] = field(repr=False)
+    omega_range: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def crossover(self) -> float:
+        """The lowest gain crossover (rad/s), NaN if ``|L|`` never crosses 1."""
+        return float(self.crossovers[0]) if self.crossovers.size else math.nan
+
+    @property
+    def phase_margin(self) -> float:
+        """The phase margin closest to instability (smallest ``|PM|``, deg), NaN without a gain crossover."""
+        return float(self.phase_margins[np.argmin(np.abs(self.phase_margins))]) if self.crossovers.size else math.nan
+
+
+def gain_crossovers(
+    plant: Any,
+    controller: Any,
+    method: Method = "df",
+    omega_range: tuple[float, float] | None = None,
+    delta: float | None = None,
+    amplitude: float | None = None,
+) -> GainCrossovers:
+    """The gain crossovers of :func:`margins` (same arguments, same values), computed once per distinct loop and
+    shared with :func:`margins`: on a plant with a delay the phase crossovers are the many turns of the delay's
+    phase, hundreds of root searches that the crossover does not need."""
+    p = as_plant(plant)
+    args = (method, omega_range, delta, amplitude)
+    try:
+        key = value_key(_plant_key(p), _controller_key(controller), *args)
+        hash(key)
+    except TypeError:
+        return _gain(p, controller, *args)
+    return _GAINS.get(key, lambda: _gain(p, controller, *args))
+
+
+#: Gain crossovers of the loops met so far (:func:`gain_crossovers`).
+_GAINS = Memo(size=64)
+
+
+def _gain(
     p: Plant,
     controller: Any,
     method: Method,
     omega_range: tuple[float, float] | None,
     delta: float | None,
     amplitude: float | None,
-    open_loop_unstable: int,
-) -> Margins:
-    """:func:`margins` of the plant ``p`` (a :class:`Plant`)."""
+) -> GainCrossovers:
+    """:func:`gain_crossovers` of the plant ``p`` (a :class:`Plant`)."""
     measured = p.omega_range
-    if isinstance(open_loop_unstable, bool) or not isinstance(open_loop_unstable, int | np.integer) or (
-        open_loop_unstable < 0
-    ):
-        raise invalid("open_loop_unstable", open_loop_unstable, "must be a whole number of poles >= 0")
-    if open_loop_unstable and measured is None:
-        raise invalid(
-            "open_loop_unstable", open_loop_unstable, "applies to measured data: a model's unstable poles are counted"
-        )
     if delta is not None:
         d = finite("delta", delta)
         if d < 0:
@@ -412,25 +455,52 @@ def _margins(
             if not lo < hi:
                 raise invalid("omega_range", omega_range, f"does not overlap the measured plant data {measured} rad/s")
     w = frequency_grid(lo, hi, _roots(p, controller))
-    x = np.log(w)
     loop = fn(w)
-
-    def at(logw: float) -> complex:
-        return complex(fn(np.array([math.exp(logw)]))[0])
-
     with np.errstate(divide="ignore", invalid="ignore"):
         log_mag = np.log(np.abs(loop))
+    wc = _crossings(lambda logw: math.log(abs(_at(fn, logw))), np.log(w), log_mag)
+    pm = np.remainder(np.degrees(np.angle(fn(wc))), 360.0) - 180.0 if wc.size else np.zeros(0)
+    notes: list[str] = []
+    if measured is not None:
+        wc, pm = _merge_clusters(wc, pm, "gain crossovers", notes)
+    return GainCrossovers(_label(method, delta, amplitude), wc, pm, tuple(notes), w, loop, (lo, hi))
+
+
+def _at(fn: Callable, logw: float) -> complex:
+    """The loop ``fn`` at one frequency ``exp(logw)``."""
+    return complex(fn(np.array([math.exp(logw)]))[0])
+
+
+def _margins(
+    p: Plant,
+    controller: Any,
+    method: Method,
+    omega_range: tuple[float, float] | None,
+    delta: float | None,
+    amplitude: float | None,
+    open_loop_unstable: int,
+) -> Margins:
+    """:func:`margins` of the plant ``p`` (a :class:`Plant`): its :func:`gain_crossovers`, then the rest."""
+    measured = p.omega_range
+    if isinstance(open_loop_unstable, bool) or not isinstance(open_loop_unstable, int | np.integer) or (
+        open_loop_unstable < 0
+    ):
+        raise invalid("open_loop_unstable", open_loop_unstable, "must be a whole number of poles >= 0")
+    if open_loop_unstable and measured is None:
+        raise invalid(
+            "open_loop_unstable", open_loop_unstable, "applies to measured data: a model's unstable poles are counted"
+        )
+    g = gain_crossovers(p, controller, method, omega_range, delta, amplitude)
+    fn = _loop(p, controller, method, delta, amplitude)
+    w, loop, (lo, hi) = g.grid, g.loop, g.omega_range
+    x = np.log(w)
+    with np.errstate(divide="ignore", invalid="ignore"):
         sin_phase = loop.imag / np.abs(loop)
 
-    def gain(logw: float) -> float:
-        return math.log(abs(at(logw)))
-
     def phase(logw: float) -> float:
-        v = at(logw)
+        v = _at(fn, logw)
         return v.imag / abs(v)
 
-    wc = _crossings(gain, x, log_mag)
-    pm = np.remainder(np.degrees(np.angle(fn(wc))), 360.0) - 180.0 if wc.size else np.zeros(0)
     # a phase that sits at -180 deg up to rounding (a double integrator) has no crossing
     sin_phase[np.abs(sin_phase) < 1e-12] = 0.0
     wp = _crossings(phase, x, sin_phase)
@@ -438,9 +508,8 @@ def _margins(
     wp, l_wp = wp[l_wp.real < 0], l_wp[l_wp.real < 0]
     with np.errstate(divide="ignore"):
         gm = -20 * np.log10(np.abs(l_wp))
-    notes: list[str] = []
+    notes = list(g.notes)
     if measured is not None:
-        wc, pm = _merge_clusters(wc, pm, "gain crossovers", notes)
         wp, gm = _merge_clusters(wp, gm, "phase crossovers", notes)
 
     dist = np.abs(1 + loop)
@@ -448,14 +517,14 @@ def _margins(
     w_peak, d_min = float(w[k]), float(dist[k])
     if 0 < k < w.size - 1:
         opt = scipy.optimize.minimize_scalar(
-            lambda lw: abs(1 + at(lw)), bounds=(x[k - 1], x[k + 1]), method="bounded", options={"xatol": 1e-12}
+            lambda lw: abs(1 + _at(fn, lw)), bounds=(x[k - 1], x[k + 1]), method="bounded", options={"xatol": 1e-12}
         )
         if opt.fun < d_min:
             w_peak, d_min = math.exp(opt.x), float(opt.fun)
     return Margins(
         method=method,
-        crossovers=wc,
-        phase_margins=pm,
+        crossovers=g.crossovers.copy(),
+        phase_margins=g.phase_margins.copy(),
         phase_crossovers=wp,
         gain_margins=gm,
         peak_sensitivity=1.0 / d_min if d_min > 0 else math.inf,
@@ -525,7 +594,7 @@ def _verdict(
     return v
 
 
-def warn_multiple(m: Margins, stacklevel: int = 3) -> None:
+def warn_multiple(m: Margins | GainCrossovers, stacklevel: int = 3) -> None:
     """Warns :class:`MultipleCrossoverWarning` when ``m`` has more than one gain crossover."""
     if m.crossovers.size > 1:
         from .units import format_frequency as f
