@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike
 from ._blas import single_threaded
 from ._interrupt import thread_map
 from ._lazy import scipy
+from ._peaks import find_peaks
 from ._validate import finite_array, invalid, positive
 from .errors import DelayWarning
 from .fit import _Core, _count, _order, _slope, _structure, _weights
@@ -113,7 +114,7 @@ def physical_order(data: FrequencyResponse, integrators: int | None = None) -> i
     """
     k = int(max(0, round(-_slope(data, low=True)))) if integrators is None else int(integrators)
     mag = 20 * np.log10(np.abs(data.response) * data.omega**k)
-    peaks = scipy.signal.find_peaks(mag, prominence=_PEAK_DB)[0].size
+    peaks = find_peaks(mag, _PEAK_DB)[0].size
     n = max(k + 2 * peaks, round(-_slope(data, low=False)), 1)
     return int(min(n, MAX_PLANT_ORDER, data.omega.size - 1))
 

@@ -2,7 +2,8 @@
 with its frequency and damping from the half-power width.
 
 A peak is a local maximum of ``|P(j omega)|`` at least :data:`MIN_PROMINENCE_DB` above the lower of the minima
-beside it (``scipy.signal.find_peaks`` prominence; noise of a few per cent on measured data stays far below).
+beside it (the prominence of ``scipy.signal.find_peaks``, :mod:`resetband._peaks`; noise of a few per cent on
+measured data stays far below).
 Its damping is ``zeta = (omega_2 - omega_1) / (2 omega_r)`` with ``omega_1 < omega_r < omega_2`` where ``|P|``
 falls to ``peak / sqrt(2)`` (interpolated in ``log omega``; Schmidt, Heertjes, Steinbuch, ch. 4); where one side
 does not fall that far before the next feature, the other side's half-width is used twice.
@@ -17,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._lazy import scipy
+from ._peaks import find_peaks
 from .plant import as_plant
 from .units import format_frequency
 
@@ -85,10 +86,10 @@ def find_resonances(plant: Any, lo: float, hi: float) -> list[Resonance]:
         return []
     x = np.log(w)
     y = np.log(np.abs(plant.response(w)))
-    peaks, props = scipy.signal.find_peaks(y, prominence=MIN_PROMINENCE_DB * math.log(10) / 20)
+    peaks, prominences = find_peaks(y, MIN_PROMINENCE_DB * math.log(10) / 20)
     out = []
     level = math.log(math.sqrt(2.0))
-    for k, prom in zip(peaks, props["prominences"], strict=True):
+    for k, prom in zip(peaks, prominences, strict=True):
         left = _half_width(x, y, int(k), y[k] - level, -1)
         right = _half_width(x, y, int(k), y[k] - level, 1)
         if left is None and right is None:
