@@ -10,6 +10,8 @@ second, uninstrumented process):
 - ``resetband tune examples/stage_frd.toml``
 - ``resetband tune examples/stage_frd.toml --quick``
 - ``resetband study --example mass --quick``
+- ``resetband tune examples/flexible.toml`` (a measured FRF with two resonances and its delay estimated, the
+  controller designed and shaped by notches)
 
 The core's share is the time spent inside ``resetband._core.simulate`` and ``resetband._core.sweep`` (timers
 wrapped around them in the child process) over the wall time. "figures s" is the main process's time spent on
@@ -42,6 +44,7 @@ WORKFLOWS: dict[str, list[str]] = {
     "tune stage_frd": ["tune", str(ROOT / "examples" / "stage_frd.toml")],
     "tune --quick": ["tune", str(ROOT / "examples" / "stage_frd.toml"), "--quick"],
     "study --quick": ["study", "--example", "mass", "--quick"],
+    "tune flexible": ["tune", str(ROOT / "examples" / "flexible.toml")],
 }
 
 CHILD = r"""
