@@ -21,7 +21,7 @@ import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -63,6 +63,9 @@ CLUSTER_RTOL = 0.03
 _LIGHT_DAMPING = 0.05
 #: Decades the default range extends below the slowest and above the fastest non-zero pole or zero.
 _DECADES = 3
+
+
+T = TypeVar("T")
 
 
 class MultipleCrossoverWarning(ResetbandWarning):
@@ -347,12 +350,7 @@ def margins(
     """
     p = as_plant(plant)
     args = (method, omega_range, delta, amplitude, open_loop_unstable)
-    try:  # computed once per distinct loop (keyed on the values); each caller gets its own arrays
-        key = value_key(_plant_key(p), _controller_key(controller), *args)
-        hash(key)
-    except TypeError:  # an argument with no value key (it is refused below, or cannot be cached)
-        return _margins(p, controller, *args)
-    m = _MEMO.get(key, lambda: _margins(p, controller, *args))
+    m = _once(_MEMO, p, controller, args, lambda: _margins(p, controller, *args))  # each caller gets its own arrays
     arrays = {k: getattr(m, k).copy() for k in ("crossovers", "phase_margins", "phase_crossovers", "gain_margins")}
     verdict = None if m.stability is None else replace(m.stability, poles=m.stability.poles.copy())
     return replace(m, plant=p.source, controller=controller, stability=verdict, **arrays)
@@ -360,6 +358,17 @@ def margins(
 
 #: Margins of the loops met so far (:func:`margins`).
 _MEMO = Memo(size=64)
+
+
+def _once(memo: Memo, p: Plant, controller: Any, args: tuple[Any, ...], compute: Callable[[], T]) -> T:
+    """``compute()`` once per distinct loop in ``memo``, keyed on the values of ``p``, ``controller`` and ``args``;
+    computed each time when one of them has no value key (it is refused by ``compute``, or cannot be cached)."""
+    try:
+        key = value_key(_plant_key(p), _controller_key(controller), *args)
+        hash(key)
+    except TypeError:
+        return compute()
+    return memo.get(key, compute)
 
 
 def _plant_key(p: Plant) -> tuple[Any, ...]:
@@ -416,12 +425,7 @@ def gain_crossovers(
     phase, hundreds of root searches that the crossover does not need."""
     p = as_plant(plant)
     args = (method, omega_range, delta, amplitude)
-    try:
-        key = value_key(_plant_key(p), _controller_key(controller), *args)
-        hash(key)
-    except TypeError:
-        return _gain(p, controller, *args)
-    return _GAINS.get(key, lambda: _gain(p, controller, *args))
+    return _once(_GAINS, p, controller, args, lambda: _gain(p, controller, *args))
 
 
 #: Gain crossovers of the loops met so far (:func:`gain_crossovers`).
