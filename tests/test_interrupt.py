@@ -120,3 +120,14 @@ def test_estimate_delay_on_several_threads_gives_the_bits_of_one(monkeypatch: py
     monkeypatch.setattr(_interrupt, "cpus", lambda: 1)
     one = rb.estimate_delay(data, order=2, integrators=0)
     assert (several.delay, several.uncertainty, several.residual_deg) == (one.delay, one.uncertainty, one.residual_deg)
+
+
+def test_a_short_call_runs_here_and_a_long_one_in_a_worker_thread() -> None:
+    """Below THREAD_ELEMENTS the call cannot delay a signal by a slice, and a thread would cost it more than it
+    takes; from there on it runs in the worker that keeps Ctrl-C responsive (the tests above)."""
+
+    def where() -> str:
+        return threading.current_thread().name
+
+    assert _interrupt.interruptible(_interrupt.THREAD_ELEMENTS - 1, where) == threading.main_thread().name
+    assert _interrupt.interruptible(_interrupt.THREAD_ELEMENTS, where) == "resetband-interruptible"

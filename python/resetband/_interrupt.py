@@ -19,19 +19,26 @@ X = TypeVar("X")
 
 #: Longest wait (s) between two chances for the main thread to take a signal.
 SLICE = 0.05
+#: Calls on at least this many array elements run in a worker thread (a least squares of this size, 30 000 x 34,
+#: takes about 30 ms): shorter ones cannot delay a signal by more than a slice.
+THREAD_ELEMENTS = 1_000_000
 
 
-def interruptible(call: Callable[..., T], *args: Any, **kwargs: Any) -> T:
+def interruptible(elements: int, call: Callable[..., T], *args: Any, **kwargs: Any) -> T:
     """``call(*args, **kwargs)``, interruptible by Ctrl-C within :data:`SLICE` seconds from the main thread (the
-    abandoned worker finishes its one call in the background; its result is dropped).
+    abandoned worker finishes its one call in the background; its result is dropped). A call on fewer than
+    :data:`THREAD_ELEMENTS` array elements runs here: it ends well within a slice, and handing it to a thread
+    costs more than it does (1-5 ms of start and GIL hand-over, against 1.5 ms for a 6000 x 14 least squares).
 
     Parameters
     ----------
+    elements
+        The size of the call's work (elements of the arrays it reads).
     call
         The function; its arguments follow.
     """
-    if threading.current_thread() is not threading.main_thread():
-        return call(*args, **kwargs)  # signals reach only the main thread: nothing to wait for
+    if elements < THREAD_ELEMENTS or threading.current_thread() is not threading.main_thread():
+        return call(*args, **kwargs)  # short, or signals reach only the main thread: nothing to wait for
     done = threading.Event()
     out: dict[str, Any] = {}
 

@@ -384,7 +384,8 @@ class _Core:
         basis = _Basis(_starting_poles(n_g, float(omega[0]), float(omega[-1])))
         converged, done, move = n_g == 0, 0, 0.0
         while not converged and done < iters:
-            new = interruptible(_relocate, basis, s, g, w, direct=rel_g == 0)  # Ctrl-C inside one long solve
+            size = 2 * s.size * (2 * basis.n + 2)  # the relaxed least squares: [Re; Im] rows, 2n + 2 columns
+            new = interruptible(size, _relocate, basis, s, g, w, direct=rel_g == 0)  # Ctrl-C inside a long solve
             if stable:
                 new = np.where(new.real > 0, -new.real + 1j * new.imag, new)
             nb = _Basis(new)

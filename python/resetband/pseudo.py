@@ -188,7 +188,8 @@ def pseudo_sensitivity(
         ln = plant.response(n * wk) * _describing(rs, wk, int(n), lead)
         s[ok, k] = -ln * sensitivity_bls(plant, rs, n * wk) * np.abs(s1) * np.exp(1j * n * np.angle(s1))
     peak = np.full(w.size, np.nan)
-    peak[ok] = interruptible(_peak, s[ok], orders, int(points))  # Ctrl-C inside one long einsum
+    work = int(ok.sum()) * orders.size * int(points)
+    peak[ok] = interruptible(work, _peak, s[ok], orders, int(points))  # Ctrl-C inside one long einsum
     return PseudoSensitivity(omega=w, harmonics=orders, S=s, peak=peak, psi=psi, label=label)
 
 
