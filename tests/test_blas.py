@@ -113,3 +113,35 @@ def test_tune_and_study_compute_on_one_thread(
     assert len(inside) == 2
     assert all(set(c.values()) == {1} for c in inside)
     assert set(before) <= set(inside[0])
+
+
+def test_a_ctrl_c_while_the_libraries_are_scanned_is_not_lost(monkeypatch: pytest.MonkeyPatch) -> None:
+    """threadpoolctl lists the loaded libraries through a ctypes callback, and a Ctrl-C raised in a ctypes
+    callback is printed and dropped: here one lands in such a callback (libc's qsort calling Python) while the
+    limits are set, and one_thread raises it."""
+    import ctypes
+    import os
+    import signal
+    import threading
+    import time
+
+    from resetband import _blas
+
+    compare = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int))
+
+    def slow(a: ctypes._Pointer, b: ctypes._Pointer) -> int:  # type: ignore[type-arg]
+        time.sleep(0.01)
+        return int(a[0] - b[0])
+
+    def scanning(**_: object) -> object:
+        values = (ctypes.c_int * 40)(*range(40, 0, -1))
+        threading.Timer(0.1, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+        ctypes.CDLL(None).qsort(values, 40, ctypes.sizeof(ctypes.c_int), compare(slow))
+        return threadpool_limits(limits=1, user_api="blas")
+
+    for name in _blas.USER_SETTINGS:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setattr("threadpoolctl.threadpool_limits", scanning)
+    with pytest.raises(KeyboardInterrupt):  # noqa: PT012
+        with _blas.one_thread():
+            time.sleep(0.5)  # not reached

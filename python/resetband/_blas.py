@@ -13,6 +13,8 @@ first) to one thread for a block and gives the caller's settings back after it. 
 :func:`resetband.estimate_delay`, :func:`resetband.tune.tune_config` and :func:`resetband.study.run_study` (the
 command line's ``tune`` and ``study``) run inside it; a BLAS thread count the user set (:data:`USER_SETTINGS`) is
 kept.
+A Ctrl-C while threadpoolctl looks through the loaded libraries (in a ctypes callback, where Python would drop it)
+is raised after.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import os
+import sys
 from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
@@ -43,8 +46,35 @@ def one_thread() -> Iterator[None]:
     from ._lazy import scipy
 
     scipy.linalg  # noqa: B018  (SciPy's own BLAS loaded first, so that it is limited too)
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _interrupts_kept():
+        limits = threadpool_limits(limits=1, user_api="blas")
+    try:
         yield
+    finally:
+        with _interrupts_kept():
+            limits.restore_original_limits()
+
+
+@contextlib.contextmanager
+def _interrupts_kept() -> Iterator[None]:
+    """A Ctrl-C that lands in a ctypes callback is printed and dropped (``sys.unraisablehook``), and threadpoolctl
+    finds the loaded libraries through one (``dl_iterate_phdr``): one caught there is raised again after it."""
+    dropped: list[BaseException] = []
+    previous = sys.unraisablehook
+
+    def hook(unraisable: Any) -> None:
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            dropped.append(unraisable.exc_value)
+        else:
+            previous(unraisable)
+
+    sys.unraisablehook = hook
+    try:
+        yield
+    finally:
+        sys.unraisablehook = previous
+    if dropped:
+        raise KeyboardInterrupt
 
 
 def single_threaded(fn: F) -> F:
