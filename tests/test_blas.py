@@ -142,6 +142,6 @@ def test_a_ctrl_c_while_the_libraries_are_scanned_is_not_lost(monkeypatch: pytes
     for name in _blas.USER_SETTINGS:
         monkeypatch.delenv(name, raising=False)
     monkeypatch.setattr("threadpoolctl.threadpool_limits", scanning)
-    with pytest.raises(KeyboardInterrupt):  # noqa: PT012
+    with pytest.raises(KeyboardInterrupt):
         with _blas.one_thread():
             time.sleep(0.5)  # not reached
