@@ -1,6 +1,7 @@
 """The loop margins are computed once per distinct loop, keyed on the values of the plant and the controller
 (equal models built separately share one computation), and every caller gets a result of its own; the
-eigendecomposition behind the describing function once per distinct controller."""
+eigendecomposition behind the describing function once per distinct controller; a model's response on a long
+frequency grid once per distinct model and grid."""
 
 from __future__ import annotations
 
@@ -109,3 +110,36 @@ def test_the_describing_functions_decomposition_is_computed_once_per_controller(
     assert np.array_equal(one_by_one, np.array(fresh))
     describing._EIGEN._items.clear()
     assert np.array_equal(rb.sidf(MASS.controller, w), rb.sidf(_copy(MASS.controller), w))
+
+
+def test_a_long_grids_response_is_computed_once_per_model_and_grid() -> None:
+    """``C (j w I - A)^-1 B + D`` on a grid of a sampled disturbance's length: once per distinct model and grid
+    (equal models built separately share it), the values those of the closed form of ``1 / (m s^2 + c s + k)``, and
+    a caller changing its array changes no other caller's; a short grid is computed each time."""
+    systems = importlib.import_module("resetband.systems")
+    systems._RESPONSES._items.clear()
+    m, c, k = 2.0, 3.0, 50.0
+    plant = rb.tf([1.0], [m, c, k])
+    twin = rb.tf([1.0], [m, c, k])
+    w = np.linspace(0.1, 1e3, systems._MEMO_POINTS)
+    computed = systems.StateSpace._response
+    calls = []
+
+    def counted(self, grid):  # type: ignore[no-untyped-def]
+        calls.append(grid.size)
+        return computed(self, grid)
+
+    with mock.patch.object(systems.StateSpace, "_response", counted):
+        first = plant.frequency_response(w)
+        first[:] = 0.0
+        again = twin.frequency_response(w.reshape(64, -1))
+        assert len(calls) == 1
+        np.testing.assert_allclose(again.reshape(-1), 1.0 / (k - m * w**2 + 1j * c * w), rtol=1e-12)
+        assert np.array_equal(plant.frequency_response(w.copy()), again.reshape(-1))
+        assert len(calls) == 1
+        plant.frequency_response(w * (1.0 + 1e-15))
+        assert len(calls) == 2
+        short = w[: systems._MEMO_POINTS - 1]
+        plant.frequency_response(short)
+        plant.frequency_response(short)
+        assert calls == [w.size, w.size, short.size, short.size]

@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._lazy import optional
+from ._memo import Memo, value_key
 from ._validate import finite_array, invalid
 
 __all__ = ["DiscreteStateSpace", "ResetSystem", "StateSpace", "as_statespace", "series", "ss", "tf"]
@@ -39,6 +40,13 @@ def _matrices(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike) -> tuple[N
     if d.size != 1:
         raise invalid("D", np.shape(D), "D must be a scalar (1 x 1, single input and output)")
     return a, b, c, d
+
+
+#: Responses on grids of at least ``_MEMO_POINTS`` frequencies, kept per distinct model and grid: a sampled
+#: disturbance's spectrum (tens of thousands of lines) is evaluated through the same plant and controller by every
+#: Lemma 2 rule of a study. Smaller grids (a margin search's single points) are computed each time.
+_RESPONSES = Memo(size=8)
+_MEMO_POINTS = 4096
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,12 +84,19 @@ class StateSpace:
             Complex, the shape of ``omega``.
         """
         w = finite_array("omega", omega).reshape(-1)
+        if w.size < _MEMO_POINTS:
+            return self._response(w).reshape(np.shape(omega))
+        key = value_key(self.A, self.B, self.C, self.D, w)
+        return _RESPONSES.get(key, lambda: self._response(w)).reshape(np.shape(omega)).copy()
+
+    def _response(self, w: NDArray[np.float64]) -> NDArray[np.complex128]:
+        """``C (j w I - A)^-1 B + D`` at each of the frequencies ``w`` (1-D, rad/s)."""
         n = self.order
         if n == 0:
             return np.full(w.shape, self.D, dtype=complex)
         m = 1j * w[:, None, None] * np.eye(n) - self.A
         x = np.linalg.solve(m, np.broadcast_to(self.B[:, None], (w.size, n, 1)).astype(complex))
-        return np.asarray(x[:, :, 0] @ self.C + self.D, dtype=np.complex128).reshape(np.shape(omega))
+        return np.asarray(x[:, :, 0] @ self.C + self.D, dtype=np.complex128)
 
     def poles(self) -> NDArray[np.complex128]:
         """Eigenvalues of A."""
