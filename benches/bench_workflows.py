@@ -19,7 +19,9 @@ figures: drawing them (``resetband._figure_writer.render``) and waiting for the 
 (``FigureWriter.wait``). The process's CPU time (user + system, all threads; the core runs on every core) is
 printed too, and the figure workers' CPU time apart: on a loaded machine the wall time mostly measures the wait
 for a CPU, the CPU time much less so. The machine's load average (``os.getloadavg``) is printed beside each
-number: on a shared machine a number means little without it.
+number: on a shared machine a number means little without it. So is a speed index, "speed s": the time of a plain
+Python loop of 2e6 additions run just before the workflow (a VM's speed can move by 2-3x within an hour, the load
+staying the same; compare numbers only at similar indices).
 
 Run: ``python benches/bench_workflows.py [--only NAME ...] [--repeat N] [--workers N] [--json FILE]``
 (``--workers``: figure worker processes, ``RESETBAND_FIGURE_WORKERS``; 0 draws in the main process).
@@ -93,12 +95,22 @@ print(json.dumps({"status": status, "wall_s": wall, "cpu_s": ru.ru_utime + ru.ru
 """
 
 
+def speed_index() -> float:
+    """Seconds of a plain Python loop of 2e6 additions: this machine's speed at the moment (smaller is faster)."""
+    t0 = time.perf_counter()
+    total = 0
+    for i in range(2_000_000):
+        total += i
+    return time.perf_counter() - t0
+
+
 def run_one(argv: list[str], workers: int | None = None) -> dict[str, float]:
     """Runs one workflow in a child process (with ``workers`` figure workers, None: the default); returns its wall
     time, CPU time, core and figure time, and the whole command's time in a second process (seconds)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT / "python"),
            **({} if workers is None else {"RESETBAND_FIGURE_WORKERS": str(workers)})}  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
+        speed = speed_index()
         load_before = os.getloadavg()[0]
         proc = subprocess.run([sys.executable, "-c", CHILD, json.dumps([*argv, "--out", f"{tmp}/out"])],
                               capture_output=True, text=True, check=False, env=env)  # fmt: skip
@@ -110,6 +122,7 @@ def run_one(argv: list[str], workers: int | None = None) -> dict[str, float]:
                        check=True, env=env)  # fmt: skip
         result["command_s"] = time.perf_counter() - t0
         result["load_1min"] = 0.5 * (load_before + os.getloadavg()[0])
+        result["speed_s"] = speed
         return result
 
 
@@ -123,7 +136,7 @@ def main() -> None:
     args = parser.parse_args()
     names = args.only or list(WORKFLOWS)
     print(f"{'workflow':16s} {'wall s':>8s} {'cpu s':>8s} {'worker cpu s':>12s} {'core s':>8s} {'core %':>7s} "
-          f"{'figures s':>9s} {'command s':>9s} {'load 1m':>8s}")  # fmt: skip
+          f"{'figures s':>9s} {'command s':>9s} {'load 1m':>8s} {'speed s':>8s}")  # fmt: skip
     rows = {}
     for name in names:
         runs = [run_one(WORKFLOWS[name], args.workers) for _ in range(args.repeat)]
@@ -133,7 +146,7 @@ def main() -> None:
         share = 100 * best["core_s"] / best["wall_s"]
         print(f"{name:16s} {best['wall_s']:8.2f} {best['cpu_s']:8.2f} {best['worker_cpu_s']:12.2f} "
               f"{best['core_s']:8.2f} {share:7.1f} {best['figures_s']:9.2f} {best['command_s']:9.2f} "
-              f"{best['load_1min']:8.2f}", flush=True)  # fmt: skip
+              f"{best['load_1min']:8.2f} {best['speed_s']:8.3f}", flush=True)  # fmt: skip
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
 
