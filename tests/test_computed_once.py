@@ -115,7 +115,8 @@ def test_the_describing_functions_decomposition_is_computed_once_per_controller(
 def test_a_long_grids_response_is_computed_once_per_model_and_grid() -> None:
     """``C (j w I - A)^-1 B + D`` on a grid of a sampled disturbance's length: once per distinct model and grid
     (equal models built separately share it), the values those of the closed form of ``1 / (m s^2 + c s + k)``, and
-    a caller changing its array changes no other caller's; a short grid is computed each time."""
+    a caller changing its array changes no other caller's; a short grid, and one too long to keep, is computed each
+    time."""
     systems = importlib.import_module("resetband.systems")
     systems._RESPONSES._items.clear()
     m, c, k = 2.0, 3.0, 50.0
@@ -142,4 +143,7 @@ def test_a_long_grids_response_is_computed_once_per_model_and_grid() -> None:
         short = w[: systems._MEMO_POINTS - 1]
         plant.frequency_response(short)
         plant.frequency_response(short)
-        assert calls == [w.size, w.size, short.size, short.size]
+        long = np.linspace(0.1, 1e3, systems._MEMO_MAX_POINTS + 1)
+        plant.frequency_response(long)
+        plant.frequency_response(long)
+        assert calls == [w.size, w.size, short.size, short.size, long.size, long.size]

@@ -42,11 +42,13 @@ def _matrices(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike) -> tuple[N
     return a, b, c, d
 
 
-#: Responses on grids of at least ``_MEMO_POINTS`` frequencies, kept per distinct model and grid: a sampled
+#: Responses on grids of ``_MEMO_POINTS`` frequencies or more, kept per distinct model and grid: a sampled
 #: disturbance's spectrum (tens of thousands of lines) is evaluated through the same plant and controller by every
-#: Lemma 2 rule of a study. Smaller grids (a margin search's single points) are computed each time.
+#: Lemma 2 rule of a study. Smaller grids (a margin search's single points) are computed each time, and so are grids
+#: over ``_MEMO_MAX_POINTS`` (at most 8 x 6 MB kept).
 _RESPONSES = Memo(size=8)
 _MEMO_POINTS = 4096
+_MEMO_MAX_POINTS = 1 << 18
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,7 +86,7 @@ class StateSpace:
             Complex, the shape of ``omega``.
         """
         w = finite_array("omega", omega).reshape(-1)
-        if w.size < _MEMO_POINTS:
+        if not _MEMO_POINTS <= w.size <= _MEMO_MAX_POINTS:
             return self._response(w).reshape(np.shape(omega))
         key = value_key(self.A, self.B, self.C, self.D, w)
         return _RESPONSES.get(key, lambda: self._response(w)).reshape(np.shape(omega)).copy()
