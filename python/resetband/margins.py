@@ -68,6 +68,21 @@ _DECADES = 3
 T = TypeVar("T")
 
 
+def _lowest(crossovers: NDArray[np.float64]) -> float:
+    """The first of the ascending gain crossovers (rad/s), NaN without one."""
+    return float(crossovers[0]) if crossovers.size else math.nan
+
+
+def _closest_index(phase_margins: NDArray[np.float64]) -> int:
+    """The index of the smallest ``|PM|`` (one phase margin per gain crossover), -1 without a crossover."""
+    return int(np.argmin(np.abs(phase_margins))) if phase_margins.size else -1
+
+
+def _closest(phase_margins: NDArray[np.float64]) -> float:
+    """The phase margin closest to instability (deg), NaN without a gain crossover."""
+    return float(phase_margins[_closest_index(phase_margins)]) if phase_margins.size else math.nan
+
+
 class MultipleCrossoverWarning(ResetbandWarning):
     """The open loop crosses ``|L| = 1`` more than once (a resonance): one crossover does not describe it."""
 
@@ -206,18 +221,18 @@ class Margins:
     @property
     def crossover(self) -> float:
         """The lowest gain crossover (rad/s; the bandwidth), NaN if ``|L|`` never crosses 1."""
-        return float(self.crossovers[0]) if self.crossovers.size else math.nan
+        return _lowest(self.crossovers)
 
     @property
     def phase_margin(self) -> float:
         """The phase margin closest to instability (smallest ``|PM|``, deg) over all gain crossovers, as
         python-control's ``stability_margins``; NaN without a gain crossover."""
-        return float(self.phase_margins[self.phase_margin_index]) if self.crossovers.size else math.nan
+        return _closest(self.phase_margins)
 
     @property
     def phase_margin_index(self) -> int:
         """Index into ``crossovers`` of :attr:`phase_margin` (-1 without a crossover)."""
-        return int(np.argmin(np.abs(self.phase_margins))) if self.crossovers.size else -1
+        return _closest_index(self.phase_margins)
 
     @property
     def gain_margin(self) -> float:
@@ -404,12 +419,12 @@ class GainCrossovers:
     @property
     def crossover(self) -> float:
         """The lowest gain crossover (rad/s), NaN if ``|L|`` never crosses 1."""
-        return float(self.crossovers[0]) if self.crossovers.size else math.nan
+        return _lowest(self.crossovers)
 
     @property
     def phase_margin(self) -> float:
         """The phase margin closest to instability (smallest ``|PM|``, deg), NaN without a gain crossover."""
-        return float(self.phase_margins[np.argmin(np.abs(self.phase_margins))]) if self.crossovers.size else math.nan
+        return _closest(self.phase_margins)
 
 
 def gain_crossovers(
