@@ -211,7 +211,8 @@ class AdaptiveBand:
         int
             The window in samples.
         """
-        w = round(self.window * fs)
+        span = self.window * fs
+        w = round(span) if span <= MAX_WINDOW_SAMPLES else MAX_WINDOW_SAMPLES + 1  # (window fs may overflow to inf)
         if w < 1:
             raise invalid("window", self.window, f"must cover at least one sample (1/fs = {1 / fs:g} s)")
         if w > MAX_WINDOW_SAMPLES:
